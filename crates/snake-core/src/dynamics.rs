@@ -1,0 +1,483 @@
+//! The right-hand side of the snake model (MODEL.md, "Dynamics"): the
+//! reduced form M(θ)θ̈ + W(θ)θ̇² − lSK f_Rx + lCK f_Ry − τ_R = Dᵀu and the CM
+//! equation n·m·p̈ = Eᵀf_R, written to fill preallocated buffers.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::control::Controller;
+use crate::friction::ViscousFriction;
+use crate::gait::Serpenoid;
+use crate::integrate::OdeSystem;
+use crate::robot::Robot;
+
+/// Where each quantity sits in the state vector
+/// x = (θ₁…θₙ, px, py, θ̇₁…θ̇ₙ, ṗx, ṗy) of length 2n + 4.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StateLayout {
+    /// Number of links n.
+    pub links: usize,
+}
+
+impl StateLayout {
+    /// Length of the state vector, 2n + 4.
+    pub fn dimension(&self) -> usize {
+        2 * self.links + 4
+    }
+    /// Range of the link angles θ (rad).
+    pub fn theta(&self) -> std::ops::Range<usize> {
+        0..self.links
+    }
+    /// Index of px (m).
+    pub fn px(&self) -> usize {
+        self.links
+    }
+    /// Index of py (m).
+    pub fn py(&self) -> usize {
+        self.links + 1
+    }
+    /// Range of the link angular velocities θ̇ (rad/s).
+    pub fn theta_rate(&self) -> std::ops::Range<usize> {
+        self.links + 2..2 * self.links + 2
+    }
+    /// Index of ṗx (m/s).
+    pub fn vx(&self) -> usize {
+        2 * self.links + 2
+    }
+    /// Index of ṗy (m/s).
+    pub fn vy(&self) -> usize {
+        2 * self.links + 3
+    }
+}
+
+/// Everything derived from one state at one time that a recorder needs:
+/// one CSV row. Built with [`SnakeModel::observe`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    /// Time (s).
+    pub t: f64,
+    /// CM position (m).
+    pub px: f64,
+    /// CM position (m).
+    pub py: f64,
+    /// CM velocity (m/s).
+    pub vx: f64,
+    /// CM velocity (m/s).
+    pub vy: f64,
+    /// Forward velocity v_t = ṗx cos θ̄ + ṗy sin θ̄ (m/s).
+    pub forward_velocity: f64,
+    /// Heading θ̄, the mean link angle (rad).
+    pub heading: f64,
+    /// Link angles θ (rad), n.
+    pub theta: Vec<f64>,
+    /// Link angular velocities θ̇ (rad/s), n.
+    pub theta_rate: Vec<f64>,
+    /// Joint angles φ = Dθ (rad), n − 1.
+    pub phi: Vec<f64>,
+    /// Joint references φ_ref (rad), n − 1 (zero under external control).
+    pub phi_ref: Vec<f64>,
+    /// Joint torques u (N·m), n − 1.
+    pub torques: Vec<f64>,
+    /// Link CM x coordinates (m), n.
+    pub x: Vec<f64>,
+    /// Link CM y coordinates (m), n.
+    pub y: Vec<f64>,
+}
+
+impl Observation {
+    /// An all-zero observation sized for `links` links.
+    pub fn new(links: usize) -> Observation {
+        Observation {
+            t: 0.0,
+            px: 0.0,
+            py: 0.0,
+            vx: 0.0,
+            vy: 0.0,
+            forward_velocity: 0.0,
+            heading: 0.0,
+            theta: vec![0.0; links],
+            theta_rate: vec![0.0; links],
+            phi: vec![0.0; links - 1],
+            phi_ref: vec![0.0; links - 1],
+            torques: vec![0.0; links - 1],
+            x: vec![0.0; links],
+            y: vec![0.0; links],
+        }
+    }
+}
+
+/// Preallocated work space of the right-hand side.
+#[derive(Debug, Clone)]
+struct Scratch {
+    sin: DVector<f64>,
+    cos: DVector<f64>,
+    sin_rate: DVector<f64>,
+    cos_rate: DVector<f64>,
+    link_vx: DVector<f64>,
+    link_vy: DVector<f64>,
+    force_x: DVector<f64>,
+    force_y: DVector<f64>,
+    k_force_x: DVector<f64>,
+    k_force_y: DVector<f64>,
+    cos_rate_sq: DVector<f64>,
+    sin_rate_sq: DVector<f64>,
+    v_cos_rate_sq: DVector<f64>,
+    v_sin_rate_sq: DVector<f64>,
+    rhs: Vec<f64>,
+    mass_matrix: DMatrix<f64>,
+    phi: Vec<f64>,
+    phi_rate: Vec<f64>,
+    phi_ref: Vec<f64>,
+    phi_ref_rate: Vec<f64>,
+    torques: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(n: usize) -> Scratch {
+        let v = || DVector::zeros(n);
+        Scratch {
+            sin: v(),
+            cos: v(),
+            sin_rate: v(),
+            cos_rate: v(),
+            link_vx: v(),
+            link_vy: v(),
+            force_x: v(),
+            force_y: v(),
+            k_force_x: v(),
+            k_force_y: v(),
+            cos_rate_sq: v(),
+            sin_rate_sq: v(),
+            v_cos_rate_sq: v(),
+            v_sin_rate_sq: v(),
+            rhs: vec![0.0; n],
+            mass_matrix: DMatrix::zeros(n, n),
+            phi: vec![0.0; n - 1],
+            phi_rate: vec![0.0; n - 1],
+            phi_ref: vec![0.0; n - 1],
+            phi_ref_rate: vec![0.0; n - 1],
+            torques: vec![0.0; n - 1],
+        }
+    }
+}
+
+/// The snake: robot, ground, gait and joint controller, as an [`OdeSystem`]
+/// on the state of [`StateLayout`].
+#[derive(Debug, Clone)]
+pub struct SnakeModel {
+    robot: Robot,
+    friction: ViscousFriction,
+    gait: Serpenoid,
+    controller: Controller,
+    external_torques: Vec<f64>,
+    scratch: Scratch,
+}
+
+impl SnakeModel {
+    /// Assembles the model; the robot's constant matrices are already built.
+    pub fn new(robot: Robot, friction: ViscousFriction, gait: Serpenoid, controller: Controller) -> Self {
+        let n = robot.links();
+        SnakeModel {
+            robot,
+            friction,
+            gait,
+            controller,
+            external_torques: vec![0.0; n - 1],
+            scratch: Scratch::new(n),
+        }
+    }
+
+    /// The robot and its constant matrices.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+    /// Number of links n.
+    pub fn links(&self) -> usize {
+        self.robot.links()
+    }
+    /// Where things sit in the state vector.
+    pub fn layout(&self) -> StateLayout {
+        StateLayout { links: self.links() }
+    }
+    /// Ground friction.
+    pub fn friction(&self) -> &ViscousFriction {
+        &self.friction
+    }
+    /// Replaces the ground friction.
+    pub fn set_friction(&mut self, friction: ViscousFriction) {
+        self.friction = friction;
+    }
+    /// Gait.
+    pub fn gait(&self) -> &Serpenoid {
+        &self.gait
+    }
+    /// Replaces the gait.
+    pub fn set_gait(&mut self, gait: Serpenoid) {
+        self.gait = gait;
+    }
+    /// Joint controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+    /// Replaces the joint controller.
+    pub fn set_controller(&mut self, controller: Controller) {
+        self.controller = controller;
+    }
+    /// Torques applied under [`Controller::External`] (N·m), n − 1.
+    pub fn external_torques(&self) -> &[f64] {
+        &self.external_torques
+    }
+    /// Sets the torques applied under [`Controller::External`] (N·m),
+    /// held until changed.
+    ///
+    /// # Panics
+    /// If `u.len() != n − 1`.
+    pub fn set_external_torques(&mut self, u: &[f64]) {
+        self.external_torques.copy_from_slice(u);
+    }
+
+    /// The straight snake at rest with its CM at the origin, heading along x:
+    /// the all-zero state.
+    pub fn rest_state(&self) -> Vec<f64> {
+        vec![0.0; self.layout().dimension()]
+    }
+
+    /// Heading θ̄ = (1/n) Σ θ_i (rad).
+    pub fn heading(&self, state: &[f64]) -> f64 {
+        let theta = &state[self.layout().theta()];
+        theta.iter().sum::<f64>() / theta.len() as f64
+    }
+
+    /// Forward velocity v_t = ṗx cos θ̄ + ṗy sin θ̄ (m/s).
+    pub fn forward_velocity(&self, state: &[f64]) -> f64 {
+        let layout = self.layout();
+        let (s, c) = self.heading(state).sin_cos();
+        state[layout.vx()] * c + state[layout.vy()] * s
+    }
+
+    /// Link CM positions X = −lKᵀcos θ + e·px, Y = −lKᵀsin θ + e·py (m).
+    pub fn link_positions(&self, state: &[f64], x: &mut [f64], y: &mut [f64]) {
+        let layout = self.layout();
+        let l = self.robot.params().half_length;
+        let kt = self.robot.k_transpose();
+        let theta = &state[layout.theta()];
+        let (px, py) = (state[layout.px()], state[layout.py()]);
+        for (r, (xr, yr)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for (col, &th) in theta.iter().enumerate() {
+                let (s, c) = th.sin_cos();
+                sx += kt[(r, col)] * c;
+                sy += kt[(r, col)] * s;
+            }
+            *xr = px - l * sx;
+            *yr = py - l * sy;
+        }
+    }
+
+    /// Link CM velocities Ẋ = lKᵀSθ̇ + e·ṗx, Ẏ = −lKᵀCθ̇ + e·ṗy (m/s).
+    pub fn link_velocities(&self, state: &[f64], vx: &mut [f64], vy: &mut [f64]) {
+        let layout = self.layout();
+        let l = self.robot.params().half_length;
+        let kt = self.robot.k_transpose();
+        let theta = &state[layout.theta()];
+        let rate = &state[layout.theta_rate()];
+        let (pvx, pvy) = (state[layout.vx()], state[layout.vy()]);
+        for (r, (xr, yr)) in vx.iter_mut().zip(vy.iter_mut()).enumerate() {
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for col in 0..theta.len() {
+                let (s, c) = theta[col].sin_cos();
+                sx += kt[(r, col)] * s * rate[col];
+                sy += kt[(r, col)] * c * rate[col];
+            }
+            *xr = pvx + l * sx;
+            *yr = pvy - l * sy;
+        }
+    }
+
+    /// Kinetic energy ½m Σ(ẋ_i² + ẏ_i²) + ½J Σθ̇_i² (J).
+    pub fn kinetic_energy(&self, state: &[f64]) -> f64 {
+        let n = self.links();
+        let p = self.robot.params();
+        let (mut vx, mut vy) = (vec![0.0; n], vec![0.0; n]);
+        self.link_velocities(state, &mut vx, &mut vy);
+        let translational: f64 = vx.iter().zip(&vy).map(|(a, b)| a * a + b * b).sum();
+        let rotational: f64 = state[self.layout().theta_rate()].iter().map(|w| w * w).sum();
+        0.5 * p.mass * translational + 0.5 * p.inertia * rotational
+    }
+
+    /// Joint references φ_ref(t) and rates (rad, rad/s); zero under
+    /// external control.
+    pub fn joint_references(&self, t: f64, phi_ref: &mut [f64], phi_ref_rate: &mut [f64]) {
+        if matches!(self.controller, Controller::External) {
+            phi_ref.fill(0.0);
+            phi_ref_rate.fill(0.0);
+        } else {
+            self.gait.joint_references(t, phi_ref, phi_ref_rate);
+        }
+    }
+
+    /// Joint torques u (N·m) the controller applies at (t, state).
+    pub fn joint_torques(&mut self, t: f64, state: &[f64], u: &mut [f64]) {
+        self.compute_torques(t, state);
+        u.copy_from_slice(&self.scratch.torques);
+    }
+
+    /// Fills φ, φ̇, φ_ref, φ̇_ref and u in the scratch space.
+    fn compute_torques(&mut self, t: f64, state: &[f64]) {
+        let layout = self.layout();
+        let theta = &state[layout.theta()];
+        let rate = &state[layout.theta_rate()];
+        let sc = &mut self.scratch;
+        for i in 0..theta.len() - 1 {
+            sc.phi[i] = theta[i] - theta[i + 1];
+            sc.phi_rate[i] = rate[i] - rate[i + 1];
+        }
+        if matches!(self.controller, Controller::External) {
+            sc.phi_ref.fill(0.0);
+            sc.phi_ref_rate.fill(0.0);
+        } else {
+            self.gait.joint_references(t, &mut sc.phi_ref, &mut sc.phi_ref_rate);
+        }
+        self.controller.torques(
+            &sc.phi,
+            &sc.phi_rate,
+            &sc.phi_ref,
+            &sc.phi_ref_rate,
+            &self.external_torques,
+            &mut sc.torques,
+        );
+    }
+
+    /// Everything a CSV row holds, at (t, state).
+    pub fn observe(&mut self, t: f64, state: &[f64], out: &mut Observation) {
+        let layout = self.layout();
+        self.compute_torques(t, state);
+        out.t = t;
+        out.px = state[layout.px()];
+        out.py = state[layout.py()];
+        out.vx = state[layout.vx()];
+        out.vy = state[layout.vy()];
+        out.heading = self.heading(state);
+        out.forward_velocity = self.forward_velocity(state);
+        out.theta.copy_from_slice(&state[layout.theta()]);
+        out.theta_rate.copy_from_slice(&state[layout.theta_rate()]);
+        out.phi.copy_from_slice(&self.scratch.phi);
+        out.phi_ref.copy_from_slice(&self.scratch.phi_ref);
+        out.torques.copy_from_slice(&self.scratch.torques);
+        self.link_positions(state, &mut out.x, &mut out.y);
+    }
+}
+
+impl OdeSystem for SnakeModel {
+    fn dimension(&self) -> usize {
+        self.layout().dimension()
+    }
+
+    fn rhs(&mut self, t: f64, state: &[f64], dydt: &mut [f64]) {
+        let layout = self.layout();
+        let n = layout.links;
+        self.compute_torques(t, state);
+        let p = *self.robot.params();
+        let (l, m, j) = (p.half_length, p.mass, p.inertia);
+        let ml2 = m * l * l;
+        let theta = &state[layout.theta()];
+        let rate = &state[layout.theta_rate()];
+        let sc = &mut self.scratch;
+
+        for i in 0..n {
+            let (s, c) = theta[i].sin_cos();
+            sc.sin[i] = s;
+            sc.cos[i] = c;
+            sc.sin_rate[i] = s * rate[i];
+            sc.cos_rate[i] = c * rate[i];
+            sc.sin_rate_sq[i] = s * rate[i] * rate[i];
+            sc.cos_rate_sq[i] = c * rate[i] * rate[i];
+        }
+        // Link velocities: Ẋ = lKᵀSθ̇ + e ṗx, Ẏ = −lKᵀCθ̇ + e ṗy.
+        let kt = self.robot.k_transpose();
+        sc.link_vx.fill(state[layout.vx()]);
+        sc.link_vx.gemv(l, kt, &sc.sin_rate, 1.0);
+        sc.link_vy.fill(state[layout.vy()]);
+        sc.link_vy.gemv(-l, kt, &sc.cos_rate, 1.0);
+        // Friction forces on every link.
+        let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
+        for i in 0..n {
+            let (fx, fy) = self
+                .friction
+                .force(sc.sin[i], sc.cos[i], sc.link_vx[i], sc.link_vy[i]);
+            sc.force_x[i] = fx;
+            sc.force_y[i] = fy;
+            sum_fx += fx;
+            sum_fy += fy;
+        }
+        let k = self.robot.k();
+        let v = self.robot.v();
+        sc.k_force_x.gemv(1.0, k, &sc.force_x, 0.0);
+        sc.k_force_y.gemv(1.0, k, &sc.force_y, 0.0);
+        sc.v_cos_rate_sq.gemv(1.0, v, &sc.cos_rate_sq, 0.0);
+        sc.v_sin_rate_sq.gemv(1.0, v, &sc.sin_rate_sq, 0.0);
+        // Right-hand side Dᵀu + τ_R + lSK f_Rx − lCK f_Ry − Wθ̇², with
+        // (Wθ̇²)_i = ml²(sin θ_i (V Cθ̇²)_i − cos θ_i (V Sθ̇²)_i).
+        let cn = self.friction.normal;
+        for i in 0..n {
+            let dtu = if i < n - 1 { sc.torques[i] } else { 0.0 } - if i > 0 { sc.torques[i - 1] } else { 0.0 };
+            let w = ml2 * (sc.sin[i] * sc.v_cos_rate_sq[i] - sc.cos[i] * sc.v_sin_rate_sq[i]);
+            sc.rhs[i] = dtu - cn * j * rate[i] + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i]) - w;
+        }
+        // M_ij = J δ_ij + ml² V_ij cos(θ_i − θ_j), lower triangle.
+        for col in 0..n {
+            for row in col..n {
+                let cos_diff = sc.cos[row] * sc.cos[col] + sc.sin[row] * sc.sin[col];
+                sc.mass_matrix[(row, col)] = ml2 * v[(row, col)] * cos_diff;
+            }
+            sc.mass_matrix[(col, col)] += j;
+        }
+        cholesky_solve_lower(&mut sc.mass_matrix, &mut sc.rhs);
+
+        dydt[layout.theta()].copy_from_slice(rate);
+        dydt[layout.px()] = state[layout.vx()];
+        dydt[layout.py()] = state[layout.vy()];
+        dydt[layout.theta_rate()].copy_from_slice(&sc.rhs);
+        let total_mass = n as f64 * m;
+        dydt[layout.vx()] = sum_fx / total_mass;
+        dydt[layout.vy()] = sum_fy / total_mass;
+    }
+}
+
+/// Solves M x = b in place for symmetric positive-definite M given by its
+/// lower triangle; overwrites that triangle with the Cholesky factor L and
+/// `b` with x. A matrix that is not positive definite yields NaN, which the
+/// integrator reports as a non-finite state.
+pub fn cholesky_solve_lower(m: &mut DMatrix<f64>, b: &mut [f64]) {
+    let n = b.len();
+    for j in 0..n {
+        let mut diag = m[(j, j)];
+        for k in 0..j {
+            diag -= m[(j, k)] * m[(j, k)];
+        }
+        let diag = diag.sqrt();
+        m[(j, j)] = diag;
+        for i in j + 1..n {
+            let mut v = m[(i, j)];
+            for k in 0..j {
+                v -= m[(i, k)] * m[(j, k)];
+            }
+            m[(i, j)] = v / diag;
+        }
+    }
+    // L z = b.
+    for i in 0..n {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= m[(i, k)] * b[k];
+        }
+        b[i] = v / m[(i, i)];
+    }
+    // Lᵀ x = z.
+    for i in (0..n).rev() {
+        let mut v = b[i];
+        for k in i + 1..n {
+            v -= m[(k, i)] * b[k];
+        }
+        b[i] = v / m[(i, i)];
+    }
+}

@@ -1,0 +1,47 @@
+//! # snake-core
+//!
+//! The planar wheel-less snake robot of Baysal & Altas (2020), after
+//! Liljebäck et al. (2012): n rigid links joined by n − 1 motorised joints,
+//! moving on the ground under anisotropic viscous friction, driven by a
+//! serpenoid gait through PD joint control; and the adaptive
+//! Dormand–Prince 5(4) integrator that solves it.
+//!
+//! Data flows one way: a TOML [`Scenario`] (validated) builds a
+//! [`SnakeModel`] and its solver options; a [`Simulation`] steps them and
+//! delivers [`Observation`]s at the output times; [`record::CsvWriter`]
+//! writes them.
+//!
+//! ```
+//! use snake_core::{Scenario, Simulation, MetricsWindow};
+//!
+//! let mut scenario = Scenario::paper();
+//! scenario.simulation.duration = 6.0;
+//! scenario.simulation.output_interval = 0.5;
+//! let mut sim = Simulation::from_scenario(&scenario).unwrap();
+//! let window = MetricsWindow::last_periods(0.0, 6.0, sim.model().gait().period(), None);
+//! let mut samples = Vec::new();
+//! let report = sim.run(&scenario.output_times(), Some(window), &mut samples).unwrap();
+//! assert_eq!(samples.len(), 13);
+//! assert!(report.metrics.unwrap().mean_forward_velocity > 0.0);
+//! ```
+
+pub mod control;
+pub mod dynamics;
+pub mod friction;
+pub mod gait;
+pub mod integrate;
+pub mod metrics;
+pub mod record;
+pub mod robot;
+pub mod scenario;
+pub mod simulation;
+
+pub use control::Controller;
+pub use dynamics::{Observation, SnakeModel, StateLayout};
+pub use friction::ViscousFriction;
+pub use gait::{GaitForm, Serpenoid};
+pub use integrate::{DormandPrince, OdeSystem, SolverError, SolverOptions, SolverStats};
+pub use metrics::{Metrics, MetricsWindow};
+pub use robot::{Robot, RobotParams};
+pub use scenario::{Scenario, ScenarioError};
+pub use simulation::{RunError, RunReport, SampleSink, Simulation};

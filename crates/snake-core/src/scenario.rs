@@ -1,0 +1,745 @@
+//! Scenario files (TOML): every parameter of a run, validated, with the
+//! paper's values as defaults, and `section.key=value` overrides.
+//!
+//! ```
+//! use snake_core::scenario::Scenario;
+//!
+//! let text = "[friction]\ncn = 5.0\n";
+//! let scenario = Scenario::from_toml_str(text, "inline.toml")
+//!     .unwrap()
+//!     .with_override_str("robot.links=7", "--set")
+//!     .unwrap();
+//! assert_eq!(scenario.friction.cn, 5.0);
+//! assert_eq!(scenario.robot.links, 7);
+//! assert_eq!(scenario.friction.ct, 0.5); // the paper's value
+//! ```
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::control::Controller;
+use crate::dynamics::SnakeModel;
+use crate::friction::ViscousFriction;
+use crate::gait::{GaitForm, Serpenoid};
+use crate::integrate::{SolverOptions, DEFAULT_MAX_STEPS};
+use crate::record::column_count;
+use crate::robot::{Robot, RobotParams};
+
+/// Most links a scenario may have.
+pub const MAX_LINKS: i64 = 10_000;
+/// Most output samples (CSV rows) a scenario may ask for.
+pub const MAX_SAMPLES: u64 = 10_000_000;
+/// Most output values (rows × columns) a scenario may ask for (about 4 GB
+/// of CSV).
+pub const MAX_OUTPUT_VALUES: u64 = 200_000_000;
+/// Smallest relative tolerance accepted (a hundred times f64's epsilon).
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+
+/// `[robot]`: the links.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSection {
+    /// Number of links n, 2 ≤ n ≤ [`MAX_LINKS`].
+    pub links: i64,
+    /// Half link length l (m), > 0.
+    pub half_length: f64,
+    /// Link mass m (kg), > 0.
+    pub mass: f64,
+    /// Link moment of inertia about its CM, J (kg·m²), > 0.
+    pub inertia: f64,
+}
+
+impl Default for RobotSection {
+    fn default() -> Self {
+        let p = RobotParams::PAPER;
+        RobotSection {
+            links: p.links as i64,
+            half_length: p.half_length,
+            mass: p.mass,
+            inertia: p.inertia,
+        }
+    }
+}
+
+/// Friction model names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FrictionModel {
+    /// Anisotropic viscous friction.
+    #[default]
+    Viscous,
+}
+
+/// `[friction]`: the ground.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FrictionSection {
+    /// Friction model; only `"viscous"`.
+    pub model: FrictionModel,
+    /// Tangential coefficient ct (N·s/m), ≥ 0.
+    pub ct: f64,
+    /// Normal coefficient cn (N·s/m), ≥ 0.
+    pub cn: f64,
+}
+
+impl Default for FrictionSection {
+    fn default() -> Self {
+        FrictionSection {
+            model: FrictionModel::Viscous,
+            ct: ViscousFriction::PAPER.tangential,
+            cn: ViscousFriction::PAPER.normal,
+        }
+    }
+}
+
+/// Gait names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum GaitKind {
+    /// Serpenoid lateral undulation.
+    #[default]
+    LateralUndulation,
+}
+
+/// What the serpenoid curve is applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum AppliedTo {
+    /// Link angles (paper eqs. 20-21).
+    #[default]
+    Links,
+    /// Joint angles (Liljebäck; γ steers).
+    Joints,
+}
+
+/// `[gait]`: the reference joint motion.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaitSection {
+    /// Gait; only `"lateral_undulation"`.
+    pub kind: GaitKind,
+    /// `"links"` (paper) or `"joints"` (Liljebäck).
+    pub applied_to: AppliedTo,
+    /// Amplitude α (degrees).
+    pub amplitude_deg: f64,
+    /// Angular frequency ω (rad/s).
+    pub angular_frequency: f64,
+    /// Phase shift β (degrees).
+    pub phase_shift_deg: f64,
+    /// Offset γ (degrees).
+    pub offset_deg: f64,
+}
+
+impl Default for GaitSection {
+    fn default() -> Self {
+        GaitSection {
+            kind: GaitKind::LateralUndulation,
+            applied_to: AppliedTo::Links,
+            amplitude_deg: 30.0,
+            angular_frequency: 3.0,
+            phase_shift_deg: 60.0,
+            offset_deg: 0.0,
+        }
+    }
+}
+
+/// Controller names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// u = kp(φ_ref − φ) − kd φ̇ (paper eq. 22).
+    #[default]
+    Pd,
+    /// u = kp(φ_ref − φ) + kd(φ̇_ref − φ̇).
+    PdReferenceRate,
+    /// Torques set by the caller (Python, JS); zero in the CLI.
+    External,
+}
+
+/// `[controller]`: the joint controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// `"pd"`, `"pd_reference_rate"` or `"external"`.
+    pub kind: ControllerKind,
+    /// Proportional gain kp (N·m/rad), ≥ 0.
+    pub kp: f64,
+    /// Derivative gain kd (N·m·s/rad), ≥ 0.
+    pub kd: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        ControllerSection {
+            kind: ControllerKind::Pd,
+            kp: 100.0,
+            kd: 1.0,
+        }
+    }
+}
+
+/// `[solver]`: integrator tolerances and limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSection {
+    /// Relative tolerance, [`MIN_RTOL`] ≤ rtol ≤ 1 (default 1e-3).
+    pub rtol: f64,
+    /// Absolute tolerance, > 0 (default 1e-6).
+    pub atol: f64,
+    /// Largest step (s), > 0; absent for no limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_step: Option<f64>,
+    /// Step budget (accepted + rejected), ≥ 1.
+    pub max_steps: i64,
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection {
+            rtol: 1e-3,
+            atol: 1e-6,
+            max_step: None,
+            max_steps: DEFAULT_MAX_STEPS as i64,
+        }
+    }
+}
+
+/// `[simulation]`: the time span and the output grid.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SimulationSection {
+    /// Simulated time T (s), > 0.
+    pub duration: f64,
+    /// Time between output samples (s), 0 < Δt ≤ T.
+    pub output_interval: f64,
+}
+
+impl Default for SimulationSection {
+    fn default() -> Self {
+        SimulationSection {
+            duration: 60.0,
+            output_interval: 0.01,
+        }
+    }
+}
+
+/// A complete, validated description of one run. Every field has the
+/// paper's value by default (`Scenario::default()` is the paper's scenario).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// `[robot]`.
+    pub robot: RobotSection,
+    /// `[friction]`.
+    pub friction: FrictionSection,
+    /// `[gait]`.
+    pub gait: GaitSection,
+    /// `[controller]`.
+    pub controller: ControllerSection,
+    /// `[solver]`.
+    pub solver: SolverSection,
+    /// `[simulation]`.
+    pub simulation: SimulationSection,
+}
+
+/// Every key a scenario accepts, as `section.key`.
+pub const KEYS: &[&str] = &[
+    "robot.links",
+    "robot.half_length",
+    "robot.mass",
+    "robot.inertia",
+    "friction.model",
+    "friction.ct",
+    "friction.cn",
+    "gait.kind",
+    "gait.applied_to",
+    "gait.amplitude_deg",
+    "gait.angular_frequency",
+    "gait.phase_shift_deg",
+    "gait.offset_deg",
+    "controller.kind",
+    "controller.kp",
+    "controller.kd",
+    "solver.rtol",
+    "solver.atol",
+    "solver.max_step",
+    "solver.max_steps",
+    "simulation.duration",
+    "simulation.output_interval",
+];
+
+/// What is wrong with a scenario. Every variant names where the input came
+/// from (a file path, `--set`, …).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("{source_name}: cannot read scenario file: {reason}")]
+    Read {
+        /// File path.
+        source_name: String,
+        /// The operating system's reason.
+        reason: String,
+    },
+    /// TOML syntax error, wrong type or unknown key in a file.
+    #[error("{source_name}: {message}")]
+    Parse {
+        /// File path.
+        source_name: String,
+        /// The parser's message, with line, column and the offending text.
+        message: String,
+    },
+    /// A key that no section has.
+    #[error("{source_name}: unknown key `{key}`{}", suggestion_text(suggestion))]
+    UnknownKey {
+        /// Where it came from.
+        source_name: String,
+        /// The key as given.
+        key: String,
+        /// The nearest valid key, if one is close.
+        suggestion: Option<String>,
+    },
+    /// An override not of the form `section.key=value`.
+    #[error("{source_name}: malformed override `{text}`: expected section.key=value, e.g. friction.cn=5")]
+    MalformedOverride {
+        /// Where it came from.
+        source_name: String,
+        /// The text given.
+        text: String,
+    },
+    /// A value of the wrong type or out of range.
+    #[error("{source_name}: {key} = {value}: {reason}")]
+    Invalid {
+        /// Where it came from.
+        source_name: String,
+        /// `section.key`.
+        key: String,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        reason: String,
+    },
+}
+
+fn suggestion_text(suggestion: &Option<String>) -> String {
+    match suggestion {
+        Some(s) => format!(" (did you mean `{s}`?)"),
+        None => format!("; valid keys: {}", KEYS.join(", ")),
+    }
+}
+
+impl Scenario {
+    /// The paper's scenario (Tables I and II), 60 s at 0.01 s output.
+    pub fn paper() -> Scenario {
+        Scenario::default()
+    }
+
+    /// Parses and validates TOML text; `source_name` (usually the path)
+    /// appears in error messages.
+    pub fn from_toml_str(text: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| parse_error(source_name, text, &e))?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn from_file(path: &Path) -> Result<Scenario, ScenarioError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
+            source_name: name.clone(),
+            reason: e.to_string(),
+        })?;
+        Scenario::from_toml_str(&text, &name)
+    }
+
+    /// A copy with `key` (`section.key`) set to `value`, validated.
+    pub fn with_override(&self, key: &str, value: toml::Value, source_name: &str) -> Result<Scenario, ScenarioError> {
+        let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
+        let mut table = toml::Table::try_from(self).expect("a scenario always serialises");
+        let section_table = table
+            .get_mut(section)
+            .and_then(|v| v.as_table_mut())
+            .expect("every section serialises as a table");
+        let shown = value_text(&value);
+        section_table.insert(field.to_string(), value);
+        let scenario: Scenario = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+            ScenarioError::Invalid {
+                source_name: source_name.to_string(),
+                key: key.to_string(),
+                value: shown,
+                reason: e.message().trim().to_string(),
+            }
+        })?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
+
+    /// A copy with one `section.key=value` override applied. The value is
+    /// read as a TOML value (`5`, `1e-10`, `"joints"`); text that is not a
+    /// TOML value is taken as a string, so `gait.applied_to=joints` works.
+    pub fn with_override_str(&self, assignment: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
+        let (key, value) = parse_override(assignment, source_name)?;
+        self.with_override(&key, value, source_name)
+    }
+
+    /// Checks every value against its allowed range.
+    pub fn validate(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let invalid = |key: &str, value: String, reason: String| ScenarioError::Invalid {
+            source_name: source_name.to_string(),
+            key: key.to_string(),
+            value,
+            reason,
+        };
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, fmt_f64(v), "must be a finite number > 0".into()))
+            }
+        };
+        let non_negative = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, fmt_f64(v), "must be a finite number ≥ 0".into()))
+            }
+        };
+        let finite = |key: &str, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(invalid(key, fmt_f64(v), "must be a finite number".into()))
+            }
+        };
+        let r = &self.robot;
+        if !(2..=MAX_LINKS).contains(&r.links) {
+            return Err(invalid(
+                "robot.links",
+                r.links.to_string(),
+                format!("must be an integer from 2 to {MAX_LINKS}"),
+            ));
+        }
+        positive("robot.half_length", r.half_length)?;
+        positive("robot.mass", r.mass)?;
+        positive("robot.inertia", r.inertia)?;
+        non_negative("friction.ct", self.friction.ct)?;
+        non_negative("friction.cn", self.friction.cn)?;
+        let g = &self.gait;
+        finite("gait.amplitude_deg", g.amplitude_deg)?;
+        finite("gait.angular_frequency", g.angular_frequency)?;
+        finite("gait.phase_shift_deg", g.phase_shift_deg)?;
+        finite("gait.offset_deg", g.offset_deg)?;
+        non_negative("controller.kp", self.controller.kp)?;
+        non_negative("controller.kd", self.controller.kd)?;
+        let s = &self.solver;
+        if !(s.rtol.is_finite() && (MIN_RTOL..=1.0).contains(&s.rtol)) {
+            return Err(invalid(
+                "solver.rtol",
+                fmt_f64(s.rtol),
+                format!("must be a number from {MIN_RTOL:e} to 1"),
+            ));
+        }
+        positive("solver.atol", s.atol)?;
+        if let Some(h) = s.max_step {
+            positive("solver.max_step", h)?;
+        }
+        if s.max_steps < 1 {
+            return Err(invalid(
+                "solver.max_steps",
+                s.max_steps.to_string(),
+                "must be an integer ≥ 1".into(),
+            ));
+        }
+        let sim = &self.simulation;
+        positive("simulation.duration", sim.duration)?;
+        positive("simulation.output_interval", sim.output_interval)?;
+        if sim.output_interval > sim.duration {
+            return Err(invalid(
+                "simulation.output_interval",
+                fmt_f64(sim.output_interval),
+                format!("must be ≤ simulation.duration = {}", fmt_f64(sim.duration)),
+            ));
+        }
+        let samples = (sim.duration / sim.output_interval).floor() + 2.0;
+        if samples > MAX_SAMPLES as f64 {
+            return Err(invalid(
+                "simulation.output_interval",
+                fmt_f64(sim.output_interval),
+                format!(
+                    "gives about {samples:.0} samples over simulation.duration = {}; at most {MAX_SAMPLES} are allowed",
+                    fmt_f64(sim.duration)
+                ),
+            ));
+        }
+        let values = samples * column_count(r.links as usize) as f64;
+        if values > MAX_OUTPUT_VALUES as f64 {
+            return Err(invalid(
+                "simulation.output_interval",
+                fmt_f64(sim.output_interval),
+                format!(
+                    "gives about {values:.0} output values (samples × columns) for {} links; at most {MAX_OUTPUT_VALUES} are allowed",
+                    r.links
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The robot's parameters.
+    pub fn robot_params(&self) -> RobotParams {
+        RobotParams {
+            links: self.robot.links as usize,
+            half_length: self.robot.half_length,
+            mass: self.robot.mass,
+            inertia: self.robot.inertia,
+        }
+    }
+
+    /// The gait in radians.
+    pub fn serpenoid(&self) -> Serpenoid {
+        let g = &self.gait;
+        Serpenoid {
+            form: match g.applied_to {
+                AppliedTo::Links => GaitForm::Links,
+                AppliedTo::Joints => GaitForm::Joints,
+            },
+            amplitude: g.amplitude_deg.to_radians(),
+            angular_frequency: g.angular_frequency,
+            phase_shift: g.phase_shift_deg.to_radians(),
+            offset: g.offset_deg.to_radians(),
+        }
+    }
+
+    /// The friction model.
+    pub fn viscous_friction(&self) -> ViscousFriction {
+        ViscousFriction {
+            tangential: self.friction.ct,
+            normal: self.friction.cn,
+        }
+    }
+
+    /// The joint controller.
+    pub fn joint_controller(&self) -> Controller {
+        let (kp, kd) = (self.controller.kp, self.controller.kd);
+        match self.controller.kind {
+            ControllerKind::Pd => Controller::Pd { kp, kd },
+            ControllerKind::PdReferenceRate => Controller::PdReferenceRate { kp, kd },
+            ControllerKind::External => Controller::External,
+        }
+    }
+
+    /// The model this scenario describes (builds the constant matrices).
+    pub fn build_model(&self) -> SnakeModel {
+        SnakeModel::new(
+            Robot::new(self.robot_params()),
+            self.viscous_friction(),
+            self.serpenoid(),
+            self.joint_controller(),
+        )
+    }
+
+    /// The integrator options.
+    pub fn solver_options(&self) -> SolverOptions {
+        SolverOptions {
+            rtol: self.solver.rtol,
+            atol: self.solver.atol,
+            max_step: self.solver.max_step,
+            initial_step: None,
+            max_steps: self.solver.max_steps.max(1) as u64,
+        }
+    }
+
+    /// The output times: k·Δt for every k with k·Δt ≤ T, then T itself when
+    /// T is not a multiple of Δt (to 1e-9 relative), so the first sample is
+    /// at 0 and the last at T.
+    pub fn output_times(&self) -> OutputTimes {
+        OutputTimes::new(self.simulation.duration, self.simulation.output_interval)
+    }
+
+    /// The scenario as TOML text (all keys explicit).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a scenario always serialises")
+    }
+}
+
+/// The grid of output times of a run; see [`Scenario::output_times`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutputTimes {
+    duration: f64,
+    interval: f64,
+    /// Number of multiples of the interval in [0, T].
+    multiples: u64,
+    /// Whether T itself is appended after the multiples.
+    append_end: bool,
+}
+
+impl OutputTimes {
+    /// Times 0, Δt, 2Δt, … up to and including `duration`.
+    pub fn new(duration: f64, interval: f64) -> OutputTimes {
+        let ratio = duration / interval;
+        let last = (ratio * (1.0 + 1e-9)).floor();
+        let last_time = last * interval;
+        let append_end = (duration - last_time) > 1e-9 * duration;
+        OutputTimes {
+            duration,
+            interval,
+            multiples: last as u64 + 1,
+            append_end,
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> u64 {
+        self.multiples + u64::from(self.append_end)
+    }
+
+    /// Never empty (t = 0 is always a sample).
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The `index`-th time (s).
+    pub fn time(&self, index: u64) -> f64 {
+        if index + 1 >= self.len() {
+            return self.duration;
+        }
+        (index as f64 * self.interval).min(self.duration)
+    }
+
+    /// All times in order.
+    pub fn iter(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.len()).map(|i| self.time(i))
+    }
+}
+
+/// Splits `section.key=value` into the key and a TOML value.
+pub fn parse_override(text: &str, source_name: &str) -> Result<(String, toml::Value), ScenarioError> {
+    let malformed = || ScenarioError::MalformedOverride {
+        source_name: source_name.to_string(),
+        text: text.to_string(),
+    };
+    let (key, raw) = text.split_once('=').ok_or_else(malformed)?;
+    let key = key.trim();
+    let raw = raw.trim();
+    if key.is_empty() || raw.is_empty() {
+        return Err(malformed());
+    }
+    if split_key(key).is_none() {
+        return Err(unknown_key(source_name, key));
+    }
+    let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) if t.len() == 1 => t.remove("v").expect("one key"),
+        _ => toml::Value::String(raw.to_string()),
+    };
+    Ok((key.to_string(), value))
+}
+
+/// `section.key` → (section, key) if it names a known key.
+fn split_key(key: &str) -> Option<(&str, &str)> {
+    if KEYS.contains(&key) {
+        key.split_once('.')
+    } else {
+        None
+    }
+}
+
+fn unknown_key(source_name: &str, key: &str) -> ScenarioError {
+    ScenarioError::UnknownKey {
+        source_name: source_name.to_string(),
+        key: key.to_string(),
+        suggestion: nearest_key(key).map(str::to_string),
+    }
+}
+
+/// The valid key nearest to `key` by edit distance, if it is close (at most
+/// a third of the key's length, or the same field name in another section).
+pub fn nearest_key(key: &str) -> Option<&'static str> {
+    let field = key.rsplit('.').next().unwrap_or(key);
+    let mut best: Option<(usize, &'static str)> = None;
+    for &candidate in KEYS {
+        let cand_field = candidate.rsplit('.').next().unwrap_or(candidate);
+        // The right field in the wrong section counts as one edit.
+        let mut d = edit_distance(key, candidate);
+        if cand_field == field {
+            d = d.min(1);
+        }
+        if best.is_none_or(|(bd, _)| d < bd) {
+            best = Some((d, candidate));
+        }
+    }
+    best.filter(|&(d, _)| d <= key.chars().count().div_ceil(3).max(2))
+        .map(|(_, c)| c)
+}
+
+/// Levenshtein distance over characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev_diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cost = usize::from(ca != cb);
+            let next = (row[j] + 1).min(row[j + 1] + 1).min(prev_diag + cost);
+            prev_diag = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+/// A TOML parse error with the file name; for an unknown key, the nearest
+/// valid key is suggested.
+fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
+    let mut message = e.to_string().trim_end().to_string();
+    if let Some(rest) = e.message().strip_prefix("unknown field `") {
+        if let Some(field) = rest.split('`').next() {
+            let section = e
+                .span()
+                .map(|span| enclosing_section(text, span.start))
+                .unwrap_or_default();
+            let full = if section.is_empty() {
+                field.to_string()
+            } else {
+                format!("{section}.{field}")
+            };
+            if let Some(s) = nearest_key(&full) {
+                message.push_str(&format!("\n(did you mean `{s}`?)"));
+            }
+        }
+    }
+    ScenarioError::Parse {
+        source_name: source_name.to_string(),
+        message,
+    }
+}
+
+/// The `[section]` header in force at byte `offset` of `text`.
+fn enclosing_section(text: &str, offset: usize) -> String {
+    let mut section = String::new();
+    for line in text[..offset.min(text.len())].lines() {
+        let t = line.trim();
+        if t.starts_with('[') && t.ends_with(']') {
+            section = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        }
+    }
+    section
+}
+
+fn value_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::String(s) => format!("\"{s}\""),
+        other => other.to_string(),
+    }
+}
+
+fn fmt_f64(v: f64) -> String {
+    if v.is_nan() {
+        "nan".into()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        format!("{v}")
+    }
+}

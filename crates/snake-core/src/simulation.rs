@@ -1,0 +1,261 @@
+//! A model and its stepper together: advance, sample on an output grid,
+//! accumulate metrics.
+
+use crate::dynamics::{Observation, SnakeModel};
+use crate::integrate::{DormandPrince, SolverError, SolverOptions, SolverStats};
+use crate::metrics::{Metrics, MetricsWindow, GAUSS3};
+use crate::scenario::{OutputTimes, Scenario};
+
+/// Receives the samples of [`Simulation::run`].
+pub trait SampleSink {
+    /// Error type of the sink (I/O, cancellation …).
+    type Error;
+    /// Called once per output time, in order.
+    fn sample(&mut self, observation: &Observation) -> Result<(), Self::Error>;
+    /// Called after every accepted step with the time reached; an error
+    /// stops the run (e.g. on Ctrl-C).
+    fn step_done(&mut self, _t: f64) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// Collects every sample in memory.
+impl SampleSink for Vec<Observation> {
+    type Error = std::convert::Infallible;
+    fn sample(&mut self, observation: &Observation) -> Result<(), Self::Error> {
+        self.push(observation.clone());
+        Ok(())
+    }
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError<E> {
+    /// The integrator failed.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+    /// The sink refused a sample.
+    #[error("output: {0}")]
+    Sink(E),
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    /// Integrator work.
+    pub stats: SolverStats,
+    /// Steady-state metrics, when a window was given.
+    pub metrics: Option<Metrics>,
+    /// Samples delivered.
+    pub samples: u64,
+}
+
+/// A snake model with its Dormand–Prince stepper: the resumable simulator.
+///
+/// ```
+/// use snake_core::{Scenario, Simulation};
+///
+/// let mut sim = Simulation::from_scenario(&Scenario::paper()).unwrap();
+/// sim.advance_to(1.0).unwrap();
+/// assert_eq!(sim.time(), 1.0);
+/// // Change an input and go on.
+/// let mut friction = *sim.model().friction();
+/// friction.normal = 10.0;
+/// sim.model_mut().set_friction(friction);
+/// sim.advance_to(2.0).unwrap();
+/// assert!(sim.stats().accepted_steps > 0);
+/// ```
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    model: SnakeModel,
+    stepper: DormandPrince,
+    interpolated: Vec<f64>,
+    observation: Observation,
+    phi_ref: Vec<f64>,
+    phi_ref_rate: Vec<f64>,
+}
+
+impl Simulation {
+    /// A simulation of `model` from `state` at time `t0` (s).
+    pub fn new(model: SnakeModel, t0: f64, state: &[f64], options: SolverOptions) -> Result<Self, SolverError> {
+        let stepper = DormandPrince::new(&model, t0, state, options)?;
+        let n = model.links();
+        Ok(Simulation {
+            interpolated: vec![0.0; state.len()],
+            observation: Observation::new(n),
+            phi_ref: vec![0.0; n - 1],
+            phi_ref_rate: vec![0.0; n - 1],
+            model,
+            stepper,
+        })
+    }
+
+    /// The scenario's model from rest (straight, at the origin) at t = 0.
+    pub fn from_scenario(scenario: &Scenario) -> Result<Self, SolverError> {
+        let model = scenario.build_model();
+        let state = model.rest_state();
+        Simulation::new(model, 0.0, &state, scenario.solver_options())
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.stepper.t()
+    }
+
+    /// Current state, laid out as [`crate::StateLayout`].
+    pub fn state(&self) -> &[f64] {
+        self.stepper.y()
+    }
+
+    /// The model.
+    pub fn model(&self) -> &SnakeModel {
+        &self.model
+    }
+
+    /// The model, to change its inputs (gait, friction, controller,
+    /// external torques). The integrator re-evaluates the derivative before
+    /// the next step.
+    pub fn model_mut(&mut self) -> &mut SnakeModel {
+        self.stepper.invalidate_derivative();
+        &mut self.model
+    }
+
+    /// The stepper (step size, last step's span).
+    pub fn stepper(&self) -> &DormandPrince {
+        &self.stepper
+    }
+
+    /// Integrator work so far.
+    pub fn stats(&self) -> SolverStats {
+        self.stepper.stats()
+    }
+
+    /// Replaces the solver options.
+    pub fn set_solver_options(&mut self, options: SolverOptions) -> Result<(), SolverError> {
+        self.stepper.set_options(options)
+    }
+
+    /// Replaces the state at the current time.
+    pub fn set_state(&mut self, state: &[f64]) -> Result<(), SolverError> {
+        let t = self.time();
+        self.stepper.set_state(t, state)
+    }
+
+    /// Sets the joint torques held under external control (N·m).
+    ///
+    /// # Panics
+    /// If `torques.len() != n − 1`.
+    pub fn set_external_torques(&mut self, torques: &[f64]) {
+        self.model_mut().set_external_torques(torques);
+    }
+
+    /// Takes one accepted adaptive step; returns the new time.
+    pub fn step(&mut self) -> Result<f64, SolverError> {
+        self.stepper.step(&mut self.model, None)
+    }
+
+    /// Advances exactly to `t` (s).
+    pub fn advance_to(&mut self, t: f64) -> Result<(), SolverError> {
+        self.stepper.advance_to(&mut self.model, t)
+    }
+
+    /// The observation (CSV row) of the current state.
+    pub fn observe(&mut self) -> &Observation {
+        let t = self.stepper.t();
+        self.model.observe(t, self.stepper.y(), &mut self.observation);
+        &self.observation
+    }
+
+    /// Runs to the last of `times`, delivering an observation at each of
+    /// them (taken from the continuous extension: steps are never shortened
+    /// for samples, only the last one to end on the final time), and the
+    /// metrics over `window` if given. Times must not lie before the
+    /// current time.
+    pub fn run<S: SampleSink>(
+        &mut self,
+        times: &OutputTimes,
+        window: Option<MetricsWindow>,
+        sink: &mut S,
+    ) -> Result<RunReport, RunError<S::Error>> {
+        let t_start = self.time();
+        let first = times.time(0);
+        if first < t_start {
+            return Err(SolverError::TimeInPast {
+                time: t_start,
+                requested: first,
+            }
+            .into());
+        }
+        let t_end = times.time(times.len() - 1);
+        let layout = self.model.layout();
+        let (px0, py0) = (self.state()[layout.px()], self.state()[layout.py()]);
+        let mut max_abs_py = self.state()[layout.py()].abs();
+        let joints = self.model.links() - 1;
+        let mut vt_integral = 0.0;
+        let mut tracking_integral = vec![0.0; joints];
+        let mut next = 0u64;
+        let mut samples = 0u64;
+
+        loop {
+            // Deliver every sample inside the last step.
+            while next < times.len() {
+                let t = times.time(next);
+                if t > self.stepper.t() {
+                    break;
+                }
+                if t == self.stepper.t() {
+                    self.model.observe(t, self.stepper.y(), &mut self.observation);
+                } else {
+                    self.stepper.interpolate(t, &mut self.interpolated);
+                    self.model.observe(t, &self.interpolated, &mut self.observation);
+                }
+                sink.sample(&self.observation).map_err(RunError::Sink)?;
+                samples += 1;
+                next += 1;
+            }
+            if next >= times.len() {
+                break;
+            }
+            self.stepper.step(&mut self.model, Some(t_end))?;
+            max_abs_py = max_abs_py.max(self.state()[layout.py()].abs());
+            if let Some(w) = window {
+                let a = self.stepper.t_previous().max(w.start);
+                let b = self.stepper.t().min(w.end);
+                if b > a {
+                    for (node, weight) in GAUSS3 {
+                        let t = a + node * (b - a);
+                        self.stepper.interpolate(t, &mut self.interpolated);
+                        vt_integral += weight * (b - a) * self.model.forward_velocity(&self.interpolated);
+                        self.model.joint_references(t, &mut self.phi_ref, &mut self.phi_ref_rate);
+                        let theta = &self.interpolated[layout.theta()];
+                        for i in 0..joints {
+                            let e = self.phi_ref[i] - (theta[i] - theta[i + 1]);
+                            tracking_integral[i] += weight * (b - a) * e * e;
+                        }
+                    }
+                }
+            }
+            sink.step_done(self.stepper.t()).map_err(RunError::Sink)?;
+        }
+
+        let metrics = window.map(|w| {
+            let span = w.end - w.start;
+            let y = self.stepper.y();
+            let (dx, dy) = (y[layout.px()] - px0, y[layout.py()] - py0);
+            Metrics {
+                window: w,
+                mean_forward_velocity: vt_integral / span,
+                rms_tracking_error: tracking_integral.iter().map(|v| (v / span).sqrt()).collect(),
+                distance: dx.hypot(dy),
+                displacement_x: dx,
+                final_heading: self.model.heading(y),
+                max_abs_py,
+            }
+        });
+        Ok(RunReport {
+            stats: self.stats(),
+            metrics,
+            samples,
+        })
+    }
+}
