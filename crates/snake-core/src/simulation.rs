@@ -141,6 +141,24 @@ impl Simulation {
         self.stepper.set_state(t, state)
     }
 
+    /// Applies a changed scenario to the running simulation without
+    /// restarting it: friction, gait, controller and solver options take
+    /// effect from the current time. The robot (`[robot]`) cannot change
+    /// under a running simulation: if it differs, nothing is applied and
+    /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
+    /// is needed. `[simulation]` is not used here.
+    pub fn apply_scenario(&mut self, scenario: &Scenario) -> Result<bool, SolverError> {
+        if scenario.robot_params() != *self.model.robot().params() {
+            return Ok(false);
+        }
+        self.stepper.set_options(scenario.solver_options())?;
+        let model = self.model_mut();
+        model.set_friction(scenario.viscous_friction());
+        model.set_gait(scenario.serpenoid());
+        model.set_controller(scenario.joint_controller());
+        Ok(true)
+    }
+
     /// Sets the joint torques held under external control (N·m).
     ///
     /// # Panics

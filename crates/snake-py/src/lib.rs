@@ -1,0 +1,1 @@
+//! Python bindings of snake-rs (placeholder until issue 4 lands).

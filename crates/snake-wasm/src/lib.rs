@@ -1,0 +1,1 @@
+//! WebAssembly bindings of snake-rs (placeholder until issue 5 lands).
