@@ -174,7 +174,12 @@ pub struct SnakeModel {
 
 impl SnakeModel {
     /// Assembles the model; the robot's constant matrices are already built.
-    pub fn new(robot: Robot, friction: ViscousFriction, gait: Serpenoid, controller: Controller) -> Self {
+    pub fn new(
+        robot: Robot,
+        friction: ViscousFriction,
+        gait: Serpenoid,
+        controller: Controller,
+    ) -> Self {
         let n = robot.links();
         SnakeModel {
             robot,
@@ -196,7 +201,9 @@ impl SnakeModel {
     }
     /// Where things sit in the state vector.
     pub fn layout(&self) -> StateLayout {
-        StateLayout { links: self.links() }
+        StateLayout {
+            links: self.links(),
+        }
     }
     /// Ground friction.
     pub fn friction(&self) -> &ViscousFriction {
@@ -300,7 +307,10 @@ impl SnakeModel {
         let (mut vx, mut vy) = (vec![0.0; n], vec![0.0; n]);
         self.link_velocities(state, &mut vx, &mut vy);
         let translational: f64 = vx.iter().zip(&vy).map(|(a, b)| a * a + b * b).sum();
-        let rotational: f64 = state[self.layout().theta_rate()].iter().map(|w| w * w).sum();
+        let rotational: f64 = state[self.layout().theta_rate()]
+            .iter()
+            .map(|w| w * w)
+            .sum();
         0.5 * p.mass * translational + 0.5 * p.inertia * rotational
     }
 
@@ -335,7 +345,8 @@ impl SnakeModel {
             sc.phi_ref.fill(0.0);
             sc.phi_ref_rate.fill(0.0);
         } else {
-            self.gait.joint_references(t, &mut sc.phi_ref, &mut sc.phi_ref_rate);
+            self.gait
+                .joint_references(t, &mut sc.phi_ref, &mut sc.phi_ref_rate);
         }
         self.controller.torques(
             &sc.phi,
@@ -419,9 +430,12 @@ impl OdeSystem for SnakeModel {
         // (Wθ̇²)_i = ml²(sin θ_i (V Cθ̇²)_i − cos θ_i (V Sθ̇²)_i).
         let cn = self.friction.normal;
         for i in 0..n {
-            let dtu = if i < n - 1 { sc.torques[i] } else { 0.0 } - if i > 0 { sc.torques[i - 1] } else { 0.0 };
+            let dtu = if i < n - 1 { sc.torques[i] } else { 0.0 }
+                - if i > 0 { sc.torques[i - 1] } else { 0.0 };
             let w = ml2 * (sc.sin[i] * sc.v_cos_rate_sq[i] - sc.cos[i] * sc.v_sin_rate_sq[i]);
-            sc.rhs[i] = dtu - cn * j * rate[i] + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i]) - w;
+            sc.rhs[i] = dtu - cn * j * rate[i]
+                + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i])
+                - w;
         }
         // M_ij = J δ_ij + ml² V_ij cos(θ_i − θ_j), lower triangle.
         for col in 0..n {

@@ -40,7 +40,9 @@ pub use control::Controller;
 pub use dynamics::{Observation, SnakeModel, StateLayout};
 pub use friction::ViscousFriction;
 pub use gait::{GaitForm, Serpenoid};
-pub use integrate::{DormandPrince, OdeSystem, SolverError, SolverOptions, SolverStats};
+pub use integrate::{
+    DormandPrince, OdeSystem, SolverError, SolverOptions, SolverStats, StepController,
+};
 pub use metrics::{Metrics, MetricsWindow};
 pub use robot::{Robot, RobotParams};
 pub use scenario::{Scenario, ScenarioError};

@@ -27,7 +27,9 @@ impl MetricsWindow {
     pub fn last_periods(start_time: f64, duration: f64, period: f64, periods: Option<u32>) -> Self {
         let end = start_time + duration;
         let fit = if period.is_finite() && period > 0.0 {
-            (duration / period * (1.0 + 1e-12)).floor().min(u32::MAX as f64) as u32
+            (duration / period * (1.0 + 1e-12))
+                .floor()
+                .min(u32::MAX as f64) as u32
         } else {
             0
         };
@@ -35,7 +37,11 @@ impl MetricsWindow {
             Some(k) => k.min(fit),
             None => {
                 let in_last_third = (duration / 3.0 / period * (1.0 + 1e-12)).floor();
-                let in_last_third = if in_last_third.is_finite() { in_last_third as u32 } else { 0 };
+                let in_last_third = if in_last_third.is_finite() {
+                    in_last_third as u32
+                } else {
+                    0
+                };
                 in_last_third.max(fit.min(1))
             }
         };

@@ -82,13 +82,17 @@ impl<W: Write> CsvWriter<W> {
                 if !v.is_finite() {
                     return Err(io::Error::new(
                         io::ErrorKind::InvalidData,
-                        format!("non-finite value {v} in column `{}` at t = {} s", self.names[column], obs.t),
+                        format!(
+                            "non-finite value {v} in column `{}` at t = {} s",
+                            self.names[column], obs.t
+                        ),
                     ));
                 }
                 if column > 0 {
                     self.out.write_all(b",")?;
                 }
-                self.out.write_all(self.number.format_finite(v).as_bytes())?;
+                self.out
+                    .write_all(self.number.format_finite(v).as_bytes())?;
                 column += 1;
             }
         }

@@ -46,7 +46,11 @@ impl Robot {
     pub fn new(params: RobotParams) -> Robot {
         let n = params.links;
         assert!(n >= 2, "a snake needs at least two links");
-        let a = DMatrix::from_fn(n - 1, n, |i, j| if j == i || j == i + 1 { 1.0 } else { 0.0 });
+        let a = DMatrix::from_fn(
+            n - 1,
+            n,
+            |i, j| if j == i || j == i + 1 { 1.0 } else { 0.0 },
+        );
         let d = DMatrix::from_fn(n - 1, n, |i, j| {
             if j == i {
                 1.0

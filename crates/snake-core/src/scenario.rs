@@ -23,7 +23,7 @@ use crate::control::Controller;
 use crate::dynamics::SnakeModel;
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
-use crate::integrate::{SolverOptions, DEFAULT_MAX_STEPS};
+use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
 use crate::record::column_count;
 use crate::robot::{Robot, RobotParams};
 
@@ -193,6 +193,20 @@ pub struct SolverSection {
     pub max_step: Option<f64>,
     /// Step budget (accepted + rejected), ≥ 1.
     pub max_steps: i64,
+    /// Step-size controller: `"pi"` (default, Hairer's dopri5) or
+    /// `"integral"` (SciPy's RK45).
+    pub step_controller: StepControllerName,
+}
+
+/// Step-size controller names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum StepControllerName {
+    /// PI controller (Gustafsson; Hairer's dopri5).
+    #[default]
+    Pi,
+    /// Integral controller (SciPy's RK45).
+    Integral,
 }
 
 impl Default for SolverSection {
@@ -202,6 +216,7 @@ impl Default for SolverSection {
             atol: 1e-6,
             max_step: None,
             max_steps: DEFAULT_MAX_STEPS as i64,
+            step_controller: StepControllerName::Pi,
         }
     }
 }
@@ -266,6 +281,7 @@ pub const KEYS: &[&str] = &[
     "solver.atol",
     "solver.max_step",
     "solver.max_steps",
+    "solver.step_controller",
     "simulation.duration",
     "simulation.output_interval",
 ];
@@ -291,14 +307,14 @@ pub enum ScenarioError {
         message: String,
     },
     /// A key that no section has.
-    #[error("{source_name}: unknown key `{key}`{}", suggestion_text(suggestion))]
+    #[error("{source_name}: unknown key `{key}`{}", suggestion_text(suggestions))]
     UnknownKey {
         /// Where it came from.
         source_name: String,
         /// The key as given.
         key: String,
-        /// The nearest valid key, if one is close.
-        suggestion: Option<String>,
+        /// The nearest valid keys, if any is close.
+        suggestions: Vec<String>,
     },
     /// An override not of the form `section.key=value`.
     #[error("{source_name}: malformed override `{text}`: expected section.key=value, e.g. friction.cn=5")]
@@ -322,10 +338,12 @@ pub enum ScenarioError {
     },
 }
 
-fn suggestion_text(suggestion: &Option<String>) -> String {
-    match suggestion {
-        Some(s) => format!(" (did you mean `{s}`?)"),
-        None => format!("; valid keys: {}", KEYS.join(", ")),
+fn suggestion_text(suggestions: &[String]) -> String {
+    if suggestions.is_empty() {
+        format!("; valid keys: {}", KEYS.join(", "))
+    } else {
+        let keys: Vec<&str> = suggestions.iter().map(String::as_str).collect();
+        format!(" (did you mean {}?)", or_list(&keys))
     }
 }
 
@@ -338,7 +356,8 @@ impl Scenario {
     /// Parses and validates TOML text; `source_name` (usually the path)
     /// appears in error messages.
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| parse_error(source_name, text, &e))?;
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|e| parse_error(source_name, text, &e))?;
         scenario.validate(source_name)?;
         Ok(scenario)
     }
@@ -354,7 +373,12 @@ impl Scenario {
     }
 
     /// A copy with `key` (`section.key`) set to `value`, validated.
-    pub fn with_override(&self, key: &str, value: toml::Value, source_name: &str) -> Result<Scenario, ScenarioError> {
+    pub fn with_override(
+        &self,
+        key: &str,
+        value: toml::Value,
+        source_name: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
         let mut table = toml::Table::try_from(self).expect("a scenario always serialises");
         let section_table = table
@@ -363,14 +387,15 @@ impl Scenario {
             .expect("every section serialises as a table");
         let shown = value_text(&value);
         section_table.insert(field.to_string(), value);
-        let scenario: Scenario = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-            ScenarioError::Invalid {
-                source_name: source_name.to_string(),
-                key: key.to_string(),
-                value: shown,
-                reason: e.message().trim().to_string(),
-            }
-        })?;
+        let scenario: Scenario =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Invalid {
+                    source_name: source_name.to_string(),
+                    key: key.to_string(),
+                    value: shown,
+                    reason: e.message().trim().to_string(),
+                })?;
         scenario.validate(source_name)?;
         Ok(scenario)
     }
@@ -378,7 +403,11 @@ impl Scenario {
     /// A copy with one `section.key=value` override applied. The value is
     /// read as a TOML value (`5`, `1e-10`, `"joints"`); text that is not a
     /// TOML value is taken as a string, so `gait.applied_to=joints` works.
-    pub fn with_override_str(&self, assignment: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
+    pub fn with_override_str(
+        &self,
+        assignment: &str,
+        source_name: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let (key, value) = parse_override(assignment, source_name)?;
         self.with_override(&key, value, source_name)
     }
@@ -395,14 +424,22 @@ impl Scenario {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(invalid(key, fmt_f64(v), "must be a finite number > 0".into()))
+                Err(invalid(
+                    key,
+                    fmt_f64(v),
+                    "must be a finite number > 0".into(),
+                ))
             }
         };
         let non_negative = |key: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(invalid(key, fmt_f64(v), "must be a finite number ≥ 0".into()))
+                Err(invalid(
+                    key,
+                    fmt_f64(v),
+                    "must be a finite number ≥ 0".into(),
+                ))
             }
         };
         let finite = |key: &str, v: f64| {
@@ -547,6 +584,10 @@ impl Scenario {
             max_step: self.solver.max_step,
             initial_step: None,
             max_steps: self.solver.max_steps.max(1) as u64,
+            controller: match self.solver.step_controller {
+                StepControllerName::Pi => StepController::Pi,
+                StepControllerName::Integral => StepController::Integral,
+            },
         }
     }
 
@@ -614,7 +655,10 @@ impl OutputTimes {
 }
 
 /// Splits `section.key=value` into the key and a TOML value.
-pub fn parse_override(text: &str, source_name: &str) -> Result<(String, toml::Value), ScenarioError> {
+pub fn parse_override(
+    text: &str,
+    source_name: &str,
+) -> Result<(String, toml::Value), ScenarioError> {
     let malformed = || ScenarioError::MalformedOverride {
         source_name: source_name.to_string(),
         text: text.to_string(),
@@ -648,28 +692,45 @@ fn unknown_key(source_name: &str, key: &str) -> ScenarioError {
     ScenarioError::UnknownKey {
         source_name: source_name.to_string(),
         key: key.to_string(),
-        suggestion: nearest_key(key).map(str::to_string),
+        suggestions: nearest_keys(key).into_iter().map(str::to_string).collect(),
     }
 }
 
-/// The valid key nearest to `key` by edit distance, if it is close (at most
-/// a third of the key's length, or the same field name in another section).
-pub fn nearest_key(key: &str) -> Option<&'static str> {
+/// The valid keys nearest to `key` by edit distance (all those tied for
+/// nearest), if they are close: within a third of the key's length, with
+/// the right field in the wrong section counting as one edit.
+pub fn nearest_keys(key: &str) -> Vec<&'static str> {
     let field = key.rsplit('.').next().unwrap_or(key);
-    let mut best: Option<(usize, &'static str)> = None;
-    for &candidate in KEYS {
-        let cand_field = candidate.rsplit('.').next().unwrap_or(candidate);
-        // The right field in the wrong section counts as one edit.
-        let mut d = edit_distance(key, candidate);
-        if cand_field == field {
-            d = d.min(1);
+    let distance = |candidate: &str| {
+        let d = edit_distance(key, candidate);
+        if candidate.rsplit('.').next() == Some(field) {
+            d.min(1)
+        } else {
+            d
         }
-        if best.is_none_or(|(bd, _)| d < bd) {
-            best = Some((d, candidate));
-        }
+    };
+    let limit = key.chars().count().div_ceil(3).max(2);
+    let best = KEYS.iter().map(|c| distance(c)).min().unwrap_or(usize::MAX);
+    if best > limit {
+        return Vec::new();
     }
-    best.filter(|&(d, _)| d <= key.chars().count().div_ceil(3).max(2))
-        .map(|(_, c)| c)
+    KEYS.iter()
+        .copied()
+        .filter(|c| distance(c) == best)
+        .collect()
+}
+
+/// The first of [`nearest_keys`], if any.
+pub fn nearest_key(key: &str) -> Option<&'static str> {
+    nearest_keys(key).first().copied()
+}
+
+/// "`a`" or "`a` or `b`" for a suggestion list.
+fn or_list(keys: &[&str]) -> String {
+    keys.iter()
+        .map(|k| format!("`{k}`"))
+        .collect::<Vec<_>>()
+        .join(" or ")
 }
 
 /// Levenshtein distance over characters.
@@ -704,8 +765,9 @@ fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioEr
             } else {
                 format!("{section}.{field}")
             };
-            if let Some(s) = nearest_key(&full) {
-                message.push_str(&format!("\n(did you mean `{s}`?)"));
+            let near = nearest_keys(&full);
+            if !near.is_empty() {
+                message.push_str(&format!("\n(did you mean {}?)", or_list(&near)));
             }
         }
     }
@@ -738,7 +800,11 @@ fn fmt_f64(v: f64) -> String {
     if v.is_nan() {
         "nan".into()
     } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
     } else {
         format!("{v}")
     }

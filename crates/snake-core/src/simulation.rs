@@ -77,7 +77,12 @@ pub struct Simulation {
 
 impl Simulation {
     /// A simulation of `model` from `state` at time `t0` (s).
-    pub fn new(model: SnakeModel, t0: f64, state: &[f64], options: SolverOptions) -> Result<Self, SolverError> {
+    pub fn new(
+        model: SnakeModel,
+        t0: f64,
+        state: &[f64],
+        options: SolverOptions,
+    ) -> Result<Self, SolverError> {
         let stepper = DormandPrince::new(&model, t0, state, options)?;
         let n = model.links();
         Ok(Simulation {
@@ -180,7 +185,8 @@ impl Simulation {
     /// The observation (CSV row) of the current state.
     pub fn observe(&mut self) -> &Observation {
         let t = self.stepper.t();
-        self.model.observe(t, self.stepper.y(), &mut self.observation);
+        self.model
+            .observe(t, self.stepper.y(), &mut self.observation);
         &self.observation
     }
 
@@ -222,10 +228,12 @@ impl Simulation {
                     break;
                 }
                 if t == self.stepper.t() {
-                    self.model.observe(t, self.stepper.y(), &mut self.observation);
+                    self.model
+                        .observe(t, self.stepper.y(), &mut self.observation);
                 } else {
                     self.stepper.interpolate(t, &mut self.interpolated);
-                    self.model.observe(t, &self.interpolated, &mut self.observation);
+                    self.model
+                        .observe(t, &self.interpolated, &mut self.observation);
                 }
                 sink.sample(&self.observation).map_err(RunError::Sink)?;
                 samples += 1;
@@ -243,8 +251,10 @@ impl Simulation {
                     for (node, weight) in GAUSS3 {
                         let t = a + node * (b - a);
                         self.stepper.interpolate(t, &mut self.interpolated);
-                        vt_integral += weight * (b - a) * self.model.forward_velocity(&self.interpolated);
-                        self.model.joint_references(t, &mut self.phi_ref, &mut self.phi_ref_rate);
+                        vt_integral +=
+                            weight * (b - a) * self.model.forward_velocity(&self.interpolated);
+                        self.model
+                            .joint_references(t, &mut self.phi_ref, &mut self.phi_ref_rate);
                         let theta = &self.interpolated[layout.theta()];
                         for i in 0..joints {
                             let e = self.phi_ref[i] - (theta[i] - theta[i + 1]);
@@ -263,7 +273,10 @@ impl Simulation {
             Metrics {
                 window: w,
                 mean_forward_velocity: vt_integral / span,
-                rms_tracking_error: tracking_integral.iter().map(|v| (v / span).sqrt()).collect(),
+                rms_tracking_error: tracking_integral
+                    .iter()
+                    .map(|v| (v / span).sqrt())
+                    .collect(),
                 distance: dx.hypot(dy),
                 displacement_x: dx,
                 final_heading: self.model.heading(y),

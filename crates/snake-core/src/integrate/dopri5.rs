@@ -1,5 +1,5 @@
 use super::tableau::{A, C, DENSE, E};
-use super::{OdeSystem, SolverError, SolverOptions, SolverStats};
+use super::{OdeSystem, SolverError, SolverOptions, SolverStats, StepController};
 
 /// PI controller constants (Hairer's `dopri5` defaults).
 const SAFETY: f64 = 0.9;
@@ -51,7 +51,11 @@ impl DormandPrince {
     ) -> Result<Self, SolverError> {
         validate_options(&options)?;
         let dim = system.dimension();
-        assert_eq!(y0.len(), dim, "initial state length must equal the system dimension");
+        assert_eq!(
+            y0.len(),
+            dim,
+            "initial state length must equal the system dimension"
+        );
         if !t0.is_finite() || y0.iter().any(|v| !v.is_finite()) {
             return Err(SolverError::NonFiniteState { time: t0 });
         }
@@ -64,7 +68,15 @@ impl DormandPrince {
             y: y0.to_vec(),
             t_old: t0,
             y_old: y0.to_vec(),
-            k: [zeros(), zeros(), zeros(), zeros(), zeros(), zeros(), zeros()],
+            k: [
+                zeros(),
+                zeros(),
+                zeros(),
+                zeros(),
+                zeros(),
+                zeros(),
+                zeros(),
+            ],
             y_stage: zeros(),
             dense: [zeros(), zeros(), zeros(), zeros(), zeros()],
             dense_valid: false,
@@ -127,7 +139,11 @@ impl DormandPrince {
     /// Replaces the current state (e.g. a reset or an impulse) at the current
     /// time, keeping statistics and step size.
     pub fn set_state(&mut self, t: f64, y: &[f64]) -> Result<(), SolverError> {
-        assert_eq!(y.len(), self.dim, "state length must equal the system dimension");
+        assert_eq!(
+            y.len(),
+            self.dim,
+            "state length must equal the system dimension"
+        );
         if !t.is_finite() || y.iter().any(|v| !v.is_finite()) {
             return Err(SolverError::NonFiniteState { time: t });
         }
@@ -211,15 +227,30 @@ impl DormandPrince {
                 }
             }
             if h < min_step && !lands_on_limit {
-                return Err(SolverError::StepSizeTooSmall { time: self.t, step: h });
+                return Err(SolverError::StepSizeTooSmall {
+                    time: self.t,
+                    step: h,
+                });
             }
 
             let err = self.attempt(system, h);
             if err.is_finite() && err <= 1.0 {
                 // Accept. PI controller for the next step.
-                let fac = (err.powf(EXPO) / self.err_old.powf(BETA) / SAFETY)
-                    .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                let mut h_new = h / fac;
+                let mut h_new = match self.options.controller {
+                    StepController::Pi => {
+                        let fac = (err.powf(EXPO) / self.err_old.powf(BETA) / SAFETY)
+                            .clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                        h / fac
+                    }
+                    StepController::Integral => {
+                        let fac = if err == 0.0 {
+                            FAC_MAX
+                        } else {
+                            (SAFETY * err.powf(-0.2)).min(FAC_MAX)
+                        };
+                        h * fac
+                    }
+                };
                 if self.last_rejected {
                     h_new = h_new.min(h);
                 }
@@ -252,12 +283,15 @@ impl DormandPrince {
             if !err.is_finite() {
                 // Overflow or NaN inside the stages: shrink hard; if the step
                 // cannot shrink further the state itself is non-finite.
-                if h <= min_step {
+                self.h = h * FAC_MIN;
+                if self.h < min_step {
                     return Err(SolverError::NonFiniteState { time: self.t });
                 }
-                self.h = h * FAC_MIN;
             } else {
-                self.h = h / (err.powf(EXPO) / SAFETY).min(1.0 / FAC_MIN);
+                self.h = match self.options.controller {
+                    StepController::Pi => h / (err.powf(EXPO) / SAFETY).min(1.0 / FAC_MIN),
+                    StepController::Integral => h * (SAFETY * err.powf(-0.2)).max(FAC_MIN),
+                };
             }
         }
     }
@@ -311,7 +345,11 @@ impl DormandPrince {
             d1 += (self.k[0][i] / sk).powi(2);
         }
         let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 { 1e-6 } else { 0.01 * d0 / d1 };
+        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
+            1e-6
+        } else {
+            0.01 * d0 / d1
+        };
         if let Some(h_max) = self.options.max_step {
             h0 = h0.min(h_max);
         }
@@ -349,7 +387,11 @@ impl DormandPrince {
     /// (fourth order; exact at both ends). Times outside are extrapolated,
     /// which is rarely what you want.
     pub fn interpolate(&mut self, t: f64, out: &mut [f64]) {
-        assert_eq!(out.len(), self.dim, "output length must equal the system dimension");
+        assert_eq!(
+            out.len(),
+            self.dim,
+            "output length must equal the system dimension"
+        );
         if t == self.t {
             out.copy_from_slice(&self.y);
             return;
@@ -407,12 +449,16 @@ fn validate_options(options: &SolverOptions) -> Result<(), SolverError> {
     }
     if let Some(h) = options.max_step {
         if !(h.is_finite() && h > 0.0) {
-            return Err(SolverError::InvalidOptions("max_step must be finite and > 0"));
+            return Err(SolverError::InvalidOptions(
+                "max_step must be finite and > 0",
+            ));
         }
     }
     if let Some(h) = options.initial_step {
         if !(h.is_finite() && h > 0.0) {
-            return Err(SolverError::InvalidOptions("initial_step must be finite and > 0"));
+            return Err(SolverError::InvalidOptions(
+                "initial_step must be finite and > 0",
+            ));
         }
     }
     if options.max_steps == 0 {

@@ -65,6 +65,22 @@ pub struct SolverOptions {
     /// Most steps (accepted + rejected) one stepper may take over its life
     /// before [`SolverError::StepBudgetExhausted`].
     pub max_steps: u64,
+    /// Step-size controller.
+    pub controller: StepController,
+}
+
+/// How the next step size follows from the error estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StepController {
+    /// Gustafsson's PI controller as in Hairer's `dopri5`:
+    /// h_new = h · clamp(err^−(0.2 − 0.75β) · err_prev^β · 0.9, 0.2, 10),
+    /// β = 0.04; no growth right after a rejection.
+    #[default]
+    Pi,
+    /// The integral (elementary) controller of SciPy's `RK45`:
+    /// h_new = h · clamp(0.9 · err^−1/5, 0.2, 10); no growth right after a
+    /// rejection.
+    Integral,
 }
 
 impl Default for SolverOptions {
@@ -75,6 +91,7 @@ impl Default for SolverOptions {
             max_step: None,
             initial_step: None,
             max_steps: DEFAULT_MAX_STEPS,
+            controller: StepController::Pi,
         }
     }
 }
@@ -123,7 +140,9 @@ pub enum SolverError {
         max_steps: u64,
     },
     /// A requested time lies before the current time.
-    #[error("cannot go back in time: requested t = {requested} s but the integrator is at t = {time} s")]
+    #[error(
+        "cannot go back in time: requested t = {requested} s but the integrator is at t = {time} s"
+    )]
     TimeInPast {
         /// Time reached (s).
         time: f64,

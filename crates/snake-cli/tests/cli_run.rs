@@ -1,0 +1,250 @@
+//! `snake-cli run` end to end on the shipped configs.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn snake_cli(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_snake-cli"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .expect("snake-cli runs")
+}
+
+/// A fresh, empty directory for one test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("snake-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn expected_header(n: usize) -> Vec<String> {
+    let mut h: Vec<String> = ["t", "px", "py", "vx", "vy", "vt", "heading"]
+        .map(String::from)
+        .to_vec();
+    for (prefix, count) in [
+        ("theta", n),
+        ("dtheta", n),
+        ("phi", n - 1),
+        ("phi_ref", n - 1),
+        ("u", n - 1),
+        ("x", n),
+        ("y", n),
+    ] {
+        for i in 1..=count {
+            h.push(format!("{prefix}_{i}"));
+        }
+    }
+    h
+}
+
+fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header = reader.headers().unwrap().iter().map(String::from).collect();
+    let rows = reader
+        .records()
+        .map(|r| {
+            r.unwrap()
+                .iter()
+                .map(|v| v.parse::<f64>().unwrap())
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn paper_scenario_writes_the_documented_csv() {
+    let dir = scratch("paper");
+    let out = dir.join("paper.csv");
+    let o = snake_cli(&["run", "configs/paper.toml", "-o", out.to_str().unwrap()]);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for needle in [
+        "accepted",
+        "rejected",
+        "RHS evaluations",
+        "final CM",
+        "mean forward velocity",
+        "wall",
+    ] {
+        assert!(
+            stderr.contains(needle),
+            "summary lacks `{needle}`: {stderr}"
+        );
+    }
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header, expected_header(5));
+    assert_eq!(rows.len(), 6001);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), header.len());
+        assert_eq!(row[0], k as f64 * 0.01, "row {k} is not at t = k·0.01");
+        // Columns are consistent with one another.
+        for i in 1..5 {
+            let phi = row[col(&format!("theta_{i}"))] - row[col(&format!("theta_{}", i + 1))];
+            assert!((row[col(&format!("phi_{i}"))] - phi).abs() < 1e-12);
+        }
+        let mean_x: f64 = (1..=5).map(|i| row[col(&format!("x_{i}"))]).sum::<f64>() / 5.0;
+        assert!((mean_x - row[col("px")]).abs() < 1e-12);
+        let heading: f64 = (1..=5)
+            .map(|i| row[col(&format!("theta_{i}"))])
+            .sum::<f64>()
+            / 5.0;
+        assert!((heading - row[col("heading")]).abs() < 1e-12);
+        let vt = row[col("vx")] * heading.cos() + row[col("vy")] * heading.sin();
+        assert!((vt - row[col("vt")]).abs() < 1e-12);
+    }
+    assert_eq!(rows.last().unwrap()[0], 60.0);
+    // The snake moves forward along x.
+    assert!(rows.last().unwrap()[col("px")] > 1.0);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn set_overrides_change_the_run() {
+    let dir = scratch("set");
+    let out = dir.join("seven.csv");
+    let o = snake_cli(&[
+        "run",
+        "configs/paper.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--set",
+        "robot.links=7",
+        "--set",
+        "simulation.duration=2",
+        "--set",
+        "simulation.output_interval=0.5",
+    ]);
+    assert!(
+        o.status.success(),
+        "stderr: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let (header, rows) = read_csv(&out);
+    assert_eq!(header, expected_header(7));
+    assert_eq!(
+        rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+        vec![0.0, 0.5, 1.0, 1.5, 2.0]
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn output_interval_does_not_change_the_trajectory() {
+    // Samples come from the dense output; the step sequence is the same
+    // whatever the output grid, so common times agree to rounding.
+    let dir = scratch("grid");
+    let (fine, coarse) = (dir.join("fine.csv"), dir.join("coarse.csv"));
+    for (path, dt) in [(&fine, "0.01"), (&coarse, "0.25")] {
+        let o = snake_cli(&[
+            "run",
+            "configs/paper.toml",
+            "-o",
+            path.to_str().unwrap(),
+            "--set",
+            "simulation.duration=10",
+            "--set",
+            &format!("simulation.output_interval={dt}"),
+        ]);
+        assert!(o.status.success());
+    }
+    let (_, f) = read_csv(&fine);
+    let (_, c) = read_csv(&coarse);
+    for row in &c {
+        let k = (row[0] / 0.01).round() as usize;
+        for j in 1..row.len() {
+            assert!(
+                (row[j] - f[k][j]).abs() < 1e-12,
+                "t = {}, column {j}",
+                row[0]
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = scratch("bad");
+    let out = dir.join("out.csv");
+    std::fs::write(&out, "precious").unwrap();
+    for args in [
+        vec!["--set", "friction.cn=-3"],
+        vec!["--set", "friction.cm=3"],
+        vec!["--set", "robot.links"],
+    ] {
+        let mut all = vec!["run", "configs/paper.toml", "-o", out.to_str().unwrap()];
+        all.extend(args.iter().copied());
+        let o = snake_cli(&all);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            stderr.contains("friction.c") || stderr.contains("robot.links"),
+            "{stderr}"
+        );
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "precious",
+            "existing output clobbered"
+        );
+    }
+    let o = snake_cli(&[
+        "run",
+        "configs/does-not-exist.toml",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does-not-exist.toml"));
+    let missing_dir = dir.join("no/such/dir/out.csv");
+    let o = snake_cli(&[
+        "run",
+        "configs/paper.toml",
+        "-o",
+        missing_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    // Nothing else appeared in the directory (no temporary files left).
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, vec![std::ffi::OsString::from("out.csv")]);
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn solver_failure_exits_1_and_leaves_no_file() {
+    let dir = scratch("fail");
+    let out = dir.join("out.csv");
+    let o = snake_cli(&[
+        "run",
+        "configs/paper.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--set",
+        "solver.max_steps=50",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("step budget") && stderr.contains("t = "),
+        "{stderr}"
+    );
+    assert!(
+        std::fs::read_dir(&dir).unwrap().next().is_none(),
+        "a partial file was left"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -1,0 +1,123 @@
+//! Reference problems shared by the integration tests.
+#![allow(dead_code)]
+
+use snake_core::integrate::OdeSystem;
+
+/// y' = cos(t)·y, y(0) = 1: y = exp(sin t). Non-autonomous, so wrong nodes
+/// c_i show up as a loss of order.
+pub struct ExpSin;
+
+impl ExpSin {
+    pub fn exact(t: f64) -> f64 {
+        t.sin().exp()
+    }
+}
+
+impl OdeSystem for ExpSin {
+    fn dimension(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        dydt[0] = t.cos() * y[0];
+    }
+}
+
+/// A forced, damped oscillator with a known solution, two components:
+/// x'' + x = cos(2t), x(0) = 1, x'(0) = 0 ⇒ x = (4/3) cos t − (1/3) cos 2t.
+pub struct ForcedOscillator;
+
+impl ForcedOscillator {
+    pub fn exact(t: f64) -> [f64; 2] {
+        [
+            4.0 / 3.0 * t.cos() - (2.0 * t).cos() / 3.0,
+            -4.0 / 3.0 * t.sin() + 2.0 / 3.0 * (2.0 * t).sin(),
+        ]
+    }
+}
+
+impl OdeSystem for ForcedOscillator {
+    fn dimension(&self) -> usize {
+        2
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        dydt[0] = y[1];
+        dydt[1] = -y[0] + (2.0 * t).cos();
+    }
+}
+
+/// Least-squares slope of log(y) against log(x).
+pub fn log_log_slope(x: &[f64], y: &[f64]) -> f64 {
+    let lx: Vec<f64> = x.iter().map(|v| v.ln()).collect();
+    let ly: Vec<f64> = y.iter().map(|v| v.ln()).collect();
+    let n = lx.len() as f64;
+    let mx = lx.iter().sum::<f64>() / n;
+    let my = ly.iter().sum::<f64>() / n;
+    let sxy: f64 = lx.iter().zip(&ly).map(|(a, b)| (a - mx) * (b - my)).sum();
+    let sxx: f64 = lx.iter().map(|a| (a - mx).powi(2)).sum();
+    sxy / sxx
+}
+
+/// A small deterministic generator (xorshift64*), so that "random" test
+/// states are the same on every run.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    /// Uniform in [lo, hi).
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+}
+
+/// Link CM positions computed independently of the model's K matrix, by
+/// walking the chain (x_{i+1} = x_i + l cos θ_i + l cos θ_{i+1}) and shifting
+/// so that the mean is the CM.
+pub fn chain_positions(theta: &[f64], l: f64, px: f64, py: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = theta.len();
+    let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..n - 1 {
+        x[i + 1] = x[i] + l * (theta[i].cos() + theta[i + 1].cos());
+        y[i + 1] = y[i] + l * (theta[i].sin() + theta[i + 1].sin());
+    }
+    let (mx, my) = (
+        x.iter().sum::<f64>() / n as f64,
+        y.iter().sum::<f64>() / n as f64,
+    );
+    (
+        x.iter().map(|v| v - mx + px).collect(),
+        y.iter().map(|v| v - my + py).collect(),
+    )
+}
+
+/// Link CM velocities by differentiating the chain walk.
+pub fn chain_velocities(
+    theta: &[f64],
+    rate: &[f64],
+    l: f64,
+    vx: f64,
+    vy: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = theta.len();
+    let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..n - 1 {
+        x[i + 1] = x[i] - l * (theta[i].sin() * rate[i] + theta[i + 1].sin() * rate[i + 1]);
+        y[i + 1] = y[i] + l * (theta[i].cos() * rate[i] + theta[i + 1].cos() * rate[i + 1]);
+    }
+    let (mx, my) = (
+        x.iter().sum::<f64>() / n as f64,
+        y.iter().sum::<f64>() / n as f64,
+    );
+    (
+        x.iter().map(|v| v - mx + vx).collect(),
+        y.iter().map(|v| v - my + vy).collect(),
+    )
+}

@@ -1,0 +1,266 @@
+//! Order of accuracy of the Dormand–Prince stepper on non-autonomous
+//! problems with known solutions: fixed steps (error ∝ h⁵), adaptive steps
+//! (error follows the tolerance), dense output (error of the interpolant
+//! between steps), and the resumable-stepper contract.
+
+mod common;
+
+use common::{log_log_slope, ExpSin, ForcedOscillator};
+use snake_core::integrate::{DormandPrince, OdeSystem, SolverError, SolverOptions};
+
+/// Options that force a fixed step h: the step may never grow past h and
+/// the tolerance is so loose that no step is rejected.
+fn fixed_step(h: f64) -> SolverOptions {
+    SolverOptions {
+        rtol: 1.0,
+        atol: 1e6,
+        max_step: Some(h),
+        initial_step: Some(h),
+        ..SolverOptions::default()
+    }
+}
+
+#[test]
+fn fixed_step_global_error_falls_as_h_to_the_fifth() {
+    // Max error over all step ends, so that a lucky cancellation at one
+    // time cannot fake (or hide) the order.
+    let t_end = 4.0;
+    let mut hs = Vec::new();
+    let mut errs = Vec::new();
+    for count in [20.0, 40.0, 80.0, 160.0] {
+        let h = t_end / count;
+        let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], fixed_step(h)).unwrap();
+        let mut worst: f64 = 0.0;
+        while s.t() < t_end {
+            s.step(&mut ExpSin, Some(t_end)).unwrap();
+            worst = worst.max((s.y()[0] - ExpSin::exact(s.t())).abs());
+        }
+        assert_eq!(
+            s.stats().accepted_steps,
+            count as u64,
+            "the step must stay fixed"
+        );
+        assert_eq!(s.stats().rejected_steps, 0);
+        hs.push(h);
+        errs.push(worst);
+    }
+    let slope = log_log_slope(&hs, &errs);
+    assert!(
+        (4.6..=5.6).contains(&slope),
+        "fixed-step order {slope:.2}, errors {errs:?}"
+    );
+}
+
+#[test]
+fn fixed_step_order_on_a_forced_oscillator() {
+    let t_end = 6.0;
+    let mut hs = Vec::new();
+    let mut errs = Vec::new();
+    for count in [15.0, 30.0, 60.0, 120.0] {
+        let h = t_end / count;
+        let mut s = DormandPrince::new(&ForcedOscillator, 0.0, &[1.0, 0.0], fixed_step(h)).unwrap();
+        s.advance_to(&mut ForcedOscillator, t_end).unwrap();
+        let exact = ForcedOscillator::exact(t_end);
+        hs.push(h);
+        errs.push((s.y()[0] - exact[0]).abs().max((s.y()[1] - exact[1]).abs()));
+    }
+    let slope = log_log_slope(&hs, &errs);
+    assert!(
+        (4.6..=5.6).contains(&slope),
+        "fixed-step order {slope:.2}, errors {errs:?}"
+    );
+}
+
+#[test]
+fn dense_output_between_steps_has_the_right_order() {
+    // Max error of the continuous extension at interior points of every
+    // step. Its local error is O(h⁵) on top of the O(h⁵) global error.
+    let t_end = 4.0;
+    let mut hs = Vec::new();
+    let mut errs = Vec::new();
+    for count in [10.0, 20.0, 40.0, 80.0] {
+        let h = t_end / count;
+        let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], fixed_step(h)).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut out = [0.0];
+        while s.t() < t_end {
+            s.step(&mut ExpSin, Some(t_end)).unwrap();
+            let (a, b) = (s.t_previous(), s.t());
+            for frac in [0.13, 0.37, 0.5, 0.71, 0.94] {
+                let t = a + frac * (b - a);
+                s.interpolate(t, &mut out);
+                worst = worst.max((out[0] - ExpSin::exact(t)).abs());
+            }
+            // Exact at the ends.
+            s.interpolate(b, &mut out);
+            assert_eq!(out[0], s.y()[0]);
+        }
+        hs.push(h);
+        errs.push(worst);
+    }
+    let slope = log_log_slope(&hs, &errs);
+    assert!(
+        (3.8..=5.6).contains(&slope),
+        "dense-output order {slope:.2}, errors {errs:?}"
+    );
+}
+
+#[test]
+fn adaptive_error_tracks_the_tolerance() {
+    let t_end = 10.0;
+    let tols = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+    let mut errs = Vec::new();
+    let mut evals = Vec::new();
+    for &tol in &tols {
+        let options = SolverOptions {
+            rtol: tol,
+            atol: tol,
+            ..SolverOptions::default()
+        };
+        let mut s = DormandPrince::new(&ForcedOscillator, 0.0, &[1.0, 0.0], options).unwrap();
+        s.advance_to(&mut ForcedOscillator, t_end).unwrap();
+        let exact = ForcedOscillator::exact(t_end);
+        let err = (s.y()[0] - exact[0]).abs().max((s.y()[1] - exact[1]).abs());
+        // Global error stays within a modest multiple of the tolerance.
+        assert!(err < 30.0 * tol, "tol {tol:e}: error {err:e}");
+        errs.push(err);
+        evals.push(s.stats().rhs_evaluations as f64);
+    }
+    // … and falls proportionally to it (slope ≈ 1 in log-log).
+    let slope = log_log_slope(&tols, &errs);
+    assert!(
+        (0.7..=1.3).contains(&slope),
+        "error-vs-tolerance slope {slope:.2}: {errs:?}"
+    );
+    // Work grows like tol^(−1/5) for a fifth-order method.
+    let work_slope = log_log_slope(&tols, &evals);
+    assert!(
+        (-0.3..=-0.12).contains(&work_slope),
+        "work slope {work_slope:.2}: {evals:?}"
+    );
+}
+
+#[test]
+fn samples_do_not_depend_on_stopping_points() {
+    // Advancing in many small pieces clips steps; the result must still be
+    // accurate to the tolerance and land exactly on each requested time.
+    let options = SolverOptions {
+        rtol: 1e-9,
+        atol: 1e-12,
+        ..SolverOptions::default()
+    };
+    let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], options).unwrap();
+    for k in 1..=300 {
+        let t = k as f64 * 0.01;
+        s.advance_to(&mut ExpSin, t).unwrap();
+        assert_eq!(s.t(), t);
+        assert!((s.y()[0] - ExpSin::exact(t)).abs() < 1e-8);
+    }
+}
+
+#[test]
+fn fsal_uses_six_evaluations_per_step() {
+    let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], SolverOptions::default()).unwrap();
+    s.advance_to(&mut ExpSin, 5.0).unwrap();
+    let st = s.stats();
+    // 1 for f(t0), 1 for the initial step guess, 6 per attempted step.
+    assert_eq!(
+        st.rhs_evaluations,
+        2 + 6 * (st.accepted_steps + st.rejected_steps)
+    );
+    // Invalidation after an input change costs exactly one more.
+    s.invalidate_derivative();
+    s.advance_to(&mut ExpSin, 6.0).unwrap();
+    let st2 = s.stats();
+    assert_eq!(
+        st2.rhs_evaluations,
+        3 + 6 * (st2.accepted_steps + st2.rejected_steps)
+    );
+}
+
+/// y' = y², y(0) = 1: blows up at t = 1.
+struct BlowUp;
+impl OdeSystem for BlowUp {
+    fn dimension(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        dydt[0] = y[0] * y[0];
+    }
+}
+
+/// Returns NaN after t = 0.5.
+struct GoesNan;
+impl OdeSystem for GoesNan {
+    fn dimension(&self) -> usize {
+        1
+    }
+    fn rhs(&mut self, t: f64, _y: &[f64], dydt: &mut [f64]) {
+        dydt[0] = if t > 0.5 { f64::NAN } else { 1.0 };
+    }
+}
+
+#[test]
+fn typed_errors_name_the_time() {
+    let mut s = DormandPrince::new(&BlowUp, 0.0, &[1.0], SolverOptions::default()).unwrap();
+    match s.advance_to(&mut BlowUp, 2.0) {
+        Err(SolverError::StepSizeTooSmall { time, .. })
+        | Err(SolverError::NonFiniteState { time }) => {
+            assert!(
+                (0.9..=1.0).contains(&time),
+                "blow-up detected at t = {time}"
+            )
+        }
+        other => panic!("expected a step-size or non-finite error, got {other:?}"),
+    }
+
+    let mut s = DormandPrince::new(&GoesNan, 0.0, &[0.0], SolverOptions::default()).unwrap();
+    match s.advance_to(&mut GoesNan, 2.0) {
+        Err(SolverError::NonFiniteState { time }) => {
+            assert!((0.4..=0.5).contains(&time), "t = {time}")
+        }
+        other => panic!("expected NonFiniteState, got {other:?}"),
+    }
+
+    let options = SolverOptions {
+        max_steps: 10,
+        ..SolverOptions::default()
+    };
+    let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], options).unwrap();
+    match s.advance_to(&mut ExpSin, 1000.0) {
+        Err(SolverError::StepBudgetExhausted {
+            max_steps: 10,
+            time,
+        }) => assert!(time > 0.0),
+        other => panic!("expected StepBudgetExhausted, got {other:?}"),
+    }
+
+    let mut s = DormandPrince::new(&ExpSin, 1.0, &[1.0], SolverOptions::default()).unwrap();
+    assert!(matches!(
+        s.advance_to(&mut ExpSin, 0.5),
+        Err(SolverError::TimeInPast { .. })
+    ));
+    assert!(DormandPrince::new(&ExpSin, 0.0, &[f64::NAN], SolverOptions::default()).is_err());
+    let bad = SolverOptions {
+        rtol: -1.0,
+        ..SolverOptions::default()
+    };
+    assert!(matches!(
+        DormandPrince::new(&ExpSin, 0.0, &[1.0], bad),
+        Err(SolverError::InvalidOptions(_))
+    ));
+}
+
+#[test]
+fn max_step_is_respected() {
+    let options = SolverOptions {
+        max_step: Some(0.05),
+        ..SolverOptions::default()
+    };
+    let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], options).unwrap();
+    while s.t() < 3.0 {
+        s.step(&mut ExpSin, Some(3.0)).unwrap();
+        assert!(s.t() - s.t_previous() <= 0.05 * (1.0 + 1e-12));
+    }
+    assert!(s.stats().accepted_steps >= 60);
+}

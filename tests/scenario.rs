@@ -1,0 +1,155 @@
+//! Scenario files: the paper's file states the paper's values, defaults
+//! are the paper's, every key is reachable by --set, bad input is named.
+
+use snake_core::scenario::{parse_override, KEYS};
+use snake_core::{Scenario, ScenarioError};
+use std::path::Path;
+
+fn paper_file() -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper.toml");
+    Scenario::from_file(&path).expect("configs/paper.toml loads")
+}
+
+#[test]
+fn paper_file_states_tables_one_and_two() {
+    // Values typed from the paper's Tables I and II (MODEL.md), not from code.
+    let s = paper_file();
+    assert_eq!(s.robot.links, 5);
+    assert_eq!(s.robot.half_length, 0.14);
+    assert_eq!(s.robot.mass, 1.0);
+    assert_eq!(s.robot.inertia, 0.0065);
+    assert_eq!((s.friction.ct, s.friction.cn), (0.5, 3.0));
+    assert_eq!(s.gait.amplitude_deg, 30.0);
+    assert_eq!(s.gait.angular_frequency, 3.0);
+    assert_eq!(s.gait.phase_shift_deg, 60.0);
+    assert_eq!(s.gait.offset_deg, 0.0);
+    assert_eq!((s.controller.kp, s.controller.kd), (100.0, 1.0));
+    assert_eq!((s.solver.rtol, s.solver.atol), (1e-3, 1e-6));
+    // And the built-in defaults are the same scenario.
+    assert_eq!(s, Scenario::paper());
+    assert_eq!(
+        Scenario::from_toml_str("", "empty").unwrap(),
+        Scenario::paper()
+    );
+}
+
+#[test]
+fn every_key_is_listed_and_every_listed_key_exists() {
+    let mut s = Scenario::paper();
+    s.solver.max_step = Some(0.1);
+    let table = toml::Table::try_from(s).unwrap();
+    let mut serialised: Vec<String> = table
+        .iter()
+        .flat_map(|(section, v)| {
+            v.as_table()
+                .unwrap()
+                .keys()
+                .map(move |k| format!("{section}.{k}"))
+        })
+        .collect();
+    serialised.sort();
+    let mut listed: Vec<String> = KEYS.iter().map(|k| k.to_string()).collect();
+    listed.sort();
+    assert_eq!(serialised, listed);
+}
+
+#[test]
+fn overrides_set_values_of_each_type() {
+    let s = Scenario::paper()
+        .with_override_str("friction.cn=5", "--set")
+        .unwrap()
+        .with_override_str("robot.links = 9", "--set")
+        .unwrap()
+        .with_override_str("gait.applied_to=joints", "--set")
+        .unwrap()
+        .with_override_str("controller.kind=\"pd_reference_rate\"", "--set")
+        .unwrap()
+        .with_override_str("solver.rtol=1e-10", "--set")
+        .unwrap()
+        .with_override_str("solver.max_step=0.002", "--set")
+        .unwrap();
+    assert_eq!(s.friction.cn, 5.0);
+    assert_eq!(s.robot.links, 9);
+    assert_eq!(s.gait.applied_to, snake_core::scenario::AppliedTo::Joints);
+    assert_eq!(
+        s.controller.kind,
+        snake_core::scenario::ControllerKind::PdReferenceRate
+    );
+    assert_eq!(s.solver.rtol, 1e-10);
+    assert_eq!(s.solver.max_step, Some(0.002));
+}
+
+fn message(e: ScenarioError) -> String {
+    e.to_string()
+}
+
+#[test]
+fn bad_input_names_the_key_and_the_range() {
+    let bad = |text: &str| message(Scenario::from_toml_str(text, "bad.toml").unwrap_err());
+    let m = bad("[robot]\nlinks = 1\n");
+    assert!(
+        m.contains("bad.toml") && m.contains("robot.links") && m.contains("2 to"),
+        "{m}"
+    );
+    let m = bad("[friction]\ncn = -1.0\n");
+    assert!(m.contains("friction.cn") && m.contains("≥ 0"), "{m}");
+    let m = bad("[friction]\ncn = nan\n");
+    assert!(m.contains("friction.cn") && m.contains("nan"), "{m}");
+    let m = bad("[simulation]\nduration = 1.0\noutput_interval = 2.0\n");
+    assert!(
+        m.contains("simulation.output_interval") && m.contains("≤ simulation.duration"),
+        "{m}"
+    );
+    let m = bad("[simulation]\nduration = 1e6\noutput_interval = 1e-6\n");
+    assert!(m.contains("samples"), "{m}");
+    let m = bad("[friction]\ncm = 3.0\n");
+    assert!(
+        m.contains("cm") && m.contains("line 2") && m.contains("friction.cn"),
+        "{m}"
+    );
+    let m = bad("[robot\nlinks = 5\n");
+    assert!(m.contains("line 1"), "{m}");
+    let m = bad("[robot]\nlinks = \"five\"\n");
+    assert!(m.contains("links") && m.contains("line 2"), "{m}");
+    let m = bad("[gait]\napplied_to = \"tail\"\n");
+    assert!(
+        m.contains("tail") && m.contains("links") && m.contains("joints"),
+        "{m}"
+    );
+
+    let over = |text: &str| {
+        message(
+            Scenario::paper()
+                .with_override_str(text, "--set")
+                .unwrap_err(),
+        )
+    };
+    let m = over("friction.cm=3");
+    assert!(
+        m.contains("friction.cm") && m.contains("friction.cn"),
+        "{m}"
+    );
+    let m = over("friction.cn");
+    assert!(m.contains("section.key=value"), "{m}");
+    let m = over("robot.links=0");
+    assert!(m.contains("robot.links = 0"), "{m}");
+    let m = over("robot.links=2.5");
+    assert!(m.contains("robot.links") && m.contains("2.5"), "{m}");
+    assert!(parse_override("=3", "--set").is_err());
+}
+
+#[test]
+fn output_times_cover_zero_to_duration_exactly() {
+    let mut s = Scenario::paper();
+    let times: Vec<f64> = s.output_times().iter().collect();
+    assert_eq!(times.len(), 6001);
+    assert_eq!(times[0], 0.0);
+    assert_eq!(*times.last().unwrap(), 60.0);
+    assert_eq!(times[1234], 1234.0 * 0.01);
+    s.simulation.duration = 1.05;
+    s.simulation.output_interval = 0.1;
+    let times: Vec<f64> = s.output_times().iter().collect();
+    assert_eq!(times.len(), 12, "{times:?}");
+    assert_eq!(*times.last().unwrap(), 1.05);
+    assert!((times[10] - 1.0).abs() < 1e-15);
+}
