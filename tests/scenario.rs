@@ -153,3 +153,41 @@ fn output_times_cover_zero_to_duration_exactly() {
     assert_eq!(*times.last().unwrap(), 1.05);
     assert!((times[10] - 1.0).abs() < 1e-15);
 }
+
+#[test]
+fn every_key_documents_what_it_accepts() {
+    for key in KEYS {
+        assert!(
+            snake_core::scenario::allowed_values(key).is_some(),
+            "{key} has no allowed-values text"
+        );
+    }
+}
+
+#[test]
+fn overrides_apply_together_whatever_their_order() {
+    // Lengthening the run and coarsening the grid: either order is valid.
+    let a = Scenario::paper()
+        .with_overrides_str(
+            &["simulation.duration=1e5", "simulation.output_interval=1"],
+            "--set",
+        )
+        .unwrap();
+    let b = Scenario::paper()
+        .with_overrides_str(
+            &["simulation.output_interval=1", "simulation.duration=1e5"],
+            "--set",
+        )
+        .unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.simulation.duration, 1e5);
+    // The range error still names the key.
+    let e = Scenario::paper()
+        .with_overrides_str(
+            &["simulation.duration=1", "simulation.output_interval=2"],
+            "--set",
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("simulation.output_interval = 2"), "{e}");
+}

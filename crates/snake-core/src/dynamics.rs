@@ -1,9 +1,12 @@
 //! The right-hand side of the snake model (MODEL.md, "Dynamics"): the
 //! reduced form M(θ)θ̈ + W(θ)θ̇² − lSK f_Rx + lCK f_Ry − τ_R = Dᵀu and the CM
-//! equation n·m·p̈ = Eᵀf_R, written to fill preallocated buffers.
+//! equation n·m·p̈ = Eᵀf_R, written to fill preallocated buffers; and the
+//! dispatch to the banded O(n) form of [`crate::banded`] that gives the same
+//! motion (see [`Formulation`]).
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::banded::{chain_link_positions, chain_link_velocities, BandedWorkspace};
 use crate::control::Controller;
 use crate::friction::ViscousFriction;
 use crate::gait::Serpenoid;
@@ -46,6 +49,41 @@ impl StateLayout {
     /// Index of ṗy (m/s).
     pub fn vy(&self) -> usize {
         2 * self.links + 3
+    }
+}
+
+/// How the right-hand side computes the accelerations. Both give the same
+/// motion up to rounding (a test checks 1e-9 on random states).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// The reduced form M(θ)θ̈ = … with the dense n×n mass matrix and the
+    /// constant K and V products: O(n²) per evaluation plus an O(n³)
+    /// Cholesky factorisation, and O(n²) memory.
+    Reduced,
+    /// The constrained form with the joint forces as unknowns, a
+    /// block-tridiagonal SPD system solved by block elimination
+    /// ([`crate::banded`]): O(n) time and memory.
+    Banded,
+    /// [`Formulation::Banded`] from [`AUTO_BANDED_FROM_LINKS`] links on,
+    /// [`Formulation::Reduced`] below.
+    #[default]
+    Auto,
+}
+
+/// Smallest number of links for which [`Formulation::Auto`] chooses the
+/// banded form. Measured with `cargo bench --bench core -- rhs` (see
+/// docs/performance.md): the banded form is faster than the reduced one
+/// from this size on.
+pub const AUTO_BANDED_FROM_LINKS: usize = 2;
+
+impl Formulation {
+    /// The concrete form (never `Auto`) used for `links` links.
+    pub fn resolve(self, links: usize) -> Formulation {
+        match self {
+            Formulation::Auto if links >= AUTO_BANDED_FROM_LINKS => Formulation::Banded,
+            Formulation::Auto => Formulation::Reduced,
+            other => other,
+        }
     }
 }
 
@@ -132,7 +170,8 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(n: usize) -> Scratch {
+    /// Work space for `n` links; the n×n mass matrix only when `dense`.
+    fn new(n: usize, dense: bool) -> Scratch {
         let v = || DVector::zeros(n);
         Scratch {
             sin: v(),
@@ -150,7 +189,11 @@ impl Scratch {
             v_cos_rate_sq: v(),
             v_sin_rate_sq: v(),
             rhs: vec![0.0; n],
-            mass_matrix: DMatrix::zeros(n, n),
+            mass_matrix: if dense {
+                DMatrix::zeros(n, n)
+            } else {
+                DMatrix::zeros(0, 0)
+            },
             phi: vec![0.0; n - 1],
             phi_rate: vec![0.0; n - 1],
             phi_ref: vec![0.0; n - 1],
@@ -169,26 +212,75 @@ pub struct SnakeModel {
     gait: Serpenoid,
     controller: Controller,
     external_torques: Vec<f64>,
+    /// The concrete form in use (never `Auto`).
+    formulation: Formulation,
     scratch: Scratch,
+    banded: BandedWorkspace,
 }
 
 impl SnakeModel {
-    /// Assembles the model; the robot's constant matrices are already built.
+    /// Assembles the model with [`Formulation::Auto`]. Everything the
+    /// right-hand side needs is allocated here (for the reduced form this
+    /// builds the robot's dense matrices), so that evaluating it never
+    /// allocates.
     pub fn new(
         robot: Robot,
         friction: ViscousFriction,
         gait: Serpenoid,
         controller: Controller,
     ) -> Self {
+        Self::with_formulation(robot, friction, gait, controller, Formulation::Auto)
+    }
+
+    /// Assembles the model with the given formulation.
+    pub fn with_formulation(
+        robot: Robot,
+        friction: ViscousFriction,
+        gait: Serpenoid,
+        controller: Controller,
+        formulation: Formulation,
+    ) -> Self {
         let n = robot.links();
+        let formulation = formulation.resolve(n);
+        let dense = formulation == Formulation::Reduced;
+        if dense {
+            robot.build_dense_matrices();
+        }
         SnakeModel {
             robot,
             friction,
             gait,
             controller,
             external_torques: vec![0.0; n - 1],
-            scratch: Scratch::new(n),
+            formulation,
+            scratch: Scratch::new(n, dense),
+            banded: BandedWorkspace::new(n),
         }
+    }
+
+    /// The formulation in use ([`Formulation::Reduced`] or
+    /// [`Formulation::Banded`], never `Auto`).
+    pub fn formulation(&self) -> Formulation {
+        self.formulation
+    }
+
+    /// Switches the formulation (`Auto` is resolved by the number of
+    /// links). Switching to the reduced form allocates its n×n work space
+    /// and the robot's dense matrices (once); switching to the banded form
+    /// frees the work space. Callers driving an integrator need not
+    /// invalidate its derivative: both forms give the same values.
+    pub fn set_formulation(&mut self, formulation: Formulation) {
+        let n = self.links();
+        let formulation = formulation.resolve(n);
+        if formulation == self.formulation {
+            return;
+        }
+        let dense = formulation == Formulation::Reduced;
+        if dense {
+            self.robot.build_dense_matrices();
+        }
+        self.scratch = Scratch::new(n, dense);
+        self.formulation = formulation;
     }
 
     /// The robot and its constant matrices.
@@ -262,12 +354,18 @@ impl SnakeModel {
     }
 
     /// Link CM positions X = −lKᵀcos θ + e·px, Y = −lKᵀsin θ + e·py (m).
+    /// In the banded form it is computed along the chain in O(n)
+    /// ([`crate::banded::chain_link_positions`]), the same up to rounding.
     pub fn link_positions(&self, state: &[f64], x: &mut [f64], y: &mut [f64]) {
         let layout = self.layout();
         let l = self.robot.params().half_length;
-        let kt = self.robot.k_transpose();
         let theta = &state[layout.theta()];
         let (px, py) = (state[layout.px()], state[layout.py()]);
+        if self.formulation == Formulation::Banded {
+            chain_link_positions(l, theta, (px, py), x, y);
+            return;
+        }
+        let kt = self.robot.k_transpose();
         for (r, (xr, yr)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
             let (mut sx, mut sy) = (0.0, 0.0);
             for (col, &th) in theta.iter().enumerate() {
@@ -281,13 +379,19 @@ impl SnakeModel {
     }
 
     /// Link CM velocities Ẋ = lKᵀSθ̇ + e·ṗx, Ẏ = −lKᵀCθ̇ + e·ṗy (m/s).
+    /// In the banded form it is computed along the chain in O(n)
+    /// ([`crate::banded::chain_link_velocities`]), the same up to rounding.
     pub fn link_velocities(&self, state: &[f64], vx: &mut [f64], vy: &mut [f64]) {
         let layout = self.layout();
         let l = self.robot.params().half_length;
-        let kt = self.robot.k_transpose();
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
         let (pvx, pvy) = (state[layout.vx()], state[layout.vy()]);
+        if self.formulation == Formulation::Banded {
+            chain_link_velocities(l, theta, rate, (pvx, pvy), vx, vy);
+            return;
+        }
+        let kt = self.robot.k_transpose();
         for (r, (xr, yr)) in vx.iter_mut().zip(vy.iter_mut()).enumerate() {
             let (mut sx, mut sy) = (0.0, 0.0);
             for col in 0..theta.len() {
@@ -384,9 +488,40 @@ impl OdeSystem for SnakeModel {
     }
 
     fn rhs(&mut self, t: f64, state: &[f64], dydt: &mut [f64]) {
+        self.compute_torques(t, state);
+        match self.formulation {
+            Formulation::Banded => self.rhs_banded(state, dydt),
+            _ => self.rhs_reduced(state, dydt),
+        }
+    }
+}
+
+impl SnakeModel {
+    /// The banded O(n) right-hand side; torques already in the scratch.
+    fn rhs_banded(&mut self, state: &[f64], dydt: &mut [f64]) {
+        let layout = self.layout();
+        let (pvx, pvy) = (state[layout.vx()], state[layout.vy()]);
+        let (rates, accelerations) = dydt[layout.theta().start..].split_at_mut(layout.links + 2);
+        let (pxdd, pydd) = self.banded.accelerations(
+            self.robot.params(),
+            &self.friction,
+            &state[layout.theta()],
+            &state[layout.theta_rate()],
+            (pvx, pvy),
+            &self.scratch.torques,
+            &mut accelerations[..layout.links],
+        );
+        rates[..layout.links].copy_from_slice(&state[layout.theta_rate()]);
+        rates[layout.links] = pvx;
+        rates[layout.links + 1] = pvy;
+        accelerations[layout.links] = pxdd;
+        accelerations[layout.links + 1] = pydd;
+    }
+
+    /// The reduced dense right-hand side; torques already in the scratch.
+    fn rhs_reduced(&mut self, state: &[f64], dydt: &mut [f64]) {
         let layout = self.layout();
         let n = layout.links;
-        self.compute_torques(t, state);
         let p = *self.robot.params();
         let (l, m, j) = (p.half_length, p.mass, p.inertia);
         let ml2 = m * l * l;

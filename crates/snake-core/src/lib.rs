@@ -25,6 +25,7 @@
 //! assert!(report.metrics.unwrap().mean_forward_velocity > 0.0);
 //! ```
 
+pub mod banded;
 pub mod control;
 pub mod dynamics;
 pub mod friction;
@@ -37,7 +38,7 @@ pub mod scenario;
 pub mod simulation;
 
 pub use control::Controller;
-pub use dynamics::{Observation, SnakeModel, StateLayout};
+pub use dynamics::{Formulation, Observation, SnakeModel, StateLayout};
 pub use friction::ViscousFriction;
 pub use gait::{GaitForm, Serpenoid};
 pub use integrate::{

@@ -1,5 +1,8 @@
 //! Robot parameters and the constant matrices of the model (MODEL.md,
-//! "Notation"): A, D, K = Aᵀ(DDᵀ)⁻¹D and V = Aᵀ(DDᵀ)⁻¹A, built once.
+//! "Notation"): A, D, K = Aᵀ(DDᵀ)⁻¹D and V = Aᵀ(DDᵀ)⁻¹A, built once, on
+//! first use (the banded O(n) dynamics never needs them).
+
+use std::sync::OnceLock;
 
 use nalgebra::DMatrix;
 
@@ -26,10 +29,9 @@ impl RobotParams {
     };
 }
 
-/// A robot with its constant matrices precomputed.
+/// The dense constant matrices, O(n²) memory: built on first use only.
 #[derive(Debug, Clone)]
-pub struct Robot {
-    params: RobotParams,
+struct DenseMatrices {
     a: DMatrix<f64>,
     d: DMatrix<f64>,
     k: DMatrix<f64>,
@@ -37,15 +39,89 @@ pub struct Robot {
     v: DMatrix<f64>,
 }
 
+/// A robot and its constant matrices.
+///
+/// The dense matrices A, D, K, Kᵀ and V (O(n²) memory: 3 × 200 MB at
+/// n = 5000) are built once, on the first call of one of their accessors,
+/// and kept. The reduced (dense) dynamics uses them; the banded O(n)
+/// dynamics ([`crate::dynamics::Formulation::Banded`]) never does, so a long
+/// snake simulated in the banded form never allocates them.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    params: RobotParams,
+    dense: OnceLock<DenseMatrices>,
+}
+
 impl Robot {
-    /// Builds the robot and its constant matrices in O(n²).
+    /// The robot; its dense matrices are built on first use (see the type's
+    /// docs), in O(n²).
     ///
     /// # Panics
     /// If `params.links < 2`. Scenario validation rejects such input with an
     /// error before it gets here.
     pub fn new(params: RobotParams) -> Robot {
-        let n = params.links;
-        assert!(n >= 2, "a snake needs at least two links");
+        assert!(params.links >= 2, "a snake needs at least two links");
+        Robot {
+            params,
+            dense: OnceLock::new(),
+        }
+    }
+
+    /// Builds the dense matrices now if they are not built yet (so that a
+    /// later accessor call does not allocate).
+    pub fn build_dense_matrices(&self) {
+        self.dense();
+    }
+
+    /// Whether the dense matrices have been built.
+    pub fn has_dense_matrices(&self) -> bool {
+        self.dense.get().is_some()
+    }
+
+    fn dense(&self) -> &DenseMatrices {
+        self.dense
+            .get_or_init(|| DenseMatrices::new(self.params.links))
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &RobotParams {
+        &self.params
+    }
+
+    /// Number of links n.
+    pub fn links(&self) -> usize {
+        self.params.links
+    }
+
+    /// A ∈ R^((n−1)×n): row i has 1 at columns i and i+1 (sums link ends).
+    pub fn a(&self) -> &DMatrix<f64> {
+        &self.dense().a
+    }
+
+    /// D ∈ R^((n−1)×n): row i has 1 at column i, −1 at i+1 (φ = Dθ).
+    pub fn d(&self) -> &DMatrix<f64> {
+        &self.dense().d
+    }
+
+    /// K = Aᵀ(DDᵀ)⁻¹D ∈ R^(n×n).
+    pub fn k(&self) -> &DMatrix<f64> {
+        &self.dense().k
+    }
+
+    /// Kᵀ, stored for the link position and velocity products.
+    pub fn k_transpose(&self) -> &DMatrix<f64> {
+        &self.dense().k_transpose
+    }
+
+    /// V = Aᵀ(DDᵀ)⁻¹A ∈ R^(n×n), symmetric.
+    pub fn v(&self) -> &DMatrix<f64> {
+        &self.dense().v
+    }
+}
+
+impl DenseMatrices {
+    /// A, D, K, Kᵀ and V for `n` links, in O(n²).
+    fn new(n: usize) -> DenseMatrices {
         let a = DMatrix::from_fn(
             n - 1,
             n,
@@ -90,48 +166,12 @@ impl Robot {
         let k = at_times(&gd);
         let v = at_times(&ga);
         let k_transpose = k.transpose();
-        Robot {
-            params,
+        DenseMatrices {
             a,
             d,
             k,
             k_transpose,
             v,
         }
-    }
-
-    /// The parameters.
-    pub fn params(&self) -> &RobotParams {
-        &self.params
-    }
-
-    /// Number of links n.
-    pub fn links(&self) -> usize {
-        self.params.links
-    }
-
-    /// A ∈ R^((n−1)×n): row i has 1 at columns i and i+1 (sums link ends).
-    pub fn a(&self) -> &DMatrix<f64> {
-        &self.a
-    }
-
-    /// D ∈ R^((n−1)×n): row i has 1 at column i, −1 at i+1 (φ = Dθ).
-    pub fn d(&self) -> &DMatrix<f64> {
-        &self.d
-    }
-
-    /// K = Aᵀ(DDᵀ)⁻¹D ∈ R^(n×n).
-    pub fn k(&self) -> &DMatrix<f64> {
-        &self.k
-    }
-
-    /// Kᵀ, stored for the link position and velocity products.
-    pub fn k_transpose(&self) -> &DMatrix<f64> {
-        &self.k_transpose
-    }
-
-    /// V = Aᵀ(DDᵀ)⁻¹A ∈ R^(n×n), symmetric.
-    pub fn v(&self) -> &DMatrix<f64> {
-        &self.v
     }
 }

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::control::Controller;
-use crate::dynamics::SnakeModel;
+use crate::dynamics::{Formulation, SnakeModel};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
 use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
@@ -196,6 +196,23 @@ pub struct SolverSection {
     /// Step-size controller: `"pi"` (default, Hairer's dopri5) or
     /// `"integral"` (SciPy's RK45).
     pub step_controller: StepControllerName,
+    /// Formulation of the dynamics: `"reduced"` (dense n×n), `"banded"`
+    /// (O(n)) or `"auto"` (default: banded from
+    /// [`crate::dynamics::AUTO_BANDED_FROM_LINKS`] links on).
+    pub dynamics: DynamicsName,
+}
+
+/// Formulation names of `solver.dynamics`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DynamicsName {
+    /// Chosen by the number of links.
+    #[default]
+    Auto,
+    /// The reduced form M(θ)θ̈ = … (dense).
+    Reduced,
+    /// The banded O(n) constrained form.
+    Banded,
 }
 
 /// Step-size controller names.
@@ -217,6 +234,7 @@ impl Default for SolverSection {
             max_step: None,
             max_steps: DEFAULT_MAX_STEPS as i64,
             step_controller: StepControllerName::Pi,
+            dynamics: DynamicsName::Auto,
         }
     }
 }
@@ -282,6 +300,7 @@ pub const KEYS: &[&str] = &[
     "solver.max_step",
     "solver.max_steps",
     "solver.step_controller",
+    "solver.dynamics",
     "simulation.duration",
     "simulation.output_interval",
 ];
@@ -358,7 +377,24 @@ impl Scenario {
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<Scenario, ScenarioError> {
         let scenario: Scenario =
             toml::from_str(text).map_err(|e| parse_error(source_name, text, &e))?;
-        scenario.validate(source_name)?;
+        scenario.validate(source_name).map_err(|e| match e {
+            // Point at the line that sets the offending key, compiler style.
+            ScenarioError::Invalid {
+                source_name,
+                key,
+                value,
+                reason,
+            } => ScenarioError::Invalid {
+                source_name: match key_line(text, &key) {
+                    Some(line) => format!("{source_name}:{line}"),
+                    None => source_name,
+                },
+                key,
+                value,
+                reason,
+            },
+            other => other,
+        })?;
         Ok(scenario)
     }
 
@@ -379,6 +415,18 @@ impl Scenario {
         value: toml::Value,
         source_name: &str,
     ) -> Result<Scenario, ScenarioError> {
+        let scenario = self.set_unvalidated(key, value, source_name)?;
+        scenario.validate(source_name)?;
+        Ok(scenario)
+    }
+
+    /// `key` set to `value`, type-checked but not range-checked.
+    fn set_unvalidated(
+        &self,
+        key: &str,
+        value: toml::Value,
+        source_name: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
         let mut table = toml::Table::try_from(self).expect("a scenario always serialises");
         let section_table = table
@@ -387,16 +435,41 @@ impl Scenario {
             .expect("every section serialises as a table");
         let shown = value_text(&value);
         section_table.insert(field.to_string(), value);
-        let scenario: Scenario =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| ScenarioError::Invalid {
-                    source_name: source_name.to_string(),
-                    key: key.to_string(),
-                    value: shown,
-                    reason: e.message().trim().to_string(),
-                })?;
-        scenario.validate(source_name)?;
+        toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| ScenarioError::Invalid {
+                source_name: source_name.to_string(),
+                key: key.to_string(),
+                value: shown,
+                reason: match allowed_values(key) {
+                    Some(allowed) => format!("{}; `{key}` takes {allowed}", e.message().trim()),
+                    None => e.message().trim().to_string(),
+                },
+            })
+    }
+
+    /// A copy with every `section.key=value` assignment applied in order,
+    /// then validated once, so that the order of related overrides (say a
+    /// longer duration and a coarser output interval) does not matter. An
+    /// error names the assignment it comes from (`--set …`, from
+    /// `source_prefix`) or, for a range error, the key.
+    pub fn with_overrides_str<S: AsRef<str>>(
+        &self,
+        assignments: &[S],
+        source_prefix: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut scenario = *self;
+        for a in assignments {
+            let a = a.as_ref();
+            let source = format!("{source_prefix} {a}");
+            let (key, value) = parse_override(a, &source)?;
+            scenario = scenario.set_unvalidated(&key, value, &source)?;
+        }
+        if assignments.is_empty() {
+            return Ok(scenario);
+        }
+        let joined: Vec<&str> = assignments.iter().map(|a| a.as_ref()).collect();
+        scenario.validate(&format!("{source_prefix} {}", joined.join(" ")))?;
         Ok(scenario)
     }
 
@@ -480,6 +553,18 @@ impl Scenario {
         positive("solver.atol", s.atol)?;
         if let Some(h) = s.max_step {
             positive("solver.max_step", h)?;
+            let needed = self.simulation.duration / h;
+            if needed > s.max_steps as f64 {
+                return Err(invalid(
+                    "solver.max_step",
+                    fmt_f64(h),
+                    format!(
+                        "needs at least {needed:.0} steps over simulation.duration = {}, more than solver.max_steps = {}",
+                        fmt_f64(self.simulation.duration),
+                        s.max_steps
+                    ),
+                ));
+            }
         }
         if s.max_steps < 1 {
             return Err(invalid(
@@ -568,12 +653,22 @@ impl Scenario {
 
     /// The model this scenario describes (builds the constant matrices).
     pub fn build_model(&self) -> SnakeModel {
-        SnakeModel::new(
+        SnakeModel::with_formulation(
             Robot::new(self.robot_params()),
             self.viscous_friction(),
             self.serpenoid(),
             self.joint_controller(),
+            self.formulation(),
         )
+    }
+
+    /// The formulation of the dynamics (`solver.dynamics`).
+    pub fn formulation(&self) -> Formulation {
+        match self.solver.dynamics {
+            DynamicsName::Auto => Formulation::Auto,
+            DynamicsName::Reduced => Formulation::Reduced,
+            DynamicsName::Banded => Formulation::Banded,
+        }
     }
 
     /// The integrator options.
@@ -754,20 +849,33 @@ fn edit_distance(a: &str, b: &str) -> usize {
 /// valid key is suggested.
 fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
     let mut message = e.to_string().trim_end().to_string();
+    let at = e.span().map(|span| span.start.min(text.len()));
+    let section = at.map(|a| enclosing_section(text, a)).unwrap_or_default();
     if let Some(rest) = e.message().strip_prefix("unknown field `") {
         if let Some(field) = rest.split('`').next() {
-            let section = e
-                .span()
-                .map(|span| enclosing_section(text, span.start))
-                .unwrap_or_default();
-            let full = if section.is_empty() {
-                field.to_string()
+            let near = if section.is_empty() {
+                // A misspelt section, or a key outside any section.
+                let sections = nearest_in(field, &SECTIONS);
+                if sections.is_empty() {
+                    nearest_keys(field)
+                } else {
+                    sections
+                }
             } else {
-                format!("{section}.{field}")
+                nearest_keys(&format!("{section}.{field}"))
             };
-            let near = nearest_keys(&full);
             if !near.is_empty() {
                 message.push_str(&format!("\n(did you mean {}?)", or_list(&near)));
+            }
+        }
+    } else if let Some(a) = at {
+        // A wrong type or value: name the key path and what it accepts.
+        let line_start = text[..a].rfind('\n').map_or(0, |i| i + 1);
+        let line = text[line_start..].lines().next().unwrap_or("");
+        if let Some((field, _)) = line.split_once('=') {
+            let key = format!("{section}.{}", field.trim());
+            if let Some(allowed) = allowed_values(&key) {
+                message.push_str(&format!("\n(`{key}` takes {allowed})"));
             }
         }
     }
@@ -775,6 +883,78 @@ fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioEr
         source_name: source_name.to_string(),
         message,
     }
+}
+
+/// The section names.
+const SECTIONS: [&str; 6] = [
+    "robot",
+    "friction",
+    "gait",
+    "controller",
+    "solver",
+    "simulation",
+];
+
+/// The names in `candidates` nearest to `word` (edit distance ≤ 2).
+fn nearest_in(word: &str, candidates: &[&'static str]) -> Vec<&'static str> {
+    let best = candidates
+        .iter()
+        .map(|c| edit_distance(word, c))
+        .min()
+        .unwrap_or(usize::MAX);
+    if best > 2 {
+        return Vec::new();
+    }
+    candidates
+        .iter()
+        .copied()
+        .filter(|c| edit_distance(word, c) == best)
+        .collect()
+}
+
+/// 1-based line of `text` on which `section.key` is set, if it is.
+fn key_line(text: &str, key: &str) -> Option<usize> {
+    let (section, field) = key.split_once('.')?;
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') && t.ends_with(']') {
+            current = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        } else if current == section {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim() == field {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+/// What each key accepts, in words (as in the README's table).
+pub fn allowed_values(key: &str) -> Option<&'static str> {
+    Some(match key {
+        "robot.links" => "an integer from 2 to 10000",
+        "robot.half_length" | "robot.mass" | "robot.inertia" => "a finite number > 0",
+        "friction.model" => "\"viscous\"",
+        "friction.ct" | "friction.cn" => "a finite number ≥ 0",
+        "gait.kind" => "\"lateral_undulation\"",
+        "gait.applied_to" => "\"links\" or \"joints\"",
+        "gait.amplitude_deg"
+        | "gait.angular_frequency"
+        | "gait.phase_shift_deg"
+        | "gait.offset_deg" => "a finite number",
+        "controller.kind" => "\"pd\", \"pd_reference_rate\" or \"external\"",
+        "controller.kp" | "controller.kd" => "a finite number ≥ 0",
+        "solver.rtol" => "a number from 2.2e-14 to 1",
+        "solver.atol" | "solver.max_step" => "a finite number > 0",
+        "solver.max_steps" => "an integer ≥ 1",
+        "solver.step_controller" => "\"pi\" or \"integral\"",
+        "solver.dynamics" => "\"auto\", \"reduced\" or \"banded\"",
+        "simulation.duration" => "a finite number > 0",
+        "simulation.output_interval" => "a finite number > 0, at most simulation.duration",
+        _ => return None,
+    })
 }
 
 /// The `[section]` header in force at byte `offset` of `text`.

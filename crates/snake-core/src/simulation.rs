@@ -148,7 +148,8 @@ impl Simulation {
 
     /// Applies a changed scenario to the running simulation without
     /// restarting it: friction, gait, controller and solver options take
-    /// effect from the current time. The robot (`[robot]`) cannot change
+    /// effect from the current time (so does `solver.dynamics`, which
+    /// changes nothing but the speed). The robot (`[robot]`) cannot change
     /// under a running simulation: if it differs, nothing is applied and
     /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
     /// is needed. `[simulation]` is not used here.
@@ -161,6 +162,7 @@ impl Simulation {
         model.set_friction(scenario.viscous_friction());
         model.set_gait(scenario.serpenoid());
         model.set_controller(scenario.joint_controller());
+        model.set_formulation(scenario.formulation());
         Ok(true)
     }
 

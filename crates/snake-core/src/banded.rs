@@ -1,0 +1,312 @@
+//! The banded O(n) form of the dynamics (MODEL.md, last paragraph of
+//! "Dynamics"): the same motion as the reduced form M(θ)θ̈ = …, computed
+//! without any n×n matrix.
+//!
+//! Start from the constrained system with the joint forces h_x, h_y ∈
+//! R^(n−1) as unknowns:
+//!
+//! ```text
+//! m Ẍ = f_Rx + Dᵀh_x,        m Ÿ = f_Ry + Dᵀh_y,
+//! J θ̈ = b − l S Aᵀh_x + l C Aᵀh_y,      b = Dᵀu − c_n J θ̇,
+//! D Ẍ = l A (C θ̇² + S θ̈),   D Ÿ = l A (S θ̇² − C θ̈).
+//! ```
+//!
+//! Substituting Ẍ, Ÿ and θ̈ from the first three equations into the
+//! twice-differentiated constraints eliminates every acceleration and leaves
+//! the joint forces alone:
+//!
+//! ```text
+//! [ DDᵀ/m + (l²/J) A S² Aᵀ     −(l²/J) A S C Aᵀ     ] [h_x]   [ l A C θ̇² + (l/J) A S b − D f_Rx / m ]
+//! [ −(l²/J) A C S Aᵀ      DDᵀ/m + (l²/J) A C² Aᵀ    ] [h_y] = [ l A S θ̇² − (l/J) A C b − D f_Ry / m ]
+//! ```
+//!
+//! that is (I₂ ⊗ DDᵀ)/m + (l²/J) G Gᵀ with G = [A S; −A C]: symmetric
+//! positive definite. DDᵀ and A S² Aᵀ are tridiagonal, so with the unknowns
+//! ordered joint by joint, (h_x,k, h_y,k), the matrix is block tridiagonal
+//! with 2×2 blocks. It is solved by block LDLᵀ elimination (no pivoting is
+//! needed for an SPD matrix) in O(n); θ̈ follows from the torque balance and
+//! p̈ = Σ f_R / (n m) (the joint forces cancel in the sum, Σ Dᵀh = 0).
+//!
+//! Link velocities come from the chain itself instead of the dense K
+//! products: differentiating the joint constraints link by link,
+//! ẋ_(i+1) = ẋ_i − l(sin θ_i θ̇_i + sin θ_(i+1) θ̇_(i+1)) and
+//! ẏ_(i+1) = ẏ_i + l(cos θ_i θ̇_i + cos θ_(i+1) θ̇_(i+1)), then shifted so
+//! that their mean is the CM velocity ṗ. That is exactly
+//! Ẋ = l KᵀSθ̇ + e ṗx, Ẏ = −l KᵀCθ̇ + e ṗy (Kᵀ = Dᵀ(DDᵀ)⁻¹A solves the same
+//! difference equation with zero mean), in O(n).
+//!
+//! All work space is allocated once, in [`BandedWorkspace::new`].
+
+use crate::friction::ViscousFriction;
+use crate::robot::RobotParams;
+
+/// Preallocated work space of the banded right-hand side: O(n) memory.
+#[derive(Debug, Clone)]
+pub struct BandedWorkspace {
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    link_vx: Vec<f64>,
+    link_vy: Vec<f64>,
+    force_x: Vec<f64>,
+    force_y: Vec<f64>,
+    /// b = Dᵀu − c_n J θ̇, per link.
+    torque: Vec<f64>,
+    /// Inverse of the pivot block D'_k of each joint, symmetric:
+    /// [(0,0), (0,1), (1,1)].
+    pivot_inv: Vec<[f64; 3]>,
+    /// Off-diagonal block between joints k and k+1, symmetric.
+    coupling: Vec<[f64; 3]>,
+    /// Right-hand side after forward elimination, then the joint forces
+    /// (h_x,k, h_y,k).
+    forces: Vec<[f64; 2]>,
+}
+
+impl BandedWorkspace {
+    /// Work space for `links` ≥ 2 links.
+    pub fn new(links: usize) -> BandedWorkspace {
+        assert!(links >= 2, "a snake needs at least two links");
+        let v = || vec![0.0; links];
+        let joints = links - 1;
+        BandedWorkspace {
+            sin: v(),
+            cos: v(),
+            link_vx: v(),
+            link_vy: v(),
+            force_x: v(),
+            force_y: v(),
+            torque: v(),
+            pivot_inv: vec![[0.0; 3]; joints],
+            coupling: vec![[0.0; 3]; joints],
+            forces: vec![[0.0; 2]; joints],
+        }
+    }
+
+    /// Number of links this work space is sized for.
+    pub fn links(&self) -> usize {
+        self.sin.len()
+    }
+
+    /// The joint forces (h_x,k, h_y,k) (N) of the last
+    /// [`accelerations`](Self::accelerations) call, one per joint.
+    pub fn joint_forces(&self) -> &[[f64; 2]] {
+        &self.forces
+    }
+
+    /// Link CM velocities of the last call (m/s).
+    pub fn link_velocities(&self) -> (&[f64], &[f64]) {
+        (&self.link_vx, &self.link_vy)
+    }
+
+    /// Accelerations of the snake at one state, in O(n): writes θ̈ into
+    /// `theta_dd` and returns (p̈x, p̈y).
+    ///
+    /// `theta`, `rate` (θ, θ̇) and `theta_dd` have n entries, `torques`
+    /// (u) n − 1; `cm_velocity` is (ṗx, ṗy).
+    #[allow(clippy::too_many_arguments)]
+    pub fn accelerations(
+        &mut self,
+        params: &RobotParams,
+        friction: &ViscousFriction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        torques: &[f64],
+        theta_dd: &mut [f64],
+    ) -> (f64, f64) {
+        let n = self.sin.len();
+        assert!(
+            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
+            "slice lengths must match the number of links"
+        );
+        let (l, m, j) = (params.half_length, params.mass, params.inertia);
+        let (ct, cn) = (friction.tangential, friction.normal);
+
+        // Link velocities relative to link 1 along the chain, and their sum.
+        let (mut rvx, mut rvy) = (0.0, 0.0);
+        let (mut sum_vx, mut sum_vy) = (0.0, 0.0);
+        let (mut prev_s, mut prev_c) = (0.0, 0.0);
+        for i in 0..n {
+            let (s, c) = theta[i].sin_cos();
+            let (sw, cw) = (s * rate[i], c * rate[i]);
+            if i > 0 {
+                rvx -= l * (prev_s + sw);
+                rvy += l * (prev_c + cw);
+            }
+            self.sin[i] = s;
+            self.cos[i] = c;
+            self.link_vx[i] = rvx;
+            self.link_vy[i] = rvy;
+            sum_vx += rvx;
+            sum_vy += rvy;
+            prev_s = sw;
+            prev_c = cw;
+        }
+        let shift_x = cm_velocity.0 - sum_vx / n as f64;
+        let shift_y = cm_velocity.1 - sum_vy / n as f64;
+
+        // Friction forces and b = Dᵀu − c_n J θ̇.
+        let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
+        for i in 0..n {
+            let (s, c) = (self.sin[i], self.cos[i]);
+            let vx = self.link_vx[i] + shift_x;
+            let vy = self.link_vy[i] + shift_y;
+            self.link_vx[i] = vx;
+            self.link_vy[i] = vy;
+            let cross = (ct - cn) * s * c;
+            let fx = -((ct * c * c + cn * s * s) * vx + cross * vy);
+            let fy = -(cross * vx + (ct * s * s + cn * c * c) * vy);
+            self.force_x[i] = fx;
+            self.force_y[i] = fy;
+            sum_fx += fx;
+            sum_fy += fy;
+            let dtu =
+                if i < n - 1 { torques[i] } else { 0.0 } - if i > 0 { torques[i - 1] } else { 0.0 };
+            self.torque[i] = dtu - cn * j * rate[i];
+        }
+
+        // Assemble the block-tridiagonal system joint by joint and eliminate
+        // forward (block LDLᵀ). Joint k joins links k and k+1.
+        let inv_m = 1.0 / m;
+        let q = l * l / j;
+        let l_over_j = l / j;
+        let joints = n - 1;
+        // Pivot inverse and eliminated right-hand side of the previous joint.
+        let mut prev_inv = [0.0; 3];
+        let mut prev_y = [0.0; 2];
+        for k in 0..joints {
+            let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
+            let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
+            let (b0, b1) = (self.torque[k], self.torque[k + 1]);
+            // Diagonal block B_k.
+            let mut d00 = 2.0 * inv_m + q * (s0 * s0 + s1 * s1);
+            let mut d01 = -q * (s0 * c0 + s1 * c1);
+            let mut d11 = 2.0 * inv_m + q * (c0 * c0 + c1 * c1);
+            // Right-hand side r_k.
+            let mut rx = l * (c0 * w0 + c1 * w1) + l_over_j * (s0 * b0 + s1 * b1)
+                - inv_m * (self.force_x[k] - self.force_x[k + 1]);
+            let mut ry = l * (s0 * w0 + s1 * w1)
+                - l_over_j * (c0 * b0 + c1 * b1)
+                - inv_m * (self.force_y[k] - self.force_y[k + 1]);
+            if k > 0 {
+                // Coupling P = block (k−1, k) = block (k, k−1), symmetric;
+                // L = P·D'⁻¹_(k−1); D'_k = B_k − L·P; y_k = r_k − L·y_(k−1).
+                let p = self.coupling[k - 1];
+                let l00 = p[0] * prev_inv[0] + p[1] * prev_inv[1];
+                let l01 = p[0] * prev_inv[1] + p[1] * prev_inv[2];
+                let l10 = p[1] * prev_inv[0] + p[2] * prev_inv[1];
+                let l11 = p[1] * prev_inv[1] + p[2] * prev_inv[2];
+                d00 -= l00 * p[0] + l01 * p[1];
+                d01 -= l00 * p[1] + l01 * p[2];
+                d11 -= l10 * p[1] + l11 * p[2];
+                rx -= l00 * prev_y[0] + l01 * prev_y[1];
+                ry -= l10 * prev_y[0] + l11 * prev_y[1];
+            }
+            // Coupling to the next joint: shares link k+1.
+            if k + 1 < joints {
+                self.coupling[k] = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+            }
+            let inv_det = 1.0 / (d00 * d11 - d01 * d01);
+            prev_inv = [d11 * inv_det, -d01 * inv_det, d00 * inv_det];
+            prev_y = [rx, ry];
+            self.pivot_inv[k] = prev_inv;
+            self.forces[k] = prev_y;
+        }
+
+        // Back substitution, and θ̈ of link k+1 as soon as h_k and h_(k+1)
+        // are known: J θ̈_i = b_i − l sin θ_i (h_x,(i−1) + h_x,i)
+        //                              + l cos θ_i (h_y,(i−1) + h_y,i).
+        let inv_j = 1.0 / j;
+        let mut next = [0.0; 2]; // h_(k+1); zero past the last joint.
+        for k in (0..joints).rev() {
+            let mut y = self.forces[k];
+            if k + 1 < joints {
+                let p = self.coupling[k];
+                y[0] -= p[0] * next[0] + p[1] * next[1];
+                y[1] -= p[1] * next[0] + p[2] * next[1];
+            }
+            let inv = self.pivot_inv[k];
+            let h = [inv[0] * y[0] + inv[1] * y[1], inv[1] * y[0] + inv[2] * y[1]];
+            self.forces[k] = h;
+            let i = k + 1;
+            theta_dd[i] = inv_j
+                * (self.torque[i] - l * self.sin[i] * (h[0] + next[0])
+                    + l * self.cos[i] * (h[1] + next[1]));
+            next = h;
+        }
+        theta_dd[0] =
+            inv_j * (self.torque[0] - l * self.sin[0] * next[0] + l * self.cos[0] * next[1]);
+
+        let total_mass = n as f64 * m;
+        (sum_fx / total_mass, sum_fy / total_mass)
+    }
+}
+
+/// Link CM positions from the chain in O(n):
+/// x_(i+1) = x_i + l(cos θ_i + cos θ_(i+1)), y_(i+1) = y_i + l(sin θ_i +
+/// sin θ_(i+1)), shifted so that their mean is the CM (px, py). Equal to
+/// X = −lKᵀcos θ + e·px, Y = −lKᵀsin θ + e·py.
+pub fn chain_link_positions(
+    half_length: f64,
+    theta: &[f64],
+    cm: (f64, f64),
+    x: &mut [f64],
+    y: &mut [f64],
+) {
+    let n = theta.len();
+    let (mut rx, mut ry) = (0.0, 0.0);
+    let (mut sx, mut sy) = (0.0, 0.0);
+    let (mut prev_s, mut prev_c) = (0.0, 0.0);
+    for i in 0..n {
+        let (s, c) = theta[i].sin_cos();
+        if i > 0 {
+            rx += half_length * (prev_c + c);
+            ry += half_length * (prev_s + s);
+        }
+        x[i] = rx;
+        y[i] = ry;
+        sx += rx;
+        sy += ry;
+        prev_s = s;
+        prev_c = c;
+    }
+    let (dx, dy) = (cm.0 - sx / n as f64, cm.1 - sy / n as f64);
+    for i in 0..n {
+        x[i] += dx;
+        y[i] += dy;
+    }
+}
+
+/// Link CM velocities from the chain in O(n) (see the module docs); equal
+/// to Ẋ = lKᵀSθ̇ + e·ṗx, Ẏ = −lKᵀCθ̇ + e·ṗy.
+pub fn chain_link_velocities(
+    half_length: f64,
+    theta: &[f64],
+    rate: &[f64],
+    cm_velocity: (f64, f64),
+    vx: &mut [f64],
+    vy: &mut [f64],
+) {
+    let n = theta.len();
+    let (mut rx, mut ry) = (0.0, 0.0);
+    let (mut sx, mut sy) = (0.0, 0.0);
+    let (mut prev_s, mut prev_c) = (0.0, 0.0);
+    for i in 0..n {
+        let (s, c) = theta[i].sin_cos();
+        let (sw, cw) = (s * rate[i], c * rate[i]);
+        if i > 0 {
+            rx -= half_length * (prev_s + sw);
+            ry += half_length * (prev_c + cw);
+        }
+        vx[i] = rx;
+        vy[i] = ry;
+        sx += rx;
+        sy += ry;
+        prev_s = sw;
+        prev_c = cw;
+    }
+    let (dx, dy) = (cm_velocity.0 - sx / n as f64, cm_velocity.1 - sy / n as f64);
+    for i in 0..n {
+        vx[i] += dx;
+        vy[i] += dy;
+    }
+}

@@ -1,0 +1,240 @@
+//! The banded O(n) formulation against the reduced dense one (issue 6):
+//! the same derivative on random states for many n, the same link
+//! kinematics, and the same trajectories.
+
+mod common;
+
+use common::Rng;
+use snake_core::integrate::OdeSystem;
+use snake_core::{
+    Controller, Formulation, GaitForm, Robot, RobotParams, Scenario, Serpenoid, Simulation,
+    SnakeModel, ViscousFriction,
+};
+
+/// A random robot, ground, gait and controller for `n` links, in both forms.
+fn random_models(rng: &mut Rng, n: usize) -> (SnakeModel, SnakeModel) {
+    let params = RobotParams {
+        links: n,
+        half_length: rng.range(0.05, 0.5),
+        mass: rng.range(0.2, 3.0),
+        inertia: rng.range(0.001, 0.05),
+    };
+    let friction = ViscousFriction {
+        tangential: rng.range(0.0, 2.0),
+        normal: rng.range(0.0, 20.0),
+    };
+    let gait = Serpenoid {
+        form: if rng.unit() < 0.5 {
+            GaitForm::Links
+        } else {
+            GaitForm::Joints
+        },
+        amplitude: rng.range(-1.0, 1.0),
+        angular_frequency: rng.range(0.5, 6.0),
+        phase_shift: rng.range(-2.0, 2.0),
+        offset: rng.range(-0.5, 0.5),
+    };
+    let (kp, kd) = (rng.range(0.0, 200.0), rng.range(0.0, 5.0));
+    let controller = if rng.unit() < 0.5 {
+        Controller::Pd { kp, kd }
+    } else {
+        Controller::PdReferenceRate { kp, kd }
+    };
+    let make = |f| SnakeModel::with_formulation(Robot::new(params), friction, gait, controller, f);
+    (make(Formulation::Reduced), make(Formulation::Banded))
+}
+
+fn random_state(rng: &mut Rng, n: usize) -> Vec<f64> {
+    (0..2 * n + 4)
+        .map(|i| {
+            if i < n {
+                rng.range(-2.0, 2.0) // θ
+            } else if i < n + 2 {
+                rng.range(-5.0, 5.0) // p
+            } else if i < 2 * n + 2 {
+                rng.range(-3.0, 3.0) // θ̇
+            } else {
+                rng.range(-0.5, 0.5) // ṗ
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn both_forms_give_the_same_derivative_on_random_states() {
+    let mut rng = Rng::new(6);
+    let mut worst: f64 = 0.0;
+    for &(n, cases) in &[
+        (2usize, 40),
+        (3, 40),
+        (4, 30),
+        (5, 30),
+        (7, 20),
+        (10, 20),
+        (16, 10),
+        (50, 5),
+        (101, 3),
+        (500, 2),
+    ] {
+        for _ in 0..cases {
+            let (mut reduced, mut banded) = random_models(&mut rng, n);
+            assert_eq!(reduced.formulation(), Formulation::Reduced);
+            assert_eq!(banded.formulation(), Formulation::Banded);
+            let state = random_state(&mut rng, n);
+            let t = rng.range(0.0, 50.0);
+            let (mut want, mut got) = (vec![0.0; 2 * n + 4], vec![0.0; 2 * n + 4]);
+            reduced.rhs(t, &state, &mut want);
+            banded.rhs(t, &state, &mut got);
+            // The kinematic half is the rates themselves, exactly.
+            assert_eq!(&got[..n + 2], &want[..n + 2]);
+            let scale = 1.0 + want[n + 2..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for i in n + 2..2 * n + 4 {
+                let e = (got[i] - want[i]).abs() / scale;
+                worst = worst.max(e);
+                assert!(
+                    e < 1e-9,
+                    "n = {n}, component {i}: banded {} vs reduced {} (relative {e:e})",
+                    got[i],
+                    want[i]
+                );
+            }
+        }
+    }
+    eprintln!("worst relative disagreement: {worst:e}");
+}
+
+#[test]
+fn chain_kinematics_equal_the_dense_k_products() {
+    let mut rng = Rng::new(66);
+    for n in [2usize, 3, 6, 40, 300] {
+        let (reduced, banded) = random_models(&mut rng, n);
+        let state = random_state(&mut rng, n);
+        let scale = 1.0 + n as f64; // positions and velocities grow with n
+        for positions in [true, false] {
+            let (mut xr, mut yr) = (vec![0.0; n], vec![0.0; n]);
+            let (mut xb, mut yb) = (vec![0.0; n], vec![0.0; n]);
+            if positions {
+                reduced.link_positions(&state, &mut xr, &mut yr);
+                banded.link_positions(&state, &mut xb, &mut yb);
+            } else {
+                reduced.link_velocities(&state, &mut xr, &mut yr);
+                banded.link_velocities(&state, &mut xb, &mut yb);
+            }
+            for i in 0..n {
+                assert!((xr[i] - xb[i]).abs() < 1e-12 * scale, "n = {n}, x_{i}");
+                assert!((yr[i] - yb[i]).abs() < 1e-12 * scale, "n = {n}, y_{i}");
+            }
+        }
+        let e = reduced.kinetic_energy(&state);
+        assert!((e - banded.kinetic_energy(&state)).abs() < 1e-10 * (1.0 + e));
+    }
+}
+
+/// Runs `scenario` in the given form to its end; returns the final state
+/// and the solver statistics.
+fn run(scenario: &Scenario, form: &str) -> (Vec<f64>, snake_core::SolverStats) {
+    let s = scenario
+        .with_override_str(&format!("solver.dynamics={form}"), "test")
+        .unwrap();
+    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let expected = if form == "banded" {
+        Formulation::Banded
+    } else {
+        Formulation::Reduced
+    };
+    assert_eq!(sim.model().formulation(), expected);
+    sim.advance_to(s.simulation.duration).unwrap();
+    (sim.state().to_vec(), sim.stats())
+}
+
+#[test]
+fn both_forms_give_the_same_trajectories() {
+    // The paper's scenario at its tolerances, and longer snakes tightly.
+    for (links, seconds, rtol, atol, tol) in [
+        (5, 20.0, 1e-3, 1e-6, 1e-8),
+        (5, 5.0, 1e-10, 1e-12, 1e-9),
+        (12, 5.0, 1e-8, 1e-10, 1e-8),
+        (40, 2.0, 1e-6, 1e-8, 1e-7),
+    ] {
+        let scenario = Scenario::paper()
+            .with_override_str(&format!("robot.links={links}"), "test")
+            .unwrap()
+            .with_override_str(&format!("simulation.duration={seconds}"), "test")
+            .unwrap()
+            .with_override_str(&format!("solver.rtol={rtol}"), "test")
+            .unwrap()
+            .with_override_str(&format!("solver.atol={atol}"), "test")
+            .unwrap();
+        let (yr, sr) = run(&scenario, "reduced");
+        let (yb, sb) = run(&scenario, "banded");
+        let diff = yr
+            .iter()
+            .zip(&yb)
+            .fold(0.0f64, |a, (r, b)| a.max((r - b).abs()));
+        eprintln!(
+            "n = {links}, {seconds} s, rtol {rtol:e}: max |Δy| = {diff:e}, steps {} vs {}",
+            sr.accepted_steps, sb.accepted_steps
+        );
+        assert!(diff < tol, "n = {links}: trajectories differ by {diff:e}");
+        let (a, b) = (sr.accepted_steps as f64, sb.accepted_steps as f64);
+        assert!((a - b).abs() <= 0.01 * a + 2.0, "step counts {a} vs {b}");
+    }
+}
+
+#[test]
+fn auto_chooses_by_links_and_the_banded_form_builds_no_dense_matrix() {
+    let links = |n: usize| {
+        Scenario::paper()
+            .with_override_str("simulation.output_interval=1", "t")
+            .unwrap()
+            .with_override_str(&format!("robot.links={n}"), "t")
+    };
+    for n in [2usize, 5, 100, 5000] {
+        let model = links(n).unwrap().build_model();
+        assert_eq!(model.formulation(), Formulation::Auto.resolve(n), "n = {n}");
+        assert_eq!(
+            model.robot().has_dense_matrices(),
+            model.formulation() == Formulation::Reduced
+        );
+    }
+    // A 5000-link snake in the banded form: one derivative, O(n) memory.
+    let scenario = links(5000)
+        .unwrap()
+        .with_override_str("solver.dynamics=banded", "t")
+        .unwrap();
+    let mut model = scenario.build_model();
+    let n = 5000;
+    let mut state = vec![0.0; 2 * n + 4];
+    for i in 0..n {
+        state[i] = 0.3 * (i as f64 * 0.1).sin();
+        state[n + 2 + i] = 0.5 * (i as f64 * 0.07).cos();
+    }
+    let mut dydt = vec![0.0; 2 * n + 4];
+    model.rhs(0.3, &state, &mut dydt);
+    assert!(dydt.iter().all(|v| v.is_finite()));
+    assert!(!model.robot().has_dense_matrices());
+    // An unknown name is refused with the allowed values.
+    let err = Scenario::paper()
+        .with_override_str("solver.dynamics=sparse", "--set")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("solver.dynamics"), "{err}");
+}
+
+#[test]
+fn switching_forms_keeps_the_derivative() {
+    let mut rng = Rng::new(3);
+    let (mut model, _) = random_models(&mut rng, 9);
+    let state = random_state(&mut rng, 9);
+    let (mut a, mut b) = (vec![0.0; 22], vec![0.0; 22]);
+    model.rhs(1.0, &state, &mut a);
+    model.set_formulation(Formulation::Banded);
+    assert_eq!(model.formulation(), Formulation::Banded);
+    model.rhs(1.0, &state, &mut b);
+    for i in 0..22 {
+        assert!((a[i] - b[i]).abs() < 1e-9 * (1.0 + a[i].abs()));
+    }
+    model.set_formulation(Formulation::Reduced);
+    model.rhs(1.0, &state, &mut b);
+    assert_eq!(a, b);
+}

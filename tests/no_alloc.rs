@@ -1,0 +1,127 @@
+//! No heap allocation in an integrator step or a right-hand-side call, in
+//! either formulation (issue 6), counted by a global allocator.
+//!
+//! The counter is per thread, so tests running in parallel in this binary
+//! do not disturb each other's counts.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use snake_core::integrate::OdeSystem;
+use snake_core::{Formulation, Scenario, Simulation};
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn bump() {
+    // `try_with`: the allocator may run while the thread's locals are torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        bump();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        bump();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        bump();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made on this thread while `f` runs.
+fn allocations_in<R>(f: impl FnOnce() -> R) -> (u64, R) {
+    let before = ALLOCATIONS.with(Cell::get);
+    let r = f();
+    (ALLOCATIONS.with(Cell::get) - before, r)
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    // The check below must be able to fail: a Vec of capacity 1 is counted.
+    let (count, v) = allocations_in(|| std::hint::black_box(Vec::<f64>::with_capacity(1)));
+    assert_eq!(count, 1);
+    drop(v);
+    let (count, _) = allocations_in(|| std::hint::black_box(1.0f64).sin());
+    assert_eq!(count, 0);
+}
+
+fn scenario(links: usize, form: &str) -> Scenario {
+    Scenario::paper()
+        .with_override_str(&format!("robot.links={links}"), "test")
+        .unwrap()
+        .with_override_str(&format!("solver.dynamics={form}"), "test")
+        .unwrap()
+}
+
+#[test]
+fn a_right_hand_side_call_does_not_allocate() {
+    for form in ["reduced", "banded"] {
+        for links in [2usize, 5, 33, 200] {
+            let mut model = scenario(links, form).build_model();
+            let expected = if form == "banded" {
+                Formulation::Banded
+            } else {
+                Formulation::Reduced
+            };
+            assert_eq!(model.formulation(), expected);
+            let n = links;
+            let mut state = vec![0.0; 2 * n + 4];
+            for i in 0..n {
+                state[i] = 0.4 * (i as f64).sin();
+                state[n + 2 + i] = 0.3 * (i as f64).cos();
+            }
+            let mut dydt = vec![0.0; 2 * n + 4];
+            let (count, _) = allocations_in(|| {
+                for k in 0..10 {
+                    model.rhs(0.1 * k as f64, &state, &mut dydt);
+                }
+            });
+            assert_eq!(
+                count, 0,
+                "{form}, n = {links}: {count} allocations in 10 RHS calls"
+            );
+            assert!(dydt.iter().all(|v| v.is_finite()));
+        }
+    }
+}
+
+#[test]
+fn an_integrator_step_does_not_allocate() {
+    for form in ["reduced", "banded"] {
+        for links in [5usize, 50] {
+            let mut sim = Simulation::from_scenario(&scenario(links, form)).unwrap();
+            // The first step too (initial derivative and step selection).
+            let (count, _) = allocations_in(|| {
+                for _ in 0..200 {
+                    sim.step().unwrap();
+                }
+            });
+            assert_eq!(
+                count, 0,
+                "{form}, n = {links}: {count} allocations in 200 steps"
+            );
+            let (count, _) = allocations_in(|| {
+                sim.advance_to(sim.time() + 1.0).unwrap();
+                sim.observe().px
+            });
+            assert_eq!(
+                count, 0,
+                "{form}, n = {links}: advance_to/observe allocated"
+            );
+        }
+    }
+}
