@@ -1,0 +1,147 @@
+//! Pieces shared by the subcommands: failures and their exit codes,
+//! scenario loading with `--set` overrides, and output files written to a
+//! temporary file that is renamed into place only when complete.
+
+use std::fs::{self, File};
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use snake_core::record::CsvWriter;
+use snake_core::{Observation, SampleSink, Scenario};
+
+/// Exit code for a failed simulation or output.
+pub const EXIT_FAILURE: u8 = 1;
+/// Exit code for bad input.
+pub const EXIT_BAD_INPUT: u8 = 2;
+
+/// A failure, with the exit code it maps to.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn input(message: impl ToString) -> Failure {
+        Failure {
+            code: EXIT_BAD_INPUT,
+            message: message.to_string(),
+        }
+    }
+    pub fn runtime(message: impl ToString) -> Failure {
+        Failure {
+            code: EXIT_FAILURE,
+            message: message.to_string(),
+        }
+    }
+}
+
+/// Loads the scenario file and applies the `--set` overrides in order.
+pub fn load_scenario(path: &Path, overrides: &[String]) -> Result<Scenario, Failure> {
+    // All overrides are applied, then validated together: their order
+    // does not matter.
+    Scenario::from_file(path)
+        .and_then(|s| s.with_overrides_str(overrides, "--set"))
+        .map_err(Failure::input)
+}
+
+/// Where an output goes: a temporary file beside the target, renamed into
+/// place on success and removed on failure, or standard output.
+pub enum Destination {
+    File { temp: PathBuf, target: PathBuf },
+    Stdout,
+}
+
+impl Destination {
+    /// Creates the temporary file now, so that a bad output path fails
+    /// before any simulating.
+    pub fn open(target: &Path) -> Result<(Destination, Box<dyn Write>), Failure> {
+        if target == Path::new("-") {
+            return Ok((
+                Destination::Stdout,
+                Box::new(BufWriter::new(io::stdout().lock())),
+            ));
+        }
+        let name = target.file_name().ok_or_else(|| {
+            Failure::input(format!("{}: output path names no file", target.display()))
+        })?;
+        if target.is_dir() {
+            return Err(Failure::input(format!(
+                "{}: output path is a directory",
+                target.display()
+            )));
+        }
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let temp = dir.join(format!(
+            ".{}.{}.tmp",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(&temp)
+            .map_err(|e| {
+                Failure::input(format!(
+                    "{}: cannot write output in directory {}: {e}",
+                    target.display(),
+                    dir.display()
+                ))
+            })?;
+        Ok((
+            Destination::File {
+                temp,
+                target: target.to_path_buf(),
+            },
+            Box::new(BufWriter::with_capacity(1 << 16, file)),
+        ))
+    }
+
+    pub fn commit(&self) -> Result<(), Failure> {
+        if let Destination::File { temp, target } = self {
+            fs::rename(temp, target).map_err(|e| {
+                let _ = fs::remove_file(temp);
+                Failure::runtime(format!(
+                    "{}: cannot move the finished output into place: {e}",
+                    target.display()
+                ))
+            })?;
+        }
+        Ok(())
+    }
+
+    pub fn discard(&self) {
+        if let Destination::File { temp, .. } = self {
+            let _ = fs::remove_file(temp);
+        }
+    }
+}
+
+/// Streams samples to the CSV writer.
+pub struct CsvSink<W: Write> {
+    pub writer: CsvWriter<W>,
+}
+
+impl<W: Write> SampleSink for CsvSink<W> {
+    type Error = io::Error;
+    fn sample(&mut self, observation: &Observation) -> Result<(), io::Error> {
+        self.writer.write(observation)
+    }
+}
+
+/// Shortest text that reads back to the same f64 (as in the trajectory
+/// CSV); `NaN`, `inf` and `-inf` for non-finite values.
+pub fn format_number(v: f64) -> String {
+    if v.is_finite() {
+        ryu::Buffer::new().format_finite(v).to_string()
+    } else if v.is_nan() {
+        "NaN".to_string()
+    } else if v > 0.0 {
+        "inf".to_string()
+    } else {
+        "-inf".to_string()
+    }
+}
