@@ -1,1 +1,72 @@
-//! Python bindings of snake-rs (placeholder until issue 4 lands).
+//! # snake-py: the Python package `snake_rs`
+//!
+//! A thin pyo3 layer over `snake-core`: the scenario (`Scenario`), the CLI's
+//! run collected into numpy arrays (`run` → `Result`, whose `to_csv` writes
+//! the CLI's CSV byte for byte through `snake_core::record::CsvWriter`), and
+//! the resumable stepper with external joint control (`Simulator`). No
+//! physics and no number formatting live here: every number comes from the
+//! core.
+//!
+//! Build with maturin (`pip install ./crates/snake-py` or
+//! `maturin develop --release -m crates/snake-py/Cargo.toml`); the type
+//! stubs are `snake_rs.pyi` beside this crate's `Cargo.toml`.
+
+use pyo3::prelude::*;
+
+mod errors;
+mod run;
+mod scenario;
+mod simulator;
+
+/// The CSV column names for `links` links, in order: `t, px, py, vx, vy,
+/// vt, heading, theta_1..theta_n, dtheta_1..dtheta_n, phi_1..phi_(n-1),
+/// phi_ref_1..phi_ref_(n-1), u_1..u_(n-1), x_1..x_n, y_1..y_n`.
+#[pyfunction]
+fn column_names(links: usize) -> PyResult<Vec<String>> {
+    if links < 2 {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "links must be at least 2, got {links}"
+        )));
+    }
+    Ok(snake_core::record::column_names(links))
+}
+
+/// snake_rs: the planar wheel-less snake robot of Baysal & Altas (2020)
+/// simulated by the snake-rs Rust core.
+///
+/// * `Scenario`: a validated scenario (TOML, the CLI's keys and checks).
+/// * `run(scenario_or_path, overrides=None) -> Result`: a whole run as numpy
+///   arrays, with metrics, solver statistics and the CLI's CSV.
+/// * `Simulator(scenario)`: the resumable stepper, with external joint
+///   torques for Python controllers.
+/// * `ScenarioError` (a ValueError) and `SimulationError` (a RuntimeError).
+#[pymodule]
+fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_class::<run::PyRunResult>()?;
+    m.add_class::<run::PyMetrics>()?;
+    m.add_class::<run::PySolverStats>()?;
+    m.add_class::<simulator::PySimulator>()?;
+    m.add_function(wrap_pyfunction!(run::run, m)?)?;
+    m.add_function(wrap_pyfunction!(column_names, m)?)?;
+    m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
+    m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
+    m.add(
+        "__all__",
+        [
+            "__version__",
+            "Metrics",
+            "Result",
+            "Scenario",
+            "ScenarioError",
+            "SimulationError",
+            "Simulator",
+            "SolverStats",
+            "column_names",
+            "run",
+        ],
+    )?;
+    Ok(())
+}

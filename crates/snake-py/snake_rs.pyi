@@ -1,0 +1,305 @@
+"""Type stubs of snake_rs, the Python package of snake-rs.
+
+snake_rs simulates the planar wheel-less snake robot of Baysal & Altas
+(2020) with the snake-rs Rust core: the same scenario files, stepper,
+metrics and CSV as the ``snake-cli`` binary.
+"""
+
+import os
+from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union, final
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+__all__ = [
+    "__version__",
+    "Metrics",
+    "Result",
+    "Scenario",
+    "ScenarioError",
+    "SimulationError",
+    "Simulator",
+    "SolverStats",
+    "column_names",
+    "run",
+]
+
+_Path = Union[str, "os.PathLike[str]"]
+_Value = Union[bool, int, float, str, None]
+_Overrides = Union[Mapping[str, _Value], Iterable[str], str]
+_Floats = Union[Sequence[float], npt.NDArray[np.float64]]
+_Array = npt.NDArray[np.float64]
+
+class ScenarioError(ValueError):
+    """A scenario is invalid: TOML syntax, an unknown key, or a bad value.
+
+    The message names the key, the value and what is allowed.
+    """
+
+    key: Optional[str]
+    """The ``section.key`` at fault, or None (e.g. a TOML syntax error)."""
+    value: Optional[str]
+    """The value as given, or None."""
+    source: str
+    """Where the input came from: a file path, ``<string>``, ``with_overrides``..."""
+
+class SimulationError(RuntimeError):
+    """The integrator failed (step too small, divergence, step budget)."""
+
+    time: Optional[float]
+    """The simulated time reached (s), or None."""
+    kind: str
+    """``step_size_too_small``, ``non_finite_state``, ``step_budget_exhausted``
+    or ``invalid_options``."""
+
+@final
+class Scenario:
+    """A complete, validated description of one run, read from TOML.
+
+    The same format, keys and checks as the CLI's scenario files; keys left
+    out take the paper's values. Immutable: ``with_overrides`` returns a new
+    scenario.
+    """
+
+    @staticmethod
+    def from_toml(path: _Path) -> "Scenario":
+        """Reads and validates a scenario file exactly as ``snake-cli run`` does.
+
+        Raises FileNotFoundError (or another OSError) if it cannot be read
+        and ScenarioError (a ValueError naming the key) if it is invalid.
+        """
+    @staticmethod
+    def from_str(text: str, source: str = "<string>") -> "Scenario":
+        """Parses and validates scenario TOML text; ``source`` names it in errors."""
+    @staticmethod
+    def paper() -> "Scenario":
+        """The paper's scenario (Tables I and II), 60 s at 0.01 s output."""
+    @staticmethod
+    def keys() -> list[str]:
+        """Every key a scenario accepts, as ``"section.key"`` strings."""
+    def with_overrides(self, overrides: _Overrides) -> "Scenario":
+        """A new scenario with keys changed, validated like the CLI's ``--set``.
+
+        ``overrides`` is a mapping ``{"section.key": value}`` (bool, int,
+        float or str; None resets a key to its default), or a sequence of
+        ``"section.key=value"`` strings read exactly as ``--set`` reads them.
+        Taken together: only the final scenario must be valid.
+        Raises ScenarioError (a ValueError) naming the key.
+        """
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """The scenario as ``{section: {key: value}}``, every key present."""
+    def get(self, key: str) -> Any:
+        """The value of one ``"section.key"`` (None for an unset optional key)."""
+    def __getitem__(self, key: str, /) -> Any:
+        """``scenario["friction.cn"]``: the same as ``get``."""
+    def to_toml(self) -> str:
+        """The scenario as TOML text with every key explicit."""
+    @property
+    def source(self) -> str:
+        """Where the scenario came from: a file path, ``<string>`` or ``paper``."""
+    @property
+    def links(self) -> int:
+        """Number of links n."""
+    @property
+    def duration(self) -> float:
+        """Simulated time T (s)."""
+    @property
+    def gait_period(self) -> float:
+        """The gait period 2π/ω (s); infinite for a static gait."""
+    def output_times(self) -> _Array:
+        """The output times of a run (s): 0, Δt, 2Δt, ... and T."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal when every value is equal (the source is ignored)."""
+
+@final
+class Metrics:
+    """Steady-state metrics over the CLI's window (whole gait periods at the end)."""
+
+    @property
+    def window_start(self) -> float:
+        """Start of the averaging window (s)."""
+    @property
+    def window_end(self) -> float:
+        """End of the averaging window (s)."""
+    @property
+    def window_periods(self) -> int:
+        """Whole gait periods in the window (0 if not made of periods)."""
+    @property
+    def mean_forward_velocity(self) -> float:
+        """Mean forward velocity over the window (m/s)."""
+    @property
+    def rms_tracking_error(self) -> _Array:
+        """RMS joint tracking error per joint over the window (rad), n − 1 values."""
+    @property
+    def distance(self) -> float:
+        """Straight-line distance of the CM from start to end (m)."""
+    @property
+    def displacement_x(self) -> float:
+        """CM displacement along x from start to end (m)."""
+    @property
+    def final_heading(self) -> float:
+        """Heading at the end (rad)."""
+    @property
+    def max_abs_py(self) -> float:
+        """Largest |py| at any step end (m)."""
+    def to_dict(self) -> dict[str, Any]:
+        """The metrics as a dict."""
+
+@final
+class SolverStats:
+    """Counters of the integrator's work."""
+
+    @property
+    def accepted_steps(self) -> int:
+        """Steps whose error estimate passed the tolerance test."""
+    @property
+    def rejected_steps(self) -> int:
+        """Steps rejected and retried with a smaller step."""
+    @property
+    def rhs_evaluations(self) -> int:
+        """Evaluations of the right-hand side."""
+    def to_dict(self) -> dict[str, int]:
+        """The counters as a dict."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal when every counter is."""
+
+@final
+class Result:
+    """The trajectory and summary of one run.
+
+    ``result["px"]`` is a column (1-D); ``result["theta"]`` (and ``dtheta``,
+    ``phi``, ``phi_ref``, ``u``, ``x``, ``y``) a (samples × n) or
+    (samples × (n − 1)) array. Every array is a fresh copy.
+    """
+
+    def __getitem__(self, key: str, /) -> _Array:
+        """A column or a group of columns as a new array; KeyError if unknown."""
+    def __contains__(self, key: object, /) -> bool:
+        """Whether ``key`` is a column or group name."""
+    def __len__(self) -> int:
+        """Number of samples (CSV rows)."""
+    @property
+    def columns(self) -> list[str]:
+        """The CSV column names, in order."""
+    def keys(self) -> list[str]:
+        """The column names followed by the group names."""
+    def to_numpy(self) -> _Array:
+        """The whole table as a new (samples × columns) array, CSV column order."""
+    def to_dict(self) -> dict[str, _Array]:
+        """Every column as ``{name: 1-D array}``."""
+    def to_csv(self, path: Optional[_Path] = None) -> Optional[str]:
+        """Writes the CLI's exact CSV to ``path``; with None, returns the text."""
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario that was run (overrides applied)."""
+    @property
+    def links(self) -> int:
+        """Number of links n."""
+    @property
+    def metrics(self) -> Metrics:
+        """Summary metrics (as ``snake-cli run`` reports them)."""
+    @property
+    def stats(self) -> SolverStats:
+        """The integrator's work over the run."""
+
+def run(
+    scenario_or_path: Union[Scenario, _Path],
+    overrides: Optional[_Overrides] = None,
+) -> Result:
+    """Simulates a scenario from rest exactly as ``snake-cli run`` does.
+
+    Releases the interpreter lock while it runs; Ctrl-C interrupts it.
+    Raises ScenarioError (ValueError), OSError, or SimulationError
+    (RuntimeError, with the time reached).
+    """
+
+def column_names(links: int) -> list[str]:
+    """The CSV column names for ``links`` links, in order."""
+
+@final
+class Simulator:
+    """The resumable stepper: the same integrator ``run`` uses.
+
+    State layout: (θ_1..θ_n, px, py, θ̇_1..θ̇_n, ṗx, ṗy), length 2n + 4.
+    Arrays returned are copies. With ``controller.kind = "external"`` the
+    caller sets the joint torques (``set_joint_torques``), held constant
+    until changed (zero at first).
+    """
+
+    def __new__(
+        cls,
+        scenario_or_path: Union[Scenario, _Path],
+        overrides: Optional[_Overrides] = None,
+    ) -> "Simulator":
+        """Builds the simulator, straight and at rest at the origin, t = 0."""
+    @property
+    def t(self) -> float:
+        """Current simulated time (s)."""
+    @property
+    def state(self) -> _Array:
+        """A copy of the state vector, length 2n + 4."""
+    @property
+    def theta(self) -> _Array:
+        """Link angles θ (rad), length n."""
+    @property
+    def theta_rate(self) -> _Array:
+        """Link angular velocities θ̇ (rad/s), length n."""
+    @property
+    def position(self) -> _Array:
+        """CM position (px, py) (m)."""
+    @property
+    def velocity(self) -> _Array:
+        """CM velocity (ṗx, ṗy) (m/s)."""
+    @property
+    def phi(self) -> _Array:
+        """Joint angles φ_i = θ_i − θ_(i+1) (rad), length n − 1."""
+    @property
+    def phi_rate(self) -> _Array:
+        """Joint angular velocities φ̇ (rad/s), length n − 1."""
+    def set_state(self, state: _Floats) -> None:
+        """Replaces the state at the current time (ValueError if malformed)."""
+    def advance_to(self, t: float) -> None:
+        """Advances exactly to ``t`` (s), releasing the interpreter lock.
+
+        ValueError if ``t`` is in the past or not finite; SimulationError if
+        the integrator fails.
+        """
+    def step(self) -> float:
+        """Takes one accepted adaptive step; returns the new time (s)."""
+    def set_joint_torques(self, u: _Floats) -> None:
+        """Sets the joint torques (N·m), n − 1 values, held until changed.
+
+        Only with ``controller.kind = "external"`` (ValueError otherwise).
+        """
+    def joint_torques(self) -> _Array:
+        """The joint torques applied at the current state (N·m)."""
+    def joint_references(self, t: Optional[float] = None) -> Tuple[_Array, _Array]:
+        """The gait's (φ_ref, φ̇_ref) at ``t`` (default: now), whatever the controller."""
+    def link_positions(self) -> Tuple[_Array, _Array]:
+        """Link CM positions (x, y) (m), two arrays of length n."""
+    def forward_velocity(self) -> float:
+        """Forward velocity v_t (m/s) now."""
+    def heading(self) -> float:
+        """Heading θ̄, the mean link angle (rad), now."""
+    def kinetic_energy(self) -> float:
+        """Kinetic energy of all links (J) now."""
+    def observe(self) -> dict[str, Union[float, _Array]]:
+        """The CSV row of the current state as a dict (``Result``'s names)."""
+    def apply_scenario(self, scenario: Scenario) -> bool:
+        """Applies friction, gait, controller and solver changes from now.
+
+        Returns False (and changes nothing) if the robot differs.
+        """
+    @property
+    def stats(self) -> SolverStats:
+        """The integrator's work so far."""
+    @property
+    def next_step_size(self) -> float:
+        """The step size the integrator will try next (s)."""
+    @property
+    def links(self) -> int:
+        """Number of links n."""
+    @property
+    def scenario(self) -> Scenario:
+        """The scenario in force."""

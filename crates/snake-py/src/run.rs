@@ -1,0 +1,567 @@
+//! `snake_rs.run` and its `Result`: the CLI's run (same stepper, same
+//! metrics window, same CSV writer), collected in memory.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
+use pyo3::exceptions::{PyKeyError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use snake_core::record::{column_names, CsvWriter};
+use snake_core::{
+    Metrics, MetricsWindow, Observation, RunError, SampleSink, Simulation, SolverStats,
+};
+
+use crate::errors::{io_error, simulation_error};
+use crate::scenario::{resolve, PyScenario};
+
+/// The scalar columns at the start of every row, in CSV order.
+const SCALARS: [&str; 7] = ["t", "px", "py", "vx", "vy", "vt", "heading"];
+
+/// The per-link and per-joint column groups after the scalars, in CSV order,
+/// with their lengths as a function of n: (name, per link?).
+const GROUPS: [(&str, bool); 7] = [
+    ("theta", true),
+    ("dtheta", true),
+    ("phi", false),
+    ("phi_ref", false),
+    ("u", false),
+    ("x", true),
+    ("y", true),
+];
+
+fn group_len(per_link: bool, links: usize) -> usize {
+    if per_link {
+        links
+    } else {
+        links - 1
+    }
+}
+
+/// Appends an observation to a row-major table in CSV column order (the
+/// order of `snake_core::record::column_names`).
+fn push_row(data: &mut Vec<f64>, obs: &Observation) {
+    data.extend_from_slice(&[
+        obs.t,
+        obs.px,
+        obs.py,
+        obs.vx,
+        obs.vy,
+        obs.forward_velocity,
+        obs.heading,
+    ]);
+    for group in [
+        &obs.theta,
+        &obs.theta_rate,
+        &obs.phi,
+        &obs.phi_ref,
+        &obs.torques,
+        &obs.x,
+        &obs.y,
+    ] {
+        data.extend_from_slice(group);
+    }
+}
+
+/// The inverse of [`push_row`]: refills `obs` from one row.
+fn fill_observation(row: &[f64], obs: &mut Observation) {
+    let (scalars, mut rest) = row.split_at(SCALARS.len());
+    obs.t = scalars[0];
+    obs.px = scalars[1];
+    obs.py = scalars[2];
+    obs.vx = scalars[3];
+    obs.vy = scalars[4];
+    obs.forward_velocity = scalars[5];
+    obs.heading = scalars[6];
+    for group in [
+        &mut obs.theta,
+        &mut obs.theta_rate,
+        &mut obs.phi,
+        &mut obs.phi_ref,
+        &mut obs.torques,
+        &mut obs.x,
+        &mut obs.y,
+    ] {
+        let (head, tail) = rest.split_at(group.len());
+        group.copy_from_slice(head);
+        rest = tail;
+    }
+    debug_assert!(rest.is_empty());
+}
+
+/// How often a long run looks for Ctrl-C (it re-attaches to the interpreter
+/// to do so).
+const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
+
+/// Collects samples into a row-major table; every so often re-attaches to
+/// Python to let Ctrl-C (KeyboardInterrupt) stop the run.
+struct TableSink {
+    data: Vec<f64>,
+    steps: u64,
+    last_check: Instant,
+}
+
+impl SampleSink for TableSink {
+    type Error = PyErr;
+
+    fn sample(&mut self, observation: &Observation) -> Result<(), PyErr> {
+        push_row(&mut self.data, observation);
+        Ok(())
+    }
+
+    fn step_done(&mut self, _t: f64) -> Result<(), PyErr> {
+        self.steps += 1;
+        if self.steps.is_multiple_of(64) && self.last_check.elapsed() >= SIGNAL_CHECK_INTERVAL {
+            self.last_check = Instant::now();
+            Python::attach(|py| py.check_signals())?;
+        }
+        Ok(())
+    }
+}
+
+/// Runs a scenario the way `snake-cli run` does. Returns the table, the
+/// report and the final state.
+fn simulate(
+    scenario: &snake_core::Scenario,
+) -> Result<(Vec<f64>, snake_core::RunReport), RunError<PyErr>> {
+    let mut sim = Simulation::from_scenario(scenario)?;
+    let duration = scenario.simulation.duration;
+    let window = MetricsWindow::last_periods(0.0, duration, sim.model().gait().period(), None);
+    let times = scenario.output_times();
+    let columns = snake_core::record::column_count(scenario.robot.links as usize);
+    let mut sink = TableSink {
+        data: Vec::with_capacity(times.len() as usize * columns),
+        steps: 0,
+        last_check: Instant::now(),
+    };
+    let report = sim.run(&times, Some(window), &mut sink)?;
+    Ok((sink.data, report))
+}
+
+/// Simulates a scenario from rest and returns the whole trajectory.
+///
+/// `scenario_or_path` is a `Scenario` or the path of a scenario file (str or
+/// os.PathLike); `overrides` (optional) are applied first, as in
+/// `Scenario.with_overrides` (a mapping {"section.key": value} or a sequence
+/// of "section.key=value" strings, like the CLI's `--set`).
+///
+/// The run is exactly `snake-cli run`'s: the same stepper, output times,
+/// metrics window and numbers, so `run(path).to_csv(out)` writes the CLI's
+/// CSV byte for byte. The interpreter lock is released while it runs;
+/// Ctrl-C interrupts it (KeyboardInterrupt).
+///
+/// Raises ScenarioError (a ValueError naming the key) for a bad scenario,
+/// OSError if the file cannot be read, and SimulationError (a RuntimeError,
+/// with the simulated `time` reached) if the integrator fails.
+#[pyfunction]
+#[pyo3(signature = (scenario_or_path, overrides = None))]
+pub fn run(
+    py: Python<'_>,
+    scenario_or_path: &Bound<'_, PyAny>,
+    overrides: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyRunResult> {
+    let scenario = resolve(py, scenario_or_path, overrides)?;
+    let core = scenario.inner;
+    let outcome = py.detach(move || simulate(&core));
+    let (data, report) = outcome.map_err(|e| match e {
+        RunError::Solver(e) => simulation_error(py, &e),
+        RunError::Sink(e) => e,
+    })?;
+    let links = core.robot.links as usize;
+    let columns = column_names(links);
+    let rows = data.len() / columns.len();
+    debug_assert_eq!(rows as u64, report.samples);
+    let metrics = report
+        .metrics
+        .expect("run() always passes a metrics window");
+    Ok(PyRunResult {
+        scenario,
+        links,
+        columns,
+        rows,
+        data,
+        metrics: PyMetrics::from(&metrics),
+        stats: PySolverStats::from(report.stats),
+    })
+}
+
+/// The trajectory and summary of one run (`snake_rs.run`).
+///
+/// Indexing by a CSV column name gives that column as a 1-D numpy array
+/// (`result["px"]`, `result["theta_1"]`); indexing by a group name
+/// (`theta`, `dtheta`, `phi`, `phi_ref`, `u`, `x`, `y`) gives a
+/// (samples × n) or (samples × (n − 1)) array. Every array is a fresh copy.
+/// `metrics` and `stats` hold the summary metrics and the solver's work;
+/// `to_csv` writes the CLI's exact CSV.
+#[pyclass(name = "Result", module = "snake_rs", frozen)]
+pub struct PyRunResult {
+    scenario: PyScenario,
+    links: usize,
+    columns: Vec<String>,
+    rows: usize,
+    /// Row-major, `rows × columns.len()`.
+    data: Vec<f64>,
+    metrics: PyMetrics,
+    stats: PySolverStats,
+}
+
+impl PyRunResult {
+    fn width(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Copies columns `start..start + count` into a (rows × count) array.
+    fn block(&self, start: usize, count: usize) -> Array2<f64> {
+        let width = self.width();
+        Array2::from_shape_fn((self.rows, count), |(r, c)| {
+            self.data[r * width + start + c]
+        })
+    }
+
+    /// Where a group starts and how many columns it has.
+    fn group(&self, name: &str) -> Option<(usize, usize)> {
+        let mut start = SCALARS.len();
+        for (group, per_link) in GROUPS {
+            let len = group_len(per_link, self.links);
+            if group == name {
+                return Some((start, len));
+            }
+            start += len;
+        }
+        None
+    }
+
+    fn write_csv<W: Write>(&self, out: W) -> std::io::Result<W> {
+        let mut writer = CsvWriter::new(out, self.links)?;
+        let mut obs = Observation::new(self.links);
+        for row in self.data.chunks_exact(self.width()) {
+            fill_observation(row, &mut obs);
+            writer.write(&obs)?;
+        }
+        writer.finish()
+    }
+}
+
+#[pymethods]
+impl PyRunResult {
+    /// A column (1-D array) or a group of columns (2-D array, samples × n or
+    /// samples × (n − 1)) as a new numpy array. Raises KeyError for an
+    /// unknown name.
+    fn __getitem__<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        if let Some(index) = self.columns.iter().position(|c| c == key) {
+            let width = self.width();
+            let column: Vec<f64> = (0..self.rows)
+                .map(|r| self.data[r * width + index])
+                .collect();
+            return Ok(column.into_pyarray(py).into_any());
+        }
+        if let Some((start, count)) = self.group(key) {
+            return Ok(self.block(start, count).into_pyarray(py).into_any());
+        }
+        Err(PyKeyError::new_err(format!(
+            "no column or group {key:?}; columns: {}; groups: {}",
+            self.columns.join(", "),
+            GROUPS.map(|(g, _)| g).join(", ")
+        )))
+    }
+
+    /// Whether `key` is a column or group name.
+    fn __contains__(&self, key: &str) -> bool {
+        self.columns.iter().any(|c| c == key) || self.group(key).is_some()
+    }
+
+    /// Number of samples (CSV rows, without the header).
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    /// The CSV column names, in order (`t, px, py, vx, vy, vt, heading,
+    /// theta_1..theta_n, dtheta_1..dtheta_n, phi_1.., phi_ref_1.., u_1..,
+    /// x_1..x_n, y_1..y_n`).
+    #[getter]
+    fn columns(&self) -> Vec<String> {
+        self.columns.clone()
+    }
+
+    /// The column names followed by the group names; every one is a valid
+    /// index.
+    fn keys(&self) -> Vec<String> {
+        let mut keys = self.columns.clone();
+        keys.extend(GROUPS.map(|(g, _)| g.to_string()));
+        keys
+    }
+
+    /// The whole table as a new (samples × columns) array, columns in CSV
+    /// order.
+    fn to_numpy<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        Array2::from_shape_vec((self.rows, self.width()), self.data.clone())
+            .expect("the table is rows × columns")
+            .into_pyarray(py)
+    }
+
+    /// Every column as a dict {name: 1-D array}, in CSV order.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        for name in &self.columns {
+            dict.set_item(name, self.__getitem__(py, name)?)?;
+        }
+        Ok(dict)
+    }
+
+    /// Writes the trajectory as CSV in exactly the CLI's format (the same
+    /// writer: header row, shortest round-trip numbers). With `path` None,
+    /// returns the CSV text instead.
+    #[pyo3(signature = (path = None))]
+    fn to_csv(&self, py: Python<'_>, path: Option<PathBuf>) -> PyResult<Option<String>> {
+        match path {
+            None => {
+                let bytes = py
+                    .detach(|| self.write_csv(Vec::new()))
+                    .map_err(|e| PyValueError::new_err(format!("writing CSV: {e}")))?;
+                Ok(Some(String::from_utf8(bytes).expect("CSV is ASCII")))
+            }
+            Some(path) => {
+                py.detach(|| {
+                    let file = File::create(&path).map_err(|e| ("cannot create output file", e))?;
+                    let out = BufWriter::with_capacity(1 << 16, file);
+                    let written = self
+                        .write_csv(out)
+                        .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
+                        .and_then(|f| f.sync_all().map(|_| ()));
+                    written.map_err(|e| {
+                        let _ = std::fs::remove_file(&path);
+                        ("writing CSV", e)
+                    })
+                })
+                .map_err(|(what, e)| io_error(&path, what, &e))?;
+                Ok(None)
+            }
+        }
+    }
+
+    /// The scenario that was run (overrides applied).
+    #[getter]
+    fn scenario(&self) -> PyScenario {
+        self.scenario.clone()
+    }
+
+    /// Number of links n.
+    #[getter]
+    fn links(&self) -> usize {
+        self.links
+    }
+
+    /// Summary metrics over the CLI's window (the whole gait periods in the
+    /// last third of the run).
+    #[getter]
+    fn metrics(&self) -> PyMetrics {
+        self.metrics.clone()
+    }
+
+    /// The integrator's work over the run.
+    #[getter]
+    fn stats(&self) -> PySolverStats {
+        self.stats.clone()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "<snake_rs.Result: {} samples × {} columns, {} links, t = 0..{} s, mean forward velocity {:.6} m/s>",
+            self.rows,
+            self.width(),
+            self.links,
+            self.scenario.inner.simulation.duration,
+            self.metrics.mean_forward_velocity
+        )
+    }
+}
+
+/// Steady-state metrics of a run, as `snake-cli run` reports them: averages
+/// over a window of whole gait periods at the end of the run (by default the
+/// periods that fit in its last third), integrated from the solver's
+/// continuous extension.
+#[pyclass(name = "Metrics", module = "snake_rs", frozen)]
+#[derive(Clone)]
+pub struct PyMetrics {
+    /// Start of the averaging window t_a (s).
+    #[pyo3(get)]
+    window_start: f64,
+    /// End of the averaging window t_b (s).
+    #[pyo3(get)]
+    window_end: f64,
+    /// Whole gait periods in the window (0 if the window is not made of
+    /// periods).
+    #[pyo3(get)]
+    window_periods: u32,
+    /// Mean forward velocity over the window (m/s).
+    #[pyo3(get)]
+    mean_forward_velocity: f64,
+    /// Straight-line distance of the CM from start to end (m).
+    #[pyo3(get)]
+    distance: f64,
+    /// CM displacement along x from start to end (m).
+    #[pyo3(get)]
+    displacement_x: f64,
+    /// Heading (mean link angle) at the end (rad).
+    #[pyo3(get)]
+    final_heading: f64,
+    /// Largest |py| at any step end (m).
+    #[pyo3(get)]
+    max_abs_py: f64,
+    rms_tracking: Vec<f64>,
+}
+
+impl From<&Metrics> for PyMetrics {
+    fn from(m: &Metrics) -> Self {
+        PyMetrics {
+            window_start: m.window.start,
+            window_end: m.window.end,
+            window_periods: m.window.periods,
+            mean_forward_velocity: m.mean_forward_velocity,
+            distance: m.distance,
+            displacement_x: m.displacement_x,
+            final_heading: m.final_heading,
+            max_abs_py: m.max_abs_py,
+            rms_tracking: m.rms_tracking_error.clone(),
+        }
+    }
+}
+
+#[pymethods]
+impl PyMetrics {
+    /// RMS joint tracking error per joint over the window (rad), n − 1
+    /// values, as a new array.
+    #[getter]
+    fn rms_tracking_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.rms_tracking)
+    }
+
+    /// The metrics as a dict (rms_tracking_error as a list).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        dict.set_item("window_start", self.window_start)?;
+        dict.set_item("window_end", self.window_end)?;
+        dict.set_item("window_periods", self.window_periods)?;
+        dict.set_item("mean_forward_velocity", self.mean_forward_velocity)?;
+        dict.set_item("rms_tracking_error", self.rms_tracking.clone())?;
+        dict.set_item("distance", self.distance)?;
+        dict.set_item("displacement_x", self.displacement_x)?;
+        dict.set_item("final_heading", self.final_heading)?;
+        dict.set_item("max_abs_py", self.max_abs_py)?;
+        Ok(dict)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Metrics(window=({}, {}), periods={}, mean_forward_velocity={}, distance={}, displacement_x={}, final_heading={}, max_abs_py={}, rms_tracking_error={:?})",
+            self.window_start,
+            self.window_end,
+            self.window_periods,
+            self.mean_forward_velocity,
+            self.distance,
+            self.displacement_x,
+            self.final_heading,
+            self.max_abs_py,
+            self.rms_tracking
+        )
+    }
+}
+
+/// Counters of the integrator's work.
+#[pyclass(name = "SolverStats", module = "snake_rs", frozen, get_all, eq)]
+#[derive(Clone, PartialEq, Eq)]
+pub struct PySolverStats {
+    /// Steps whose error estimate passed the tolerance test.
+    accepted_steps: u64,
+    /// Steps rejected and retried with a smaller step.
+    rejected_steps: u64,
+    /// Evaluations of the right-hand side.
+    rhs_evaluations: u64,
+}
+
+impl From<SolverStats> for PySolverStats {
+    fn from(s: SolverStats) -> Self {
+        PySolverStats {
+            accepted_steps: s.accepted_steps,
+            rejected_steps: s.rejected_steps,
+            rhs_evaluations: s.rhs_evaluations,
+        }
+    }
+}
+
+#[pymethods]
+impl PySolverStats {
+    /// The counters as a dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let dict = PyDict::new(py);
+        dict.set_item("accepted_steps", self.accepted_steps)?;
+        dict.set_item("rejected_steps", self.rejected_steps)?;
+        dict.set_item("rhs_evaluations", self.rhs_evaluations)?;
+        Ok(dict)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "SolverStats(accepted_steps={}, rejected_steps={}, rhs_evaluations={})",
+            self.accepted_steps, self.rejected_steps, self.rhs_evaluations
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// push_row and fill_observation are inverses and follow the CSV column
+    /// order.
+    #[test]
+    fn rows_round_trip_in_csv_order() {
+        let links = 4;
+        let mut obs = Observation::new(links);
+        let mut counter = 0.0;
+        let mut next = || {
+            counter += 1.0;
+            counter
+        };
+        obs.t = next();
+        obs.px = next();
+        obs.py = next();
+        obs.vx = next();
+        obs.vy = next();
+        obs.forward_velocity = next();
+        obs.heading = next();
+        for group in [
+            &mut obs.theta,
+            &mut obs.theta_rate,
+            &mut obs.phi,
+            &mut obs.phi_ref,
+            &mut obs.torques,
+            &mut obs.x,
+            &mut obs.y,
+        ] {
+            for v in group.iter_mut() {
+                *v = next();
+            }
+        }
+        let mut row = Vec::new();
+        push_row(&mut row, &obs);
+        assert_eq!(row.len(), column_names(links).len());
+        // Values were numbered in CSV order, so the row counts up.
+        assert!(row.iter().enumerate().all(|(i, &v)| v == (i + 1) as f64));
+        let mut back = Observation::new(links);
+        fill_observation(&row, &mut back);
+        assert_eq!(back, obs);
+
+        // The CSV writer puts them in the same order.
+        let mut csv = CsvWriter::new(Vec::new(), links).unwrap();
+        csv.write(&obs).unwrap();
+        let text = String::from_utf8(csv.finish().unwrap()).unwrap();
+        let line = text.lines().nth(1).unwrap();
+        let expected: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
+        assert_eq!(line, expected.join(","));
+    }
+}

@@ -1,0 +1,105 @@
+"""snake_rs.run's Result: the CSV's columns as numpy arrays, copies, and
+the same stepper as Simulator."""
+
+import numpy as np
+import pytest
+
+import snake_rs
+from snake_rs import Scenario
+
+SHORT = Scenario.paper().with_overrides({"simulation.duration": 6.0, "simulation.output_interval": 0.05})
+
+
+@pytest.fixture(scope="module")
+def result():
+    return snake_rs.run(SHORT)
+
+
+def test_columns_and_shapes(result):
+    n = 5
+    assert result.columns == snake_rs.column_names(n)
+    assert len(result) == 121
+    assert result.links == n
+    assert result.to_numpy().shape == (121, len(result.columns))
+    assert np.array_equal(result["t"], SHORT.output_times())
+    for group, width in [("theta", n), ("dtheta", n), ("phi", n - 1), ("phi_ref", n - 1),
+                         ("u", n - 1), ("x", n), ("y", n)]:
+        block = result[group]
+        assert block.shape == (121, width), group
+        for i in range(width):
+            assert np.array_equal(block[:, i], result[f"{group}_{i + 1}"]), (group, i)
+    assert "theta" in result and "theta_5" in result and "theta_6" not in result
+    assert set(result.keys()) >= set(result.columns)
+    assert list(result.to_dict()) == result.columns
+
+
+def test_values_are_consistent(result):
+    # phi = theta_i - theta_(i+1), the joint angles, computed by the core.
+    theta = result["theta"]
+    assert np.allclose(result["phi"], theta[:, :-1] - theta[:, 1:], atol=1e-12)
+    # The CM is the mean of the link CMs.
+    assert np.allclose(result["x"].mean(axis=1), result["px"], atol=1e-12)
+    assert np.allclose(result["y"].mean(axis=1), result["py"], atol=1e-12)
+    # The snake moves forward along x.
+    assert result["px"][-1] > 0.1
+    assert result.metrics.mean_forward_velocity > 0
+
+
+def test_unknown_column_is_a_key_error(result):
+    with pytest.raises(KeyError, match="theta_9"):
+        result["theta_9"]
+
+
+def test_arrays_are_copies(result):
+    px = result["px"]
+    px[:] = 42.0
+    theta = result["theta"]
+    theta[:] = -1.0
+    table = result.to_numpy()
+    table[:] = 0.0
+    assert result["px"][-1] != 42.0
+    assert not np.any(result["theta"] == -1.0)
+    assert result.to_numpy()[-1, 1] == result["px"][-1] != 0.0
+    rms = result.metrics.rms_tracking_error
+    rms[:] = 99.0
+    assert np.all(result.metrics.rms_tracking_error < 1.0)
+
+
+def test_run_ends_where_the_simulator_does():
+    """run() and Simulator.advance_to(T) are the same stepper: the last row
+    equals the simulator's state at T exactly."""
+    result = snake_rs.run(SHORT)
+    sim = snake_rs.Simulator(SHORT)
+    sim.advance_to(SHORT.duration)
+    assert sim.t == result["t"][-1]
+    assert np.array_equal(sim.theta, result["theta"][-1])
+    assert np.array_equal(sim.theta_rate, result["dtheta"][-1])
+    assert np.array_equal(sim.position, [result["px"][-1], result["py"][-1]])
+    assert sim.stats == result.stats
+    x, y = sim.link_positions()
+    assert np.array_equal(x, result["x"][-1]) and np.array_equal(y, result["y"][-1])
+    assert sim.forward_velocity() == result["vt"][-1]
+    assert sim.heading() == result["heading"][-1]
+
+
+def test_to_csv_text_and_file_agree(result, tmp_path):
+    out = tmp_path / "r.csv"
+    result.to_csv(out)
+    text = out.read_text()
+    assert text == result.to_csv()
+    lines = text.splitlines()
+    assert lines[0] == ",".join(result.columns)
+    assert len(lines) == len(result) + 1
+    assert lines[1].split(",")[0] == "0.0"
+    with pytest.raises(OSError):
+        result.to_csv(tmp_path / "missing-dir" / "r.csv")
+
+
+def test_simulation_error_carries_the_time():
+    with pytest.raises(snake_rs.SimulationError) as info:
+        snake_rs.run(SHORT, {"solver.max_steps": 20})
+    err = info.value
+    assert isinstance(err, RuntimeError)
+    assert err.kind == "step_budget_exhausted"
+    assert 0.0 < err.time < SHORT.duration
+    assert "step budget" in str(err)
