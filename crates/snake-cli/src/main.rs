@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use snake_core::record::CsvWriter;
-use snake_core::{MetricsWindow, RunError, Scenario, Simulation};
+use snake_core::{RunError, Scenario, Simulation};
 
 mod common;
 mod interrupt;
@@ -147,8 +147,7 @@ fn simulate(scenario: &Scenario, out: Box<dyn Write>) -> Result<Summary, Failure
     let writer =
         CsvWriter::new(out, links).map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
     let mut sink = interrupt::Interruptible(CsvSink { writer });
-    let duration = scenario.simulation.duration;
-    let window = MetricsWindow::last_periods(0.0, duration, sim.model().gait().period(), None);
+    let window = scenario.metrics_window();
     let report = sim
         .run(&scenario.output_times(), Some(window), &mut sink)
         .map_err(|e| match e {

@@ -450,12 +450,16 @@ pub fn metrics_window(
     sim: &Simulation,
     periods: Option<u32>,
 ) -> MetricsWindow {
-    MetricsWindow::last_periods(
-        0.0,
-        scenario.simulation.duration,
-        sim.model().gait().period(),
-        periods,
-    )
+    // A sweep-file or command-line K overrides the scenario's metrics.periods.
+    match periods {
+        Some(k) => MetricsWindow::last_periods(
+            0.0,
+            scenario.simulation.duration,
+            sim.model().gait().period(),
+            Some(k),
+        ),
+        None => scenario.metrics_window(),
+    }
 }
 
 /// Runs one case exactly as `snake-cli run` runs a scenario; with `keep`,

@@ -23,6 +23,7 @@ use crate::control::Controller;
 use crate::dynamics::{Formulation, SnakeModel};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
+use crate::metrics::MetricsWindow;
 use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
 use crate::record::column_count;
 use crate::robot::{Robot, RobotParams};
@@ -275,6 +276,19 @@ pub struct Scenario {
     pub solver: SolverSection,
     /// `[simulation]`.
     pub simulation: SimulationSection,
+    /// `[metrics]`.
+    pub metrics: MetricsSection,
+}
+
+/// `[metrics]`: how the steady-state metrics are averaged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsSection {
+    /// K: average over the last K whole gait periods of the run, 1 ≤ K ≤
+    /// 10⁶ (reduced to what fits in the run). Absent: the whole periods in
+    /// the last third of the run (see [`MetricsWindow::last_periods`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub periods: Option<i64>,
 }
 
 /// Every key a scenario accepts, as `section.key`.
@@ -303,6 +317,7 @@ pub const KEYS: &[&str] = &[
     "solver.dynamics",
     "simulation.duration",
     "simulation.output_interval",
+    "metrics.periods",
 ];
 
 /// What is wrong with a scenario. Every variant names where the input came
@@ -573,6 +588,15 @@ impl Scenario {
                 "must be an integer ≥ 1".into(),
             ));
         }
+        if let Some(k) = self.metrics.periods {
+            if !(1..=1_000_000).contains(&k) {
+                return Err(invalid(
+                    "metrics.periods",
+                    k.to_string(),
+                    "must be an integer from 1 to 1000000".into(),
+                ));
+            }
+        }
         let sim = &self.simulation;
         positive("simulation.duration", sim.duration)?;
         positive("simulation.output_interval", sim.output_interval)?;
@@ -684,6 +708,18 @@ impl Scenario {
                 StepControllerName::Integral => StepController::Integral,
             },
         }
+    }
+
+    /// The window the run's metrics average over: the last
+    /// `metrics.periods` whole gait periods, or by default the whole periods
+    /// in the last third of the run.
+    pub fn metrics_window(&self) -> MetricsWindow {
+        MetricsWindow::last_periods(
+            0.0,
+            self.simulation.duration,
+            self.serpenoid().period(),
+            self.metrics.periods.map(|k| k.clamp(1, u32::MAX as i64) as u32),
+        )
     }
 
     /// The output times: k·Δt for every k with k·Δt ≤ T, then T itself when
@@ -886,13 +922,14 @@ fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioEr
 }
 
 /// The section names.
-const SECTIONS: [&str; 6] = [
+const SECTIONS: [&str; 7] = [
     "robot",
     "friction",
     "gait",
     "controller",
     "solver",
     "simulation",
+    "metrics",
 ];
 
 /// The names in `candidates` nearest to `word` (edit distance ≤ 2).
@@ -953,6 +990,7 @@ pub fn allowed_values(key: &str) -> Option<&'static str> {
         "solver.dynamics" => "\"auto\", \"reduced\" or \"banded\"",
         "simulation.duration" => "a finite number > 0",
         "simulation.output_interval" => "a finite number > 0, at most simulation.duration",
+        "metrics.periods" => "an integer from 1 to 1000000",
         _ => return None,
     })
 }

@@ -12,9 +12,7 @@ use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use snake_core::record::{column_names, CsvWriter};
-use snake_core::{
-    Metrics, MetricsWindow, Observation, RunError, SampleSink, Simulation, SolverStats,
-};
+use snake_core::{Metrics, Observation, RunError, SampleSink, Simulation, SolverStats};
 
 use crate::errors::{io_error, simulation_error};
 use crate::scenario::{resolve, PyScenario};
@@ -129,8 +127,7 @@ fn simulate(
     scenario: &snake_core::Scenario,
 ) -> Result<(Vec<f64>, snake_core::RunReport), RunError<PyErr>> {
     let mut sim = Simulation::from_scenario(scenario)?;
-    let duration = scenario.simulation.duration;
-    let window = MetricsWindow::last_periods(0.0, duration, sim.model().gait().period(), None);
+    let window = scenario.metrics_window();
     let times = scenario.output_times();
     let columns = snake_core::record::column_count(scenario.robot.links as usize);
     let mut sink = TableSink {
