@@ -1,1 +1,765 @@
-//! WebAssembly bindings of snake-rs (placeholder until issue 5 lands).
+//! # snake-wasm
+//!
+//! WebAssembly bindings of snake-rs for the browser page in `web/` and for
+//! Node. A thin adapter: all physics, validation and integration live in
+//! `snake-core`; this crate only converts between JS values and the core's
+//! types.
+//!
+//! Two layers:
+//! - [`LiveSimulation`]: plain Rust (testable natively), a scenario and the
+//!   core [`snake_core::Simulation`] running it, with live parameter changes;
+//! - [`Simulation`] (exported to JS as `Simulation`): the wasm-bindgen shim,
+//!   camelCase methods, errors as JS `Error`s.
+//!
+//! ## Two ways to advance time
+//! - `advanceTo(t)` lands exactly on `t` (the last step is shortened), so
+//!   the state shown at an animation frame is the state at that frame's
+//!   time and a parameter changed between frames takes effect there. This
+//!   changes the step sequence, so a run driven frame by frame agrees with
+//!   `snake-cli run` only to the solver tolerance (about 1e-3 relative).
+//! - `run(duration?, interval?)` is exactly what `snake-cli run` does:
+//!   natural adaptive steps from t = 0, samples at the output times taken
+//!   from the continuous extension. Its rows equal the CLI's CSV to
+//!   rounding (the node test checks 1e-9).
+
+use snake_core::record::column_names;
+use snake_core::scenario::KEYS;
+use snake_core::{Metrics, Observation, SampleSink, Scenario, SolverStats};
+use wasm_bindgen::prelude::*;
+
+/// Most links a simulation in the browser may have: the model keeps dense
+/// n×n matrices (8 n² bytes each) in wasm's memory and solves an n×n system
+/// per evaluation, so thousands of links would exhaust memory or freeze the
+/// page. The core allows [`snake_core::scenario::MAX_LINKS`].
+pub const MAX_LINKS_WASM: i64 = 1000;
+
+/// Source name in the messages of errors raised by `set`.
+const SET_SOURCE: &str = "sim.set";
+
+/// A value for [`LiveSimulation::set`], as JS hands it over.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetValue {
+    /// A JS number. Integral values are passed as TOML integers (so
+    /// `robot.links` accepts 7), others as floats.
+    Number(f64),
+    /// A JS boolean.
+    Bool(bool),
+    /// A JS string, read like the value of `--set` (`"5"`, `"joints"`).
+    Text(String),
+}
+
+impl SetValue {
+    /// The TOML value the scenario override receives.
+    fn to_toml(&self) -> toml::Value {
+        match self {
+            SetValue::Number(v) => {
+                if v.is_finite() && v.fract() == 0.0 && v.abs() < 9.007_199_254_740_992e15 {
+                    toml::Value::Integer(*v as i64)
+                } else {
+                    toml::Value::Float(*v)
+                }
+            }
+            SetValue::Bool(b) => toml::Value::Boolean(*b),
+            SetValue::Text(s) => {
+                // Like `--set key=value`: a TOML value if it parses as one,
+                // otherwise the text itself.
+                match toml::from_str::<toml::Table>(&format!("v = {s}")) {
+                    Ok(mut t) if t.len() == 1 => t.remove("v").expect("one key"),
+                    _ => toml::Value::String(s.trim().to_string()),
+                }
+            }
+        }
+    }
+}
+
+/// What [`LiveSimulation::set`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SetOutcome {
+    /// Applied to the running simulation from its current time.
+    Applied,
+    /// The robot changed: the simulation restarted from rest at t = 0.
+    Restarted,
+}
+
+/// A running simulation of a scenario whose parameters can change while it
+/// runs. Plain Rust; [`Simulation`] exposes it to JS.
+#[derive(Debug, Clone)]
+pub struct LiveSimulation {
+    scenario: Scenario,
+    sim: snake_core::Simulation,
+    observation: Observation,
+    observation_valid: bool,
+    metrics: Option<Metrics>,
+}
+
+impl LiveSimulation {
+    /// A simulation of `scenario` from rest at t = 0.
+    pub fn new(scenario: Scenario) -> Result<LiveSimulation, String> {
+        check_links(&scenario, "scenario")?;
+        let sim = snake_core::Simulation::from_scenario(&scenario).map_err(|e| e.to_string())?;
+        Ok(LiveSimulation {
+            observation: Observation::new(scenario.robot.links as usize),
+            scenario,
+            sim,
+            observation_valid: false,
+            metrics: None,
+        })
+    }
+
+    /// Parses and validates a TOML scenario (missing keys take the paper's
+    /// values).
+    pub fn from_toml(text: &str, source_name: &str) -> Result<LiveSimulation, String> {
+        let scenario = Scenario::from_toml_str(text, source_name).map_err(|e| e.to_string())?;
+        LiveSimulation::new(scenario)
+    }
+
+    /// The scenario in force (with every change made by [`set`](Self::set)).
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The core simulation.
+    pub fn core(&self) -> &snake_core::Simulation {
+        &self.sim
+    }
+
+    /// Sets one scenario key (`section.key`, the keys of `snake-cli run
+    /// --set`), validated by the core. Friction, gait, controller and solver
+    /// changes apply from the current time; a robot change restarts from
+    /// rest at t = 0. On error nothing changes.
+    pub fn set(&mut self, key: &str, value: &SetValue) -> Result<SetOutcome, String> {
+        let scenario = self
+            .scenario
+            .with_override(key, value.to_toml(), SET_SOURCE)
+            .map_err(|e| e.to_string())?;
+        check_links(&scenario, SET_SOURCE)?;
+        let applied = self
+            .sim
+            .apply_scenario(&scenario)
+            .map_err(|e| e.to_string())?;
+        self.observation_valid = false;
+        if applied {
+            self.scenario = scenario;
+            Ok(SetOutcome::Applied)
+        } else {
+            *self = LiveSimulation::new(scenario)?;
+            Ok(SetOutcome::Restarted)
+        }
+    }
+
+    /// The value of one scenario key, as TOML; `None` for an unknown key or
+    /// an absent optional one (`solver.max_step`).
+    pub fn get(&self, key: &str) -> Option<toml::Value> {
+        if !KEYS.contains(&key) {
+            return None;
+        }
+        let (section, field) = key.split_once('.')?;
+        let table = toml::Table::try_from(self.scenario).ok()?;
+        table.get(section)?.as_table()?.get(field).cloned()
+    }
+
+    /// Restarts the current scenario from rest at t = 0.
+    pub fn reset(&mut self) {
+        *self = LiveSimulation::new(self.scenario).expect("the scenario was valid when it was set");
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.sim.time()
+    }
+
+    /// Advances exactly to `t` (s); the last step is shortened to land on it.
+    pub fn advance_to(&mut self, t: f64) -> Result<(), String> {
+        self.observation_valid = false;
+        self.sim.advance_to(t).map_err(|e| e.to_string())
+    }
+
+    /// Like [`advance_to`](Self::advance_to) but takes at most `max_steps`
+    /// accepted steps (so a frame's work stays bounded when the parameters
+    /// make the problem stiff); returns whether `t` was reached. The steps
+    /// taken are the ones `advance_to(t)` would take.
+    pub fn advance_to_within(&mut self, t: f64, max_steps: u32) -> Result<bool, String> {
+        self.observation_valid = false;
+        if t < self.time() {
+            // Let the core report it.
+            return self
+                .sim
+                .advance_to(t)
+                .map(|_| true)
+                .map_err(|e| e.to_string());
+        }
+        let mut steps = 0u32;
+        while self.time() < t {
+            if steps >= max_steps {
+                return Ok(false);
+            }
+            let h = self.sim.stepper().next_step_size();
+            let h = match self.sim.stepper().options().max_step {
+                Some(h_max) => h.min(h_max),
+                None => h,
+            };
+            if h <= 0.0 || self.time() + 1.01 * h >= t {
+                // First step (initial step selection sees the limit) or the
+                // step that lands on t: exactly what advance_to does.
+                let before = self.sim.stats().accepted_steps;
+                self.sim.advance_to(t).map_err(|e| e.to_string())?;
+                let taken = self.sim.stats().accepted_steps - before;
+                steps = steps.saturating_add(taken as u32);
+                // advance_to may take several steps when it starts far from t
+                // (the very first call); that is fine, it ends on t.
+            } else {
+                self.sim.step().map_err(|e| e.to_string())?;
+                steps += 1;
+            }
+        }
+        Ok(true)
+    }
+
+    /// Takes one natural adaptive step; returns the new time (s).
+    pub fn step(&mut self) -> Result<f64, String> {
+        self.observation_valid = false;
+        self.sim.step().map_err(|e| e.to_string())
+    }
+
+    /// The observation (one CSV row's worth) of the current state.
+    pub fn observation(&mut self) -> &Observation {
+        if !self.observation_valid {
+            self.observation.clone_from(self.sim.observe());
+            self.observation_valid = true;
+        }
+        &self.observation
+    }
+
+    /// Integrator work so far.
+    pub fn stats(&self) -> SolverStats {
+        self.sim.stats()
+    }
+
+    /// Gait period 2π/ω (s).
+    pub fn period(&self) -> f64 {
+        self.sim.model().gait().period()
+    }
+
+    /// Metrics of the last [`run`](Self::run).
+    pub fn run_metrics(&self) -> Option<&Metrics> {
+        self.metrics.as_ref()
+    }
+
+    /// Exactly what `snake-cli run` does: from t = 0, natural adaptive
+    /// steps, a sample at every output time of the scenario's `[simulation]`
+    /// (or of the given duration and interval, s) from the continuous
+    /// extension, and the CLI's metrics window. Returns the samples
+    /// row-major in the CSV's column order ([`column_names`]).
+    pub fn run(
+        &mut self,
+        duration: Option<f64>,
+        interval: Option<f64>,
+    ) -> Result<Vec<f64>, String> {
+        if self.time() != 0.0 {
+            return Err(format!(
+                "run() samples from t = 0 like `snake-cli run`, but the simulation is at t = {} s; call reset() first",
+                self.time()
+            ));
+        }
+        let mut scenario = self.scenario;
+        if let Some(d) = duration {
+            scenario.simulation.duration = d;
+        }
+        if let Some(dt) = interval {
+            scenario.simulation.output_interval = dt;
+        }
+        scenario.validate("run").map_err(|e| e.to_string())?;
+        let times = scenario.output_times();
+        let links = scenario.robot.links as usize;
+        let columns = column_names(links).len();
+        let mut sink = RowSink {
+            rows: Vec::with_capacity(times.len() as usize * columns),
+        };
+        let window = scenario.metrics_window();
+        self.observation_valid = false;
+        let report = self
+            .sim
+            .run(&times, Some(window), &mut sink)
+            .map_err(|e| format!("simulation failed: {e}"))?;
+        self.metrics = report.metrics;
+        self.scenario.simulation = scenario.simulation;
+        Ok(sink.rows)
+    }
+}
+
+/// Refuses robots too large for the browser.
+fn check_links(scenario: &Scenario, source_name: &str) -> Result<(), String> {
+    let n = scenario.robot.links;
+    if n > MAX_LINKS_WASM {
+        return Err(format!(
+            "{source_name}: robot.links = {n}: at most {MAX_LINKS_WASM} links in the WebAssembly build"
+        ));
+    }
+    Ok(())
+}
+
+/// Appends `obs` to `out` in the CSV's column order: `t, px, py, vx, vy, vt,
+/// heading, theta_*, dtheta_*, phi_*, phi_ref_*, u_*, x_*, y_*`.
+pub fn push_row(obs: &Observation, out: &mut Vec<f64>) {
+    out.extend_from_slice(&[
+        obs.t,
+        obs.px,
+        obs.py,
+        obs.vx,
+        obs.vy,
+        obs.forward_velocity,
+        obs.heading,
+    ]);
+    for group in [
+        &obs.theta,
+        &obs.theta_rate,
+        &obs.phi,
+        &obs.phi_ref,
+        &obs.torques,
+        &obs.x,
+        &obs.y,
+    ] {
+        out.extend_from_slice(group);
+    }
+}
+
+/// Collects samples as rows of numbers.
+struct RowSink {
+    rows: Vec<f64>,
+}
+
+impl SampleSink for RowSink {
+    type Error = std::convert::Infallible;
+    fn sample(&mut self, observation: &Observation) -> Result<(), Self::Error> {
+        push_row(observation, &mut self.rows);
+        Ok(())
+    }
+}
+
+#[wasm_bindgen]
+extern "C" {
+    /// `JSON.parse`, to hand plain objects to JS without js-sys.
+    #[wasm_bindgen(js_namespace = JSON, js_name = parse)]
+    fn json_parse(text: &str) -> JsValue;
+}
+
+fn js_error(message: String) -> JsError {
+    JsError::new(&message)
+}
+
+/// A number as JSON (non-finite numbers as null).
+fn json_number(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:?}")
+    } else {
+        "null".to_string()
+    }
+}
+
+/// The snake simulator, exported to JS as `Simulation`.
+///
+/// ```js
+/// const sim = Simulation.paper();
+/// sim.advanceTo(1.0);
+/// sim.set("friction.cn", 10);      // applies from t = 1
+/// const [px, py] = sim.centerOfMass();
+/// ```
+#[wasm_bindgen]
+pub struct Simulation {
+    inner: LiveSimulation,
+}
+
+#[wasm_bindgen]
+impl Simulation {
+    /// A simulation of a TOML scenario (keys left out take the paper's
+    /// values); throws an Error naming the bad key, value and allowed range.
+    #[wasm_bindgen(js_name = fromToml)]
+    pub fn from_toml(text: &str, source_name: Option<String>) -> Result<Simulation, JsError> {
+        let name = source_name.unwrap_or_else(|| "scenario.toml".to_string());
+        LiveSimulation::from_toml(text, &name)
+            .map(|inner| Simulation { inner })
+            .map_err(js_error)
+    }
+
+    /// The paper's scenario (Tables I and II).
+    pub fn paper() -> Simulation {
+        Simulation {
+            inner: LiveSimulation::new(Scenario::paper()).expect("the paper's scenario is valid"),
+        }
+    }
+
+    /// Every key `set` accepts (`section.key`).
+    pub fn keys() -> Vec<String> {
+        KEYS.iter().map(|k| k.to_string()).collect()
+    }
+
+    /// Version of snake-wasm.
+    pub fn version() -> String {
+        env!("CARGO_PKG_VERSION").to_string()
+    }
+
+    /// Current time (s).
+    pub fn time(&self) -> f64 {
+        self.inner.time()
+    }
+
+    /// Advances exactly to `t` (s), shortening the last step to land on it.
+    /// For a live page, call it once per animation frame.
+    #[wasm_bindgen(js_name = advanceTo)]
+    pub fn advance_to(&mut self, t: f64) -> Result<(), JsError> {
+        self.inner.advance_to(t).map_err(js_error)
+    }
+
+    /// Like `advanceTo(t)` but takes at most `maxSteps` accepted steps;
+    /// returns whether `t` was reached (false: the frame's budget ran out
+    /// and the simulation is behind).
+    #[wasm_bindgen(js_name = advanceToWithin)]
+    pub fn advance_to_within(&mut self, t: f64, max_steps: u32) -> Result<bool, JsError> {
+        self.inner.advance_to_within(t, max_steps).map_err(js_error)
+    }
+
+    /// Takes one natural adaptive step; returns the new time (s).
+    pub fn step(&mut self) -> Result<f64, JsError> {
+        self.inner.step().map_err(js_error)
+    }
+
+    /// Runs like `snake-cli run`: from t = 0 (call `reset()` first if
+    /// needed) to the scenario's `simulation.duration` (or `duration`),
+    /// sampling every `simulation.output_interval` (or `interval`) from the
+    /// continuous extension, without shortening steps for the samples.
+    /// Returns a Float64Array of rows in the CSV's column order
+    /// (`columnNames()`), equal to the CLI's CSV to rounding.
+    pub fn run(
+        &mut self,
+        duration: Option<f64>,
+        interval: Option<f64>,
+    ) -> Result<Vec<f64>, JsError> {
+        self.inner.run(duration, interval).map_err(js_error)
+    }
+
+    /// Metrics of the last `run()` over the CLI's window (whole gait periods
+    /// in the last third): `{ meanForwardVelocity, distance, displacementX,
+    /// finalHeading, maxAbsPy, windowStart, windowEnd, periods }`, or
+    /// `undefined` before any run.
+    #[wasm_bindgen(js_name = runMetrics)]
+    pub fn run_metrics(&self) -> JsValue {
+        match self.inner.run_metrics() {
+            None => JsValue::UNDEFINED,
+            Some(m) => json_parse(&format!(
+                "{{\"meanForwardVelocity\":{},\"distance\":{},\"displacementX\":{},\"finalHeading\":{},\"maxAbsPy\":{},\"windowStart\":{},\"windowEnd\":{},\"periods\":{}}}",
+                json_number(m.mean_forward_velocity),
+                json_number(m.distance),
+                json_number(m.displacement_x),
+                json_number(m.final_heading),
+                json_number(m.max_abs_py),
+                json_number(m.window.start),
+                json_number(m.window.end),
+                m.window.periods
+            )),
+        }
+    }
+
+    /// The CSV column names of this robot, in the order of `run()` and
+    /// `observe()` rows.
+    #[wasm_bindgen(js_name = columnNames)]
+    pub fn column_names(&self) -> Vec<String> {
+        column_names(self.links() as usize)
+    }
+
+    /// One row (CSV column order) of the current state.
+    pub fn observe(&mut self) -> Vec<f64> {
+        let mut row = Vec::new();
+        push_row(self.inner.observation(), &mut row);
+        row
+    }
+
+    /// Centre of mass of the robot, Float64Array [px, py] (m).
+    #[wasm_bindgen(js_name = centerOfMass)]
+    pub fn center_of_mass(&mut self) -> Vec<f64> {
+        let obs = self.inner.observation();
+        vec![obs.px, obs.py]
+    }
+
+    /// CM velocity, Float64Array [vx, vy] (m/s).
+    #[wasm_bindgen(js_name = centerOfMassVelocity)]
+    pub fn center_of_mass_velocity(&mut self) -> Vec<f64> {
+        let obs = self.inner.observation();
+        vec![obs.vx, obs.vy]
+    }
+
+    /// Forward velocity v_t = ṗx cos θ̄ + ṗy sin θ̄ (m/s).
+    #[wasm_bindgen(js_name = forwardVelocity)]
+    pub fn forward_velocity(&mut self) -> f64 {
+        self.inner.observation().forward_velocity
+    }
+
+    /// Heading θ̄, the mean link angle (rad).
+    pub fn heading(&mut self) -> f64 {
+        self.inner.observation().heading
+    }
+
+    /// Link CM positions, Float64Array [x_1..x_n, y_1..y_n] (m).
+    #[wasm_bindgen(js_name = linkPositions)]
+    pub fn link_positions(&mut self) -> Vec<f64> {
+        let obs = self.inner.observation();
+        let mut out = Vec::with_capacity(2 * obs.x.len());
+        out.extend_from_slice(&obs.x);
+        out.extend_from_slice(&obs.y);
+        out
+    }
+
+    /// Link angles θ_1..θ_n (rad).
+    #[wasm_bindgen(js_name = linkAngles)]
+    pub fn link_angles(&mut self) -> Vec<f64> {
+        self.inner.observation().theta.clone()
+    }
+
+    /// Joint angles φ_1..φ_{n−1} = θ_i − θ_{i+1} (rad).
+    #[wasm_bindgen(js_name = jointAngles)]
+    pub fn joint_angles(&mut self) -> Vec<f64> {
+        self.inner.observation().phi.clone()
+    }
+
+    /// Joint references φ_ref,1..φ_ref,{n−1} of the gait at the current
+    /// time (rad).
+    #[wasm_bindgen(js_name = jointReferences)]
+    pub fn joint_references(&mut self) -> Vec<f64> {
+        self.inner.observation().phi_ref.clone()
+    }
+
+    /// Joint torques u_1..u_{n−1} (N·m).
+    #[wasm_bindgen(js_name = jointTorques)]
+    pub fn joint_torques(&mut self) -> Vec<f64> {
+        self.inner.observation().torques.clone()
+    }
+
+    /// Number of links n.
+    pub fn links(&self) -> u32 {
+        self.inner.scenario().robot.links as u32
+    }
+
+    /// Half link length l (m); links are 2l long.
+    #[wasm_bindgen(js_name = halfLength)]
+    pub fn half_length(&self) -> f64 {
+        self.inner.scenario().robot.half_length
+    }
+
+    /// Gait period 2π/ω (s); Infinity when ω = 0.
+    pub fn period(&self) -> f64 {
+        self.inner.period()
+    }
+
+    /// Sets a scenario key (the keys of `snake-cli run --set`, e.g.
+    /// `set("friction.cn", 5)`, `set("gait.applied_to", "joints")`).
+    /// Friction, gait, controller and solver changes apply from the current
+    /// time; changing the robot (`robot.*`) restarts from rest at t = 0.
+    /// Returns true when it restarted. Throws an Error with the reason on an
+    /// unknown key or an invalid value, and then changes nothing.
+    pub fn set(&mut self, key: &str, value: JsValue) -> Result<bool, JsError> {
+        let value = if let Some(v) = value.as_f64() {
+            SetValue::Number(v)
+        } else if let Some(b) = value.as_bool() {
+            SetValue::Bool(b)
+        } else if let Some(s) = value.as_string() {
+            SetValue::Text(s)
+        } else {
+            return Err(JsError::new(&format!(
+                "{SET_SOURCE}: {key}: the value must be a number, a boolean or a string"
+            )));
+        };
+        self.inner
+            .set(key, &value)
+            .map(|outcome| outcome == SetOutcome::Restarted)
+            .map_err(js_error)
+    }
+
+    /// The value of a scenario key (number or string), `undefined` for an
+    /// unknown key or an unset optional one.
+    pub fn get(&self, key: &str) -> JsValue {
+        match self.inner.get(key) {
+            Some(toml::Value::Integer(i)) => JsValue::from_f64(i as f64),
+            Some(toml::Value::Float(f)) => JsValue::from_f64(f),
+            Some(toml::Value::String(s)) => JsValue::from_str(&s),
+            Some(toml::Value::Boolean(b)) => JsValue::from_bool(b),
+            _ => JsValue::UNDEFINED,
+        }
+    }
+
+    /// The scenario in force, as TOML text (every key explicit).
+    #[wasm_bindgen(js_name = scenarioToml)]
+    pub fn scenario_toml(&self) -> String {
+        self.inner.scenario().to_toml_string()
+    }
+
+    /// Restarts the current scenario from rest at t = 0.
+    pub fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Integrator work so far: `{ acceptedSteps, rejectedSteps,
+    /// rhsEvaluations }`.
+    pub fn stats(&self) -> JsValue {
+        let s = self.inner.stats();
+        json_parse(&format!(
+            "{{\"acceptedSteps\":{},\"rejectedSteps\":{},\"rhsEvaluations\":{}}}",
+            s.accepted_steps, s.rejected_steps, s.rhs_evaluations
+        ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use snake_core::record::CsvWriter;
+
+    fn short_paper() -> LiveSimulation {
+        let mut scenario = Scenario::paper();
+        scenario.simulation.duration = 3.0;
+        scenario.simulation.output_interval = 0.05;
+        LiveSimulation::new(scenario).unwrap()
+    }
+
+    #[test]
+    fn run_rows_equal_the_csv_writer_rows() {
+        let mut live = short_paper();
+        let rows = live.run(None, None).unwrap();
+        // The same run through the CLI's writer.
+        let scenario = *live.scenario();
+        let mut sim = snake_core::Simulation::from_scenario(&scenario).unwrap();
+        let mut samples: Vec<Observation> = Vec::new();
+        sim.run(&scenario.output_times(), None, &mut samples)
+            .unwrap();
+        let mut writer = CsvWriter::new(Vec::new(), 5).unwrap();
+        for s in &samples {
+            writer.write(s).unwrap();
+        }
+        let text = String::from_utf8(writer.finish().unwrap()).unwrap();
+        let values: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .flat_map(|line| {
+                line.split(',')
+                    .map(|v| v.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert_eq!(column_names(5).len() * samples.len(), rows.len());
+        assert_eq!(values, rows);
+        assert!(live.run_metrics().unwrap().mean_forward_velocity > 0.0);
+    }
+
+    #[test]
+    fn run_needs_t_zero() {
+        let mut live = short_paper();
+        live.advance_to(0.1).unwrap();
+        let e = live.run(None, None).unwrap_err();
+        assert!(e.contains("reset()"), "{e}");
+        live.reset();
+        assert_eq!(live.time(), 0.0);
+        assert!(live.run(Some(0.5), Some(0.1)).is_ok());
+    }
+
+    #[test]
+    fn set_applies_live_and_validates() {
+        let mut live = short_paper();
+        live.advance_to(1.0).unwrap();
+        assert_eq!(
+            live.set("friction.cn", &SetValue::Number(10.0)).unwrap(),
+            SetOutcome::Applied
+        );
+        assert_eq!(live.time(), 1.0);
+        assert_eq!(live.scenario().friction.cn, 10.0);
+        assert_eq!(live.core().model().friction().normal, 10.0);
+        assert_eq!(
+            live.set("gait.applied_to", &SetValue::Text("joints".into()))
+                .unwrap(),
+            SetOutcome::Applied
+        );
+        assert_eq!(
+            live.get("gait.applied_to"),
+            Some(toml::Value::String("joints".into()))
+        );
+
+        let e = live
+            .set("friction.cn", &SetValue::Number(-1.0))
+            .unwrap_err();
+        assert!(
+            e.contains("friction.cn") && e.contains("-1") && e.contains("≥ 0"),
+            "{e}"
+        );
+        let e = live.set("friction.cm", &SetValue::Number(1.0)).unwrap_err();
+        assert!(
+            e.contains("unknown key `friction.cm`") && e.contains("did you mean"),
+            "{e}"
+        );
+        let e = live.set("robot.links", &SetValue::Number(2.5)).unwrap_err();
+        assert!(e.contains("robot.links"), "{e}");
+        let e = live
+            .set("friction.ct", &SetValue::Number(f64::NAN))
+            .unwrap_err();
+        assert!(e.contains("friction.ct"), "{e}");
+        let e = live
+            .set("robot.links", &SetValue::Number(5000.0))
+            .unwrap_err();
+        assert!(e.contains("at most 1000"), "{e}");
+        // Nothing changed by the failures.
+        assert_eq!(live.scenario().friction.cn, 10.0);
+        assert_eq!(live.time(), 1.0);
+    }
+
+    #[test]
+    fn changing_the_robot_restarts() {
+        let mut live = short_paper();
+        live.advance_to(0.5).unwrap();
+        assert_eq!(
+            live.set("robot.links", &SetValue::Number(8.0)).unwrap(),
+            SetOutcome::Restarted
+        );
+        assert_eq!(live.time(), 0.0);
+        assert_eq!(live.observation().x.len(), 8);
+        assert_eq!(live.get("robot.links"), Some(toml::Value::Integer(8)));
+        // Text values are read like --set values.
+        assert_eq!(
+            live.set("robot.links", &SetValue::Text("6".into()))
+                .unwrap(),
+            SetOutcome::Restarted
+        );
+        assert_eq!(live.scenario().robot.links, 6);
+    }
+
+    #[test]
+    fn advance_within_takes_the_steps_of_advance_to() {
+        let mut a = short_paper();
+        let mut b = short_paper();
+        let mut t = 0.0;
+        for _ in 0..60 {
+            t += 1.0 / 60.0;
+            a.advance_to(t).unwrap();
+            while !b.advance_to_within(t, 2).unwrap() {}
+        }
+        assert_eq!(a.time(), b.time());
+        assert_eq!(a.core().state(), b.core().state());
+        assert_eq!(a.stats(), b.stats());
+        // A budget of one step stops short.
+        let mut c = short_paper();
+        c.advance_to(0.1).unwrap();
+        assert!(!c.advance_to_within(2.0, 1).unwrap());
+        assert!(c.time() < 2.0);
+    }
+
+    #[test]
+    fn frame_by_frame_agrees_with_run_to_tolerance() {
+        let mut live = short_paper();
+        let rows = live.run(None, None).unwrap();
+        let cols = column_names(5).len();
+        let last = &rows[rows.len() - cols..];
+        let mut frames = short_paper();
+        let mut t: f64 = 0.0;
+        while t < 3.0 {
+            t = (t + 1.0 / 60.0).min(3.0);
+            frames.advance_to(t).unwrap();
+        }
+        let obs = frames.observation();
+        assert!((obs.px - last[1]).abs() < 1e-3, "{} vs {}", obs.px, last[1]);
+    }
+}

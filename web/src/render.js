@@ -1,0 +1,461 @@
+// Drawing: the top view of the snake (follow camera, grid, CM trail, scale
+// bar) and the two live plots. Pure canvas 2D; no physics here.
+
+const COLORS = {
+  ground: '#0f151c',
+  gridMinor: '#18212b',
+  gridMajor: '#243242',
+  gridLabel: '#4d5d6e',
+  tail: [38, 120, 92],
+  head: [182, 227, 107],
+  headCss: '#b6e36b',
+  outline: '#071009',
+  joint: '#e6edf3',
+  trail: '#f0a04b',
+  vel: '#58c4f5',
+  text: '#e6edf3',
+  muted: '#8b98a5',
+  axis: '#3a4653',
+  plotGrid: '#222b35',
+  mean: '#f0a04b',
+};
+
+/** Sizes a canvas's backing store to its CSS size × devicePixelRatio and
+ * returns a context scaled to CSS pixels, with the CSS width and height. */
+export function fitCanvas(canvas) {
+  const dpr = window.devicePixelRatio || 1;
+  const rect = canvas.getBoundingClientRect();
+  const w = Math.max(1, Math.round(rect.width));
+  const h = Math.max(1, Math.round(rect.height));
+  if (canvas.width !== Math.round(w * dpr) || canvas.height !== Math.round(h * dpr)) {
+    canvas.width = Math.round(w * dpr);
+    canvas.height = Math.round(h * dpr);
+  }
+  const ctx = canvas.getContext('2d');
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  return { ctx, w, h };
+}
+
+/** A "nice" step (1, 2, 2.5, 5 × 10^k) so that `range` has about `count` steps. */
+export function niceStep(range, count) {
+  if (!(range > 0)) return 1;
+  const raw = range / Math.max(1, count);
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  for (const m of [1, 2, 2.5, 5, 10]) {
+    if (m * mag >= raw) return m * mag;
+  }
+  return 10 * mag;
+}
+
+function formatLength(m) {
+  if (m >= 1) return `${+m.toFixed(2)} m`;
+  if (m >= 0.01) return `${+(m * 100).toFixed(1)} cm`;
+  return `${+(m * 1000).toFixed(1)} mm`;
+}
+
+function mix(a, b, s) {
+  return `rgb(${Math.round(a[0] + (b[0] - a[0]) * s)},${Math.round(a[1] + (b[1] - a[1]) * s)},${Math.round(a[2] + (b[2] - a[2]) * s)})`;
+}
+
+/** Camera of the top view: centre (m), zoom, and whether it follows the CM. */
+export class Camera {
+  constructor() {
+    this.x = 0;
+    this.y = 0;
+    this.zoom = 1;
+    this.follow = true;
+  }
+
+  /** Pixels per metre so that a snake of `length` metres fills about half the view. */
+  scale(w, h, length) {
+    const base = Math.min(w * 0.6, h * 0.9) / Math.max(length, 0.2);
+    return base * this.zoom;
+  }
+
+  /** Eases the centre towards the CM (time constant 0.35 s of real time). */
+  track(px, py, dt) {
+    if (!this.follow) return;
+    const a = dt > 0 ? 1 - Math.exp(-dt / 0.35) : 1;
+    this.x += (px - this.x) * a;
+    this.y += (py - this.y) * a;
+  }
+
+  jump(px, py) {
+    this.x = px;
+    this.y = py;
+  }
+}
+
+/**
+ * Draws the top view.
+ * snake: { n, l, x: [], y: [], theta: [], px, py, vx, vy }
+ * trail: { x: [], y: [] } CM positions (m)
+ */
+export function drawView(canvas, camera, snake, trail) {
+  const { ctx, w, h } = fitCanvas(canvas);
+  const length = 2 * snake.l * snake.n;
+  const s = camera.scale(w, h, length);
+  const sx = (x) => w / 2 + (x - camera.x) * s;
+  const sy = (y) => h / 2 - (y - camera.y) * s;
+
+  ctx.fillStyle = COLORS.ground;
+  ctx.fillRect(0, 0, w, h);
+
+  // Grid in world coordinates, so the ground visibly slides under a followed snake.
+  // Minor lines 1, 2 or 5 × 10^k m apart (at least ~40 px), major every 10^k or 5 × 10^k.
+  const raw = 40 / s;
+  const mag = Math.pow(10, Math.floor(Math.log10(raw)));
+  const mant = [1, 2, 5, 10].find((m) => m * mag >= raw);
+  const minor = mant * mag;
+  const major = minor * (mant === 5 ? 2 : 5);
+  const x0 = camera.x - w / 2 / s;
+  const x1 = camera.x + w / 2 / s;
+  const y0 = camera.y - h / 2 / s;
+  const y1 = camera.y + h / 2 / s;
+  ctx.lineWidth = 1;
+  for (const [step, color] of [[minor, COLORS.gridMinor], [major, COLORS.gridMajor]]) {
+    ctx.strokeStyle = color;
+    ctx.beginPath();
+    for (let gx = Math.ceil(x0 / step) * step; gx <= x1; gx += step) {
+      const X = Math.round(sx(gx)) + 0.5;
+      ctx.moveTo(X, 0);
+      ctx.lineTo(X, h);
+    }
+    for (let gy = Math.ceil(y0 / step) * step; gy <= y1; gy += step) {
+      const Y = Math.round(sy(gy)) + 0.5;
+      ctx.moveTo(0, Y);
+      ctx.lineTo(w, Y);
+    }
+    ctx.stroke();
+  }
+  ctx.fillStyle = COLORS.gridLabel;
+  ctx.font = '11px system-ui, "DejaVu Sans", sans-serif';
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'bottom';
+  for (let gx = Math.ceil(x0 / major) * major; gx <= x1; gx += major) {
+    const label = `x=${+gx.toFixed(3)}`;
+    ctx.fillText(label, sx(gx), h - 4);
+  }
+  ctx.textAlign = 'left';
+  ctx.textBaseline = 'middle';
+  for (let gy = Math.ceil(y0 / major) * major; gy <= y1; gy += major) {
+    ctx.fillText(`y=${+gy.toFixed(3)}`, 6, sy(gy) - 8);
+  }
+
+  // CM trail.
+  if (trail.x.length > 1) {
+    ctx.strokeStyle = COLORS.trail;
+    ctx.globalAlpha = 0.85;
+    ctx.lineWidth = 2;
+    ctx.lineJoin = 'round';
+    ctx.beginPath();
+    ctx.moveTo(sx(trail.x[0]), sy(trail.y[0]));
+    for (let i = 1; i < trail.x.length; i++) ctx.lineTo(sx(trail.x[i]), sy(trail.y[i]));
+    ctx.lineTo(sx(snake.px), sy(snake.py));
+    ctx.stroke();
+    ctx.globalAlpha = 1;
+    // Start marker.
+    ctx.strokeStyle = COLORS.trail;
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    ctx.arc(sx(trail.x[0]), sy(trail.y[0]), 4, 0, 2 * Math.PI);
+    ctx.stroke();
+  }
+
+  // Links as rounded bars, tail (link 1) dark to head (link n) bright.
+  const n = snake.n;
+  const l = snake.l;
+  const width = Math.max(5, Math.min(0.06 * s, 26));
+  ctx.lineCap = 'round';
+  const ends = [];
+  for (let i = 0; i < n; i++) {
+    const c = Math.cos(snake.theta[i]);
+    const sn = Math.sin(snake.theta[i]);
+    ends.push([snake.x[i] - l * c, snake.y[i] - l * sn, snake.x[i] + l * c, snake.y[i] + l * sn]);
+  }
+  ctx.strokeStyle = COLORS.outline;
+  ctx.lineWidth = width + 3;
+  ctx.beginPath();
+  for (const [ax, ay, bx, by] of ends) {
+    ctx.moveTo(sx(ax), sy(ay));
+    ctx.lineTo(sx(bx), sy(by));
+  }
+  ctx.stroke();
+  for (let i = 0; i < n; i++) {
+    const [ax, ay, bx, by] = ends[i];
+    ctx.strokeStyle = mix(COLORS.tail, COLORS.head, n > 1 ? i / (n - 1) : 1);
+    ctx.lineWidth = width;
+    ctx.beginPath();
+    ctx.moveTo(sx(ax), sy(ay));
+    ctx.lineTo(sx(bx), sy(by));
+    ctx.stroke();
+  }
+  // Joints (between link i and i+1).
+  const jr = Math.max(2.5, width * 0.28);
+  ctx.fillStyle = COLORS.joint;
+  ctx.strokeStyle = COLORS.outline;
+  ctx.lineWidth = 1.5;
+  for (let i = 0; i < n - 1; i++) {
+    const [, , bx, by] = ends[i];
+    ctx.beginPath();
+    ctx.arc(sx(bx), sy(by), jr, 0, 2 * Math.PI);
+    ctx.fill();
+    ctx.stroke();
+  }
+  // Eyes on the head.
+  {
+    const th = snake.theta[n - 1];
+    const [, , hx, hy] = ends[n - 1];
+    const c = Math.cos(th);
+    const sn = Math.sin(th);
+    const back = (width * 0.35) / s;
+    const side = (width * 0.25) / s;
+    ctx.fillStyle = '#0b1a0e';
+    for (const sign of [-1, 1]) {
+      const ex = hx - back * c - sign * side * sn;
+      const ey = hy - back * sn + sign * side * c;
+      ctx.beginPath();
+      ctx.arc(sx(ex), sy(ey), Math.max(1.3, width * 0.11), 0, 2 * Math.PI);
+      ctx.fill();
+    }
+  }
+
+  // CM and its velocity (arrow: 4 s of travel at the current velocity, at
+  // most 60% of the snake's length).
+  const cx = sx(snake.px);
+  const cy = sy(snake.py);
+  const speed = Math.hypot(snake.vx, snake.vy);
+  const k = speed > 0 ? Math.min(4, (0.6 * length) / speed) : 0;
+  const ax = cx + snake.vx * k * s;
+  const ay = cy - snake.vy * k * s;
+  ctx.strokeStyle = COLORS.vel;
+  ctx.fillStyle = COLORS.vel;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.moveTo(cx, cy);
+  ctx.lineTo(ax, ay);
+  ctx.stroke();
+  const alen = Math.hypot(ax - cx, ay - cy);
+  if (alen > 6) {
+    const ux = (ax - cx) / alen;
+    const uy = (ay - cy) / alen;
+    ctx.beginPath();
+    ctx.moveTo(ax, ay);
+    ctx.lineTo(ax - 8 * ux - 4 * uy, ay - 8 * uy + 4 * ux);
+    ctx.lineTo(ax - 8 * ux + 4 * uy, ay - 8 * uy - 4 * ux);
+    ctx.closePath();
+    ctx.fill();
+  }
+  ctx.beginPath();
+  ctx.arc(cx, cy, 4, 0, 2 * Math.PI);
+  ctx.fillStyle = COLORS.ground;
+  ctx.fill();
+  ctx.stroke();
+
+  // Scale bar, bottom left.
+  const target = 130 / s;
+  let bar = niceStep(target, 1);
+  if (bar * s > 180) bar /= 2;
+  const bx = 16;
+  const by = h - 26;
+  const bw = bar * s;
+  ctx.fillStyle = 'rgba(13,17,23,0.7)';
+  ctx.fillRect(bx - 8, by - 18, bw + 16, 30);
+  ctx.strokeStyle = COLORS.text;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  ctx.moveTo(bx, by - 4);
+  ctx.lineTo(bx, by + 4);
+  ctx.moveTo(bx, by);
+  ctx.lineTo(bx + bw, by);
+  ctx.moveTo(bx + bw, by - 4);
+  ctx.lineTo(bx + bw, by + 4);
+  ctx.stroke();
+  ctx.fillStyle = COLORS.text;
+  ctx.font = '12px system-ui, "DejaVu Sans", sans-serif';
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'bottom';
+  ctx.fillText(formatLength(bar), bx + bw / 2, by - 5);
+  return s;
+}
+
+function formatTick(v, step) {
+  const digits = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+  return v.toFixed(Math.min(digits, 6));
+}
+
+/** Axes with nice ticks; returns the data→pixel maps. */
+function axes(ctx, w, h, xr, yr, opts = {}) {
+  const left = 44;
+  const right = 8;
+  const top = 6;
+  const bottom = 20;
+  const pw = w - left - right;
+  const ph = h - top - bottom;
+  const X = (x) => left + ((x - xr[0]) / (xr[1] - xr[0])) * pw;
+  const Y = (y) => top + ph - ((y - yr[0]) / (yr[1] - yr[0])) * ph;
+  ctx.font = '11px system-ui, "DejaVu Sans", sans-serif';
+  ctx.lineWidth = 1;
+  const xs = niceStep(xr[1] - xr[0], opts.xTicks || 6);
+  const ys = niceStep(yr[1] - yr[0], opts.yTicks || 4);
+  ctx.strokeStyle = COLORS.plotGrid;
+  ctx.fillStyle = COLORS.muted;
+  ctx.beginPath();
+  ctx.textAlign = 'center';
+  ctx.textBaseline = 'top';
+  for (let x = Math.ceil(xr[0] / xs) * xs; x <= xr[1] + 1e-12; x += xs) {
+    const px = Math.round(X(x)) + 0.5;
+    ctx.moveTo(px, top);
+    ctx.lineTo(px, top + ph);
+    ctx.fillText(formatTick(x, xs), px, top + ph + 4);
+  }
+  ctx.textAlign = 'right';
+  ctx.textBaseline = 'middle';
+  for (let y = Math.ceil(yr[0] / ys) * ys; y <= yr[1] + 1e-12; y += ys) {
+    const py = Math.round(Y(y)) + 0.5;
+    ctx.moveTo(left, py);
+    ctx.lineTo(left + pw, py);
+    ctx.fillText(formatTick(y, ys), left - 5, py);
+  }
+  ctx.stroke();
+  ctx.strokeStyle = COLORS.axis;
+  ctx.strokeRect(left + 0.5, top + 0.5, pw, ph);
+  return { X, Y, left, top, pw, ph };
+}
+
+/** Forward velocity (cm/s) against time over the last `span` seconds. */
+export function drawVelocityPlot(canvas, hist, now, span) {
+  const { ctx, w, h } = fitCanvas(canvas);
+  ctx.clearRect(0, 0, w, h);
+  const t1 = Math.max(now, span);
+  const t0 = t1 - span;
+  // Histories are sorted by time: find the first visible sample.
+  let lo = 0;
+  let hi = hist.t.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (hist.t[mid] < t0) lo = mid + 1;
+    else hi = mid;
+  }
+  const from = Math.max(0, lo - 1);
+  let ymin = 0;
+  let ymax = 0;
+  for (let i = from; i < hist.t.length; i++) {
+    const v = hist.vt[i] * 100;
+    if (v < ymin) ymin = v;
+    if (v > ymax) ymax = v;
+  }
+  const pad = Math.max(0.1, (ymax - ymin) * 0.08);
+  ymin -= pad;
+  ymax += pad;
+  const { X, Y, left, top, pw, ph } = axes(ctx, w, h, [t0, t1], [ymin, ymax], { xTicks: 8 });
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, pw, ph);
+  ctx.clip();
+  ctx.strokeStyle = COLORS.axis;
+  ctx.beginPath();
+  ctx.moveTo(left, Y(0));
+  ctx.lineTo(left + pw, Y(0));
+  ctx.stroke();
+  ctx.lineWidth = 1.5;
+  ctx.strokeStyle = COLORS.vel;
+  ctx.beginPath();
+  let started = false;
+  for (let i = from; i < hist.t.length; i++) {
+    const x = X(hist.t[i]);
+    const y = Y(hist.vt[i] * 100);
+    if (started) ctx.lineTo(x, y);
+    else ctx.moveTo(x, y);
+    started = true;
+  }
+  ctx.stroke();
+  ctx.strokeStyle = COLORS.mean;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  started = false;
+  for (let i = from; i < hist.t.length; i++) {
+    const m = hist.mean[i];
+    if (!Number.isFinite(m)) {
+      started = false;
+      continue;
+    }
+    const x = X(hist.t[i]);
+    const y = Y(m * 100);
+    if (started) ctx.lineTo(x, y);
+    else ctx.moveTo(x, y);
+    started = true;
+  }
+  ctx.stroke();
+  ctx.restore();
+  ctx.fillStyle = COLORS.muted;
+  ctx.textAlign = 'right';
+  ctx.textBaseline = 'top';
+  ctx.fillText('t (s)', left + pw - 4, top + 4);
+}
+
+/** The CM path with equal axes, and the snake's current link centres. */
+export function drawPathPlot(canvas, trail, snake) {
+  const { ctx, w, h } = fitCanvas(canvas);
+  ctx.clearRect(0, 0, w, h);
+  let xmin = Math.min(0, snake.px);
+  let xmax = Math.max(0, snake.px);
+  let ymin = Math.min(0, snake.py);
+  let ymax = Math.max(0, snake.py);
+  for (let i = 0; i < trail.x.length; i++) {
+    const x = trail.x[i];
+    const y = trail.y[i];
+    if (x < xmin) xmin = x;
+    if (x > xmax) xmax = x;
+    if (y < ymin) ymin = y;
+    if (y > ymax) ymax = y;
+  }
+  for (let i = 0; i < snake.n; i++) {
+    xmin = Math.min(xmin, snake.x[i]);
+    xmax = Math.max(xmax, snake.x[i]);
+    ymin = Math.min(ymin, snake.y[i]);
+    ymax = Math.max(ymax, snake.y[i]);
+  }
+  // Equal axes: widen the smaller span to the plot's aspect ratio.
+  const left = 44;
+  const pw = w - left - 8;
+  const ph = h - 26;
+  let spanX = Math.max(xmax - xmin, 0.05) * 1.15;
+  let spanY = Math.max(ymax - ymin, 0.05) * 1.15;
+  const aspect = pw / ph;
+  if (spanX / spanY < aspect) spanX = spanY * aspect;
+  else spanY = spanX / aspect;
+  const cx = (xmin + xmax) / 2;
+  const cy = (ymin + ymax) / 2;
+  const xr = [cx - spanX / 2, cx + spanX / 2];
+  const yr = [cy - spanY / 2, cy + spanY / 2];
+  const { X, Y } = axes(ctx, w, h, xr, yr, { xTicks: 5, yTicks: 4 });
+  ctx.strokeStyle = COLORS.trail;
+  ctx.lineWidth = 1.8;
+  if (trail.x.length > 1) {
+    ctx.beginPath();
+    ctx.moveTo(X(trail.x[0]), Y(trail.y[0]));
+    for (let i = 1; i < trail.x.length; i++) ctx.lineTo(X(trail.x[i]), Y(trail.y[i]));
+    ctx.lineTo(X(snake.px), Y(snake.py));
+    ctx.stroke();
+  }
+  // The body: link centres joined, head dot.
+  ctx.strokeStyle = COLORS.headCss;
+  ctx.globalAlpha = 0.8;
+  ctx.lineWidth = 2;
+  ctx.beginPath();
+  for (let i = 0; i < snake.n; i++) {
+    if (i === 0) ctx.moveTo(X(snake.x[i]), Y(snake.y[i]));
+    else ctx.lineTo(X(snake.x[i]), Y(snake.y[i]));
+  }
+  ctx.stroke();
+  ctx.globalAlpha = 1;
+  ctx.fillStyle = COLORS.headCss;
+  ctx.beginPath();
+  ctx.arc(X(snake.x[snake.n - 1]), Y(snake.y[snake.n - 1]), 2.5, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.fillStyle = COLORS.vel;
+  ctx.beginPath();
+  ctx.arc(X(snake.px), Y(snake.py), 3.5, 0, 2 * Math.PI);
+  ctx.fill();
+}

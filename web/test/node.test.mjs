@@ -1,0 +1,218 @@
+// Node tests of the nodejs build (web/dist/node, made by scripts/build-web.sh):
+// the paper's scenario equals the native CLI's CSV at the same output times
+// to 1e-9, invalid input throws, and the live API behaves.
+//
+//   node --test web/test/node.test.mjs
+//
+// Needs target/release/snake-cli (cargo build --release -p snake-cli) or
+// SNAKE_CLI=/path/to/snake-cli. Writes its files to target/web-test/
+// (WEB_TEST_OUT to change).
+
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawnSync } from 'node:child_process';
+import { existsSync, mkdirSync, readFileSync } from 'node:fs';
+import { createRequire } from 'node:module';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const root = resolve(here, '..', '..');
+const out = resolve(process.env.WEB_TEST_OUT || join(root, 'target', 'web-test'));
+mkdirSync(out, { recursive: true });
+
+const modulePath = join(root, 'web', 'dist', 'node', 'snake_wasm.js');
+if (!existsSync(modulePath)) {
+  throw new Error(`${modulePath} is missing: run scripts/build-web.sh first`);
+}
+const { Simulation } = createRequire(import.meta.url)(modulePath);
+
+const PAPER_TOML = join(root, 'configs', 'paper.toml');
+const TOL = 1e-9;
+
+function parseCsv(text) {
+  const lines = text.trim().split('\n');
+  const header = lines[0].split(',');
+  const rows = lines.slice(1).map((l) => l.split(',').map(Number));
+  return { header, rows };
+}
+
+test('paper scenario: run() equals `snake-cli run configs/paper.toml` to 1e-9', (t) => {
+  const cli = process.env.SNAKE_CLI || join(root, 'target', 'release', 'snake-cli');
+  assert.ok(existsSync(cli), `${cli} is missing: cargo build --release -p snake-cli (or set SNAKE_CLI)`);
+  const csvPath = join(out, 'paper-cli.csv');
+  const started = Date.now();
+  const proc = spawnSync(cli, ['run', PAPER_TOML, '-o', csvPath], { encoding: 'utf8' });
+  const cliMs = Date.now() - started;
+  assert.equal(proc.status, 0, `snake-cli failed: ${proc.stderr}`);
+  const summary = proc.stderr;
+  const { header, rows } = parseCsv(readFileSync(csvPath, 'utf8'));
+
+  const sim = Simulation.fromToml(readFileSync(PAPER_TOML, 'utf8'), 'configs/paper.toml');
+  const t0 = performance.now();
+  const flat = sim.run();
+  const wasmMs = performance.now() - t0;
+  const names = sim.columnNames();
+  assert.deepEqual(names, header, 'column names');
+  const cols = names.length;
+  assert.ok(flat instanceof Float64Array);
+  assert.equal(flat.length, rows.length * cols, `rows: wasm ${flat.length / cols}, CLI ${rows.length}`);
+  assert.equal(rows.length, 6001);
+
+  let worst = { diff: 0, row: 0, col: 0 };
+  for (let r = 0; r < rows.length; r++) {
+    const row = rows[r];
+    assert.equal(row.length, cols, `CLI row ${r} has ${row.length} fields`);
+    for (let c = 0; c < cols; c++) {
+      const a = flat[r * cols + c];
+      const b = row[c];
+      const diff = Math.abs(a - b) / Math.max(1, Math.abs(b));
+      if (!(diff <= worst.diff)) worst = { diff, row: r, col: c };
+    }
+  }
+  t.diagnostic(`CLI ${cliMs} ms, wasm run() ${wasmMs.toFixed(0)} ms; worst difference ${worst.diff.toExponential(2)} at t = ${rows[worst.row][0]} s, column ${names[worst.col]}`);
+  assert.ok(worst.diff <= TOL, `difference ${worst.diff} > ${TOL} at row ${worst.row} (t = ${rows[worst.row][0]}), column ${names[worst.col]}`);
+  assert.ok(rows[rows.length - 1][1] > 0.5, 'the snake moved forward along x');
+
+  // The metrics over the same window as the CLI's summary.
+  const m = sim.runMetrics();
+  const match = summary.match(/mean forward velocity over .*: (\S+) m\/s/);
+  assert.ok(match, `no mean forward velocity in the CLI's summary:\n${summary}`);
+  {
+    const cliMean = Number(match[1]);
+    t.diagnostic(`mean forward velocity: wasm ${m.meanForwardVelocity}, CLI ${cliMean} (printed to 6 decimals)`);
+    assert.ok(Math.abs(m.meanForwardVelocity - cliMean) <= 1e-6, 'mean forward velocity matches the CLI summary');
+  }
+  assert.ok(m.meanForwardVelocity > 0);
+  const stats = sim.stats();
+  assert.ok(stats.acceptedSteps > 1000 && stats.rhsEvaluations > 6 * stats.acceptedSteps);
+});
+
+test('invalid scenarios and values throw Errors with the reason', () => {
+  assert.throws(() => Simulation.fromToml('[friction]\ncn = -1\n', 'bad.toml'), (e) => {
+    assert.ok(e instanceof Error);
+    assert.match(e.message, /bad\.toml/);
+    assert.match(e.message, /friction\.cn/);
+    assert.match(e.message, /-1/);
+    assert.match(e.message, /≥ 0/);
+    return true;
+  });
+  assert.throws(() => Simulation.fromToml('[robot]\nlinkz = 3\n'), /unknown field `linkz`[\s\S]*did you mean `robot\.links`/);
+  assert.throws(() => Simulation.fromToml('[robot\n'), Error);
+  assert.throws(() => Simulation.fromToml('[robot]\nlinks = 1\n'), /robot\.links.*2/);
+
+  const sim = Simulation.paper();
+  sim.advanceTo(0.5);
+  const before = sim.centerOfMass();
+  const cases = [
+    ['friction.cn', -2, /sim\.set: friction\.cn = -2: must be a finite number ≥ 0/],
+    ['friction.ct', NaN, /friction\.ct/],
+    ['friction.cm', 1, /unknown key `friction\.cm`.*did you mean/],
+    ['nope', 1, /unknown key `nope`/],
+    ['robot.links', 2.5, /robot\.links/],
+    ['robot.links', 1, /robot\.links = 1: must be an integer from 2/],
+    ['robot.links', 100000, /robot\.links/],
+    ['gait.applied_to', 'sideways', /gait\.applied_to/],
+    ['controller.kp', 'lots', /controller\.kp/],
+    ['solver.rtol', 0, /solver\.rtol/],
+    ['friction.cn', { v: 1 }, /must be a number, a boolean or a string/],
+    ['friction.cn', undefined, /must be a number/],
+  ];
+  for (const [key, value, re] of cases) {
+    assert.throws(() => sim.set(key, value), (e) => e instanceof Error && re.test(e.message), `set(${key}, ${String(value)})`);
+  }
+  assert.throws(() => sim.advanceTo(0.1), /cannot go back in time/);
+  assert.throws(() => sim.run(), /call reset\(\) first/);
+  // Nothing changed.
+  assert.equal(sim.time(), 0.5);
+  assert.deepEqual(sim.centerOfMass(), before);
+  assert.equal(sim.get('friction.cn'), 3);
+  assert.equal(sim.get('robot.links'), 5);
+  assert.equal(sim.get('no.such'), undefined);
+});
+
+test('live API: advanceTo, state accessors, set applies live, robot change restarts', () => {
+  const sim = Simulation.paper();
+  assert.equal(sim.time(), 0);
+  sim.advanceTo(2.0);
+  assert.equal(sim.time(), 2.0);
+  const n = sim.links();
+  assert.equal(n, 5);
+  const com = sim.centerOfMass();
+  assert.ok(com instanceof Float64Array && com.length === 2);
+  const pos = sim.linkPositions();
+  assert.equal(pos.length, 2 * n);
+  const theta = sim.linkAngles();
+  const phi = sim.jointAngles();
+  assert.equal(phi.length, n - 1);
+  const l = sim.halfLength();
+  for (let i = 0; i < n - 1; i++) {
+    // Joint constraints: link ends meet.
+    assert.ok(Math.abs(pos[i + 1] - pos[i] - l * (Math.cos(theta[i]) + Math.cos(theta[i + 1]))) < 1e-12);
+    assert.ok(Math.abs(pos[n + i + 1] - pos[n + i] - l * (Math.sin(theta[i]) + Math.sin(theta[i + 1]))) < 1e-12);
+    assert.ok(Math.abs(phi[i] - (theta[i] - theta[i + 1])) < 1e-15);
+  }
+  // CM is the mean of the link CMs.
+  const mean = (a) => a.reduce((s, v) => s + v, 0) / a.length;
+  assert.ok(Math.abs(mean(Array.from(pos.subarray(0, n))) - com[0]) < 1e-12);
+  assert.equal(typeof sim.forwardVelocity(), 'number');
+  assert.equal(sim.jointReferences().length, n - 1);
+  assert.equal(sim.observe().length, sim.columnNames().length);
+
+  assert.equal(sim.set('friction.cn', 10), false, 'friction applies live');
+  assert.equal(sim.time(), 2.0);
+  assert.equal(sim.get('friction.cn'), 10);
+  assert.equal(sim.set('gait.applied_to', 'joints'), false);
+  assert.equal(sim.set('gait.offset_deg', '5'), false, 'strings read like --set values');
+  assert.equal(sim.get('gait.offset_deg'), 5);
+  assert.match(sim.scenarioToml(), /cn = 10/);
+  sim.advanceTo(3.0);
+  assert.equal(sim.time(), 3.0);
+
+  assert.equal(sim.set('robot.links', 8), true, 'a robot change restarts');
+  assert.equal(sim.time(), 0);
+  assert.equal(sim.links(), 8);
+  assert.equal(sim.linkPositions().length, 16);
+  assert.equal(sim.get('friction.cn'), 10, 'the other changes are kept');
+  sim.advanceTo(0.5);
+  sim.reset();
+  assert.equal(sim.time(), 0);
+  assert.deepEqual(Array.from(sim.centerOfMass()), [0, 0]);
+  const stats = sim.stats();
+  assert.deepEqual(Object.keys(stats), ['acceptedSteps', 'rejectedSteps', 'rhsEvaluations']);
+  assert.deepEqual(Simulation.keys().slice(0, 2), ['robot.links', 'robot.half_length']);
+});
+
+test('a higher cn makes the snake faster; cn = ct gives no net motion', () => {
+  const speed = (cn) => {
+    const sim = Simulation.paper();
+    sim.set('friction.cn', cn);
+    sim.set('friction.ct', 1);
+    sim.run(20, 0.5);
+    return sim.runMetrics().meanForwardVelocity;
+  };
+  const [v1, v3, v10] = [speed(1), speed(3), speed(10)];
+  assert.ok(Math.abs(v1) < 1e-6, `isotropic: ${v1}`);
+  assert.ok(v3 > 0.003 && v10 > 1.3 * v3, `cn = 3: ${v3}, cn = 10: ${v10}`);
+});
+
+test('advanceTo frame by frame agrees with run() to the solver tolerance; advanceToWithin takes the same steps', () => {
+  const exact = Simulation.paper();
+  const rows = exact.run(10, 10); // samples at 0 and 10 s
+  const cols = exact.columnNames().length;
+  const pxExact = rows[cols + 1];
+  const a = Simulation.paper();
+  const b = Simulation.paper();
+  let frames = 0;
+  for (let k = 1; k <= 600; k++) {
+    const t = k / 60;
+    a.advanceTo(t);
+    while (!b.advanceToWithin(t, 3)) frames++;
+  }
+  assert.equal(a.time(), 10);
+  const pxFrames = a.centerOfMass()[0];
+  assert.ok(Math.abs(pxFrames - pxExact) < 1e-3 * Math.abs(pxExact) + 1e-6, `${pxFrames} vs ${pxExact}`);
+  assert.deepEqual(a.observe(), b.observe());
+  assert.deepEqual(a.stats(), b.stats());
+  assert.ok(frames > 0, 'a budget of 3 steps sometimes stops short');
+});
