@@ -67,45 +67,261 @@ const fn case(
 
 const CASES: &[Case] = &[
     // TOML syntax: file, line, column, the offending text.
-    case("unclosed table header", "[robot\nlinks = 5\n", &[], 2, &["case.toml", "line 1", "column"]),
-    case("double equals", "[robot]\nlinks = = 5\n", &[], 2, &["case.toml", "line 2", "links = = 5"]),
-    case("unterminated string", "[gait]\napplied_to = \"links\n", &[], 2, &["case.toml", "line 2"]),
-    case("duplicate key", "[robot]\nlinks = 5\nlinks = 6\n", &[], 2, &["case.toml", "line 3", "links"]),
+    case(
+        "unclosed table header",
+        "[robot\nlinks = 5\n",
+        &[],
+        2,
+        &["case.toml", "line 1", "column"],
+    ),
+    case(
+        "double equals",
+        "[robot]\nlinks = = 5\n",
+        &[],
+        2,
+        &["case.toml", "line 2", "links = = 5"],
+    ),
+    case(
+        "unterminated string",
+        "[gait]\napplied_to = \"links\n",
+        &[],
+        2,
+        &["case.toml", "line 2"],
+    ),
+    case(
+        "duplicate key",
+        "[robot]\nlinks = 5\nlinks = 6\n",
+        &[],
+        2,
+        &["case.toml", "line 3", "links"],
+    ),
     // Unknown keys, with the nearest valid key suggested.
-    case("unknown key", "[friction]\ncm = 3.0\n", &[], 2, &["line 2", "cm", "friction.cn"]),
-    case("unknown section", "[robt]\nlinks = 5\n", &[], 2, &["robt", "`robot`"]),
-    case("key outside a section", "links = 5\n", &[], 2, &["links", "robot.links"]),
-    case("misspelt key", "[solver]\nrtoll = 1e-6\n", &[], 2, &["rtoll", "solver.rtol"]),
+    case(
+        "unknown key",
+        "[friction]\ncm = 3.0\n",
+        &[],
+        2,
+        &["line 2", "cm", "friction.cn"],
+    ),
+    case(
+        "unknown section",
+        "[robt]\nlinks = 5\n",
+        &[],
+        2,
+        &["robt", "`robot`"],
+    ),
+    case(
+        "key outside a section",
+        "links = 5\n",
+        &[],
+        2,
+        &["links", "robot.links"],
+    ),
+    case(
+        "misspelt key",
+        "[solver]\nrtoll = 1e-6\n",
+        &[],
+        2,
+        &["rtoll", "solver.rtol"],
+    ),
     // Wrong types.
-    case("links as text", "[robot]\nlinks = \"five\"\n", &[], 2, &["line 2", "robot.links", "integer"]),
-    case("links fractional", "[robot]\nlinks = 5.5\n", &[], 2, &["line 2", "robot.links"]),
-    case("mass as boolean", "[robot]\nmass = true\n", &[], 2, &["line 2", "robot.mass"]),
-    case("unknown controller", "[controller]\nkind = \"pid\"\n", &[], 2, &["pid", "pd_reference_rate"]),
-    case("unknown gait form", "[gait]\napplied_to = \"tail\"\n", &[], 2, &["tail", "joints"]),
-    case("unknown friction model", "[friction]\nmodel = \"coulomb\"\n", &[], 2, &["coulomb", "viscous"]),
+    case(
+        "links as text",
+        "[robot]\nlinks = \"five\"\n",
+        &[],
+        2,
+        &["line 2", "robot.links", "integer"],
+    ),
+    case(
+        "links fractional",
+        "[robot]\nlinks = 5.5\n",
+        &[],
+        2,
+        &["line 2", "robot.links"],
+    ),
+    case(
+        "mass as boolean",
+        "[robot]\nmass = true\n",
+        &[],
+        2,
+        &["line 2", "robot.mass"],
+    ),
+    case(
+        "unknown controller",
+        "[controller]\nkind = \"pid\"\n",
+        &[],
+        2,
+        &["pid", "pd_reference_rate"],
+    ),
+    case(
+        "unknown gait form",
+        "[gait]\napplied_to = \"tail\"\n",
+        &[],
+        2,
+        &["tail", "joints"],
+    ),
+    case(
+        "unknown friction model",
+        "[friction]\nmodel = \"coulomb\"\n",
+        &[],
+        2,
+        &["coulomb", "viscous"],
+    ),
     // Out of range: key path, value, allowed range (and the line).
-    case("one link", "[robot]\nlinks = 1\n", &[], 2, &["case.toml:2", "robot.links = 1", "2 to 10000"]),
-    case("too many links", "[robot]\nlinks = 10001\n", &[], 2, &["robot.links = 10001", "2 to 10000"]),
-    case("negative links", "[robot]\nlinks = -3\n", &[], 2, &["robot.links = -3"]),
-    case("zero length", "[robot]\nhalf_length = 0.0\n", &[], 2, &["robot.half_length = 0", "> 0"]),
-    case("negative length", "[robot]\nhalf_length = -0.1\n", &[], 2, &["robot.half_length = -0.1"]),
-    case("nan mass", "[robot]\nmass = nan\n", &[], 2, &["robot.mass = nan", "finite"]),
-    case("infinite inertia", "[robot]\ninertia = inf\n", &[], 2, &["robot.inertia = inf", "finite"]),
-    case("negative ct", "[friction]\nct = -1.0\n", &[], 2, &["friction.ct = -1", "≥ 0"]),
-    case("nan cn", "[friction]\ncn = nan\n", &[], 2, &["friction.cn = nan"]),
-    case("infinite amplitude", "[gait]\namplitude_deg = inf\n", &[], 2, &["gait.amplitude_deg = inf"]),
-    case("nan frequency", "[gait]\nangular_frequency = nan\n", &[], 2, &["gait.angular_frequency"]),
-    case("negative kp", "[controller]\nkp = -5.0\n", &[], 2, &["controller.kp = -5", "≥ 0"]),
-    case("infinite kd", "[controller]\nkd = -inf\n", &[], 2, &["controller.kd = -inf"]),
-    case("zero rtol", "[solver]\nrtol = 0.0\n", &[], 2, &["solver.rtol = 0", "to 1"]),
-    case("rtol above one", "[solver]\nrtol = 2.0\n", &[], 2, &["solver.rtol = 2"]),
-    case("negative atol", "[solver]\natol = -1e-6\n", &[], 2, &["solver.atol"]),
-    case("zero max step", "[solver]\nmax_step = 0.0\n", &[], 2, &["solver.max_step = 0"]),
-    case("zero step budget", "[solver]\nmax_steps = 0\n", &[], 2, &["solver.max_steps = 0", "≥ 1"]),
-    case("max step beyond budget", "[solver]\nmax_step = 1e-9\n", &[], 2, &["solver.max_step", "solver.max_steps"]),
-    case("zero duration", "[simulation]\nduration = 0.0\n", &[], 2, &["simulation.duration = 0"]),
-    case("negative duration", "[simulation]\nduration = -1.0\n", &[], 2, &["simulation.duration = -1"]),
-    case("zero output interval", "[simulation]\noutput_interval = 0.0\n", &[], 2, &["simulation.output_interval = 0"]),
+    case(
+        "one link",
+        "[robot]\nlinks = 1\n",
+        &[],
+        2,
+        &["case.toml:2", "robot.links = 1", "2 to 10000"],
+    ),
+    case(
+        "too many links",
+        "[robot]\nlinks = 10001\n",
+        &[],
+        2,
+        &["robot.links = 10001", "2 to 10000"],
+    ),
+    case(
+        "negative links",
+        "[robot]\nlinks = -3\n",
+        &[],
+        2,
+        &["robot.links = -3"],
+    ),
+    case(
+        "zero length",
+        "[robot]\nhalf_length = 0.0\n",
+        &[],
+        2,
+        &["robot.half_length = 0", "> 0"],
+    ),
+    case(
+        "negative length",
+        "[robot]\nhalf_length = -0.1\n",
+        &[],
+        2,
+        &["robot.half_length = -0.1"],
+    ),
+    case(
+        "nan mass",
+        "[robot]\nmass = nan\n",
+        &[],
+        2,
+        &["robot.mass = nan", "finite"],
+    ),
+    case(
+        "infinite inertia",
+        "[robot]\ninertia = inf\n",
+        &[],
+        2,
+        &["robot.inertia = inf", "finite"],
+    ),
+    case(
+        "negative ct",
+        "[friction]\nct = -1.0\n",
+        &[],
+        2,
+        &["friction.ct = -1", "≥ 0"],
+    ),
+    case(
+        "nan cn",
+        "[friction]\ncn = nan\n",
+        &[],
+        2,
+        &["friction.cn = nan"],
+    ),
+    case(
+        "infinite amplitude",
+        "[gait]\namplitude_deg = inf\n",
+        &[],
+        2,
+        &["gait.amplitude_deg = inf"],
+    ),
+    case(
+        "nan frequency",
+        "[gait]\nangular_frequency = nan\n",
+        &[],
+        2,
+        &["gait.angular_frequency"],
+    ),
+    case(
+        "negative kp",
+        "[controller]\nkp = -5.0\n",
+        &[],
+        2,
+        &["controller.kp = -5", "≥ 0"],
+    ),
+    case(
+        "infinite kd",
+        "[controller]\nkd = -inf\n",
+        &[],
+        2,
+        &["controller.kd = -inf"],
+    ),
+    case(
+        "zero rtol",
+        "[solver]\nrtol = 0.0\n",
+        &[],
+        2,
+        &["solver.rtol = 0", "to 1"],
+    ),
+    case(
+        "rtol above one",
+        "[solver]\nrtol = 2.0\n",
+        &[],
+        2,
+        &["solver.rtol = 2"],
+    ),
+    case(
+        "negative atol",
+        "[solver]\natol = -1e-6\n",
+        &[],
+        2,
+        &["solver.atol"],
+    ),
+    case(
+        "zero max step",
+        "[solver]\nmax_step = 0.0\n",
+        &[],
+        2,
+        &["solver.max_step = 0"],
+    ),
+    case(
+        "zero step budget",
+        "[solver]\nmax_steps = 0\n",
+        &[],
+        2,
+        &["solver.max_steps = 0", "≥ 1"],
+    ),
+    case(
+        "max step beyond budget",
+        "[solver]\nmax_step = 1e-9\n",
+        &[],
+        2,
+        &["solver.max_step", "solver.max_steps"],
+    ),
+    case(
+        "zero duration",
+        "[simulation]\nduration = 0.0\n",
+        &[],
+        2,
+        &["simulation.duration = 0"],
+    ),
+    case(
+        "negative duration",
+        "[simulation]\nduration = -1.0\n",
+        &[],
+        2,
+        &["simulation.duration = -1"],
+    ),
+    case(
+        "zero output interval",
+        "[simulation]\noutput_interval = 0.0\n",
+        &[],
+        2,
+        &["simulation.output_interval = 0"],
+    ),
     case(
         "interval beyond duration",
         "[simulation]\nduration = 1.0\noutput_interval = 2.0\n",
@@ -128,24 +344,83 @@ const CASES: &[Case] = &[
         &["output values", "200000000"],
     ),
     // --set: malformed pair, unknown key, bad value.
-    case("set without value", "", &["--set", "friction.cn"], 2, &["friction.cn", "section.key=value"]),
-    case("set without key", "", &["--set", "=5"], 2, &["=5", "section.key=value"]),
-    case("set unknown key", "", &["--set", "friction.cm=3"], 2, &["friction.cm", "friction.cn"]),
-    case("set unknown section", "", &["--set", "robt.links=3"], 2, &["robt.links", "robot.links"]),
-    case("set text for a number", "", &["--set", "robot.links=abc"], 2, &["robot.links", "abc", "integer"]),
-    case("set nan", "", &["--set", "friction.cn=nan"], 2, &["--set friction.cn=nan", "friction.cn = nan"]),
-    case("set out of range", "", &["--set", "robot.links=0"], 2, &["robot.links = 0", "2 to 10000"]),
+    case(
+        "set without value",
+        "",
+        &["--set", "friction.cn"],
+        2,
+        &["friction.cn", "section.key=value"],
+    ),
+    case(
+        "set without key",
+        "",
+        &["--set", "=5"],
+        2,
+        &["=5", "section.key=value"],
+    ),
+    case(
+        "set unknown key",
+        "",
+        &["--set", "friction.cm=3"],
+        2,
+        &["friction.cm", "friction.cn"],
+    ),
+    case(
+        "set unknown section",
+        "",
+        &["--set", "robt.links=3"],
+        2,
+        &["robt.links", "robot.links"],
+    ),
+    case(
+        "set text for a number",
+        "",
+        &["--set", "robot.links=abc"],
+        2,
+        &["robot.links", "abc", "integer"],
+    ),
+    case(
+        "set nan",
+        "",
+        &["--set", "friction.cn=nan"],
+        2,
+        &["--set friction.cn=nan", "friction.cn = nan"],
+    ),
+    case(
+        "set out of range",
+        "",
+        &["--set", "robot.links=0"],
+        2,
+        &["robot.links = 0", "2 to 10000"],
+    ),
     // Solver failures: exit 1, the time and a likely cause.
-    case("step budget", "", &["--set", "solver.max_steps=50"], 1, &["step budget", "t = ", "stiff"]),
+    case(
+        "step budget",
+        "",
+        &["--set", "solver.max_steps=50"],
+        1,
+        &["step budget", "t = ", "stiff"],
+    ),
     case(
         "stiff gains",
         "",
-        &["--set", "controller.kp=1e14", "--set", "solver.max_steps=20000"],
+        &[
+            "--set",
+            "controller.kp=1e14",
+            "--set",
+            "solver.max_steps=20000",
+        ],
         1,
         &["t = ", "stiff"],
     ),
     // Arguments.
-    case("no scenario argument", "", &["--no-such-flag"], 2, &["--no-such-flag"]),
+    case(
+        "no scenario argument",
+        "",
+        &["--no-such-flag"],
+        2,
+        &["--no-such-flag"],
+    ),
 ];
 
 #[test]
@@ -182,11 +457,21 @@ fn every_bad_input_is_refused_cleanly() {
             problems.push(format!("files changed: {:?}", listing(&dir)));
         }
         if !problems.is_empty() {
-            failures.push(format!("{}: {}\n  stderr: {}", c.name, problems.join("; "), stderr.trim()));
+            failures.push(format!(
+                "{}: {}\n  stderr: {}",
+                c.name,
+                problems.join("; "),
+                stderr.trim()
+            ));
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(failures.is_empty(), "{} bad inputs mishandled:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} bad inputs mishandled:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
 }
 
 #[test]
@@ -212,7 +497,10 @@ fn bad_paths_are_refused_before_simulating() {
         let o = snake_cli(args, &dir);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
-        assert!(stderr.contains(needle), "{args:?}: message lacks `{needle}`: {stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: message lacks `{needle}`: {stderr}"
+        );
         assert_eq!(listing(&dir), before, "{args:?} changed the directory");
         assert_eq!(std::fs::read_to_string(&out).unwrap(), PRECIOUS);
         // Refused up front, not after a 60 s simulation (generous bound:
@@ -264,7 +552,11 @@ fn an_interrupted_run_leaves_no_file() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted"), "{stderr}");
-    assert_eq!(listing(&dir), vec!["out.csv".to_string()], "a temporary file was left");
+    assert_eq!(
+        listing(&dir),
+        vec!["out.csv".to_string()],
+        "a temporary file was left"
+    );
     assert_eq!(std::fs::read_to_string(&out).unwrap(), PRECIOUS);
     let _ = std::fs::remove_dir_all(&dir);
 }
