@@ -136,6 +136,11 @@ impl Summary {
                 "  mean forward velocity over {what} ({:.3}-{:.3} s): {:.6} m/s\n",
                 m.window.start, m.window.end, m.mean_forward_velocity
             ));
+            let worst = m.rms_tracking_error.iter().fold(0.0f64, |a, &e| a.max(e));
+            text.push_str(&format!(
+                "  distance {:.6} m (x: {:.6} m), final heading {:.6} rad, max |py| {:.6} m, worst RMS joint tracking error {:.6} rad\n",
+                m.distance, m.displacement_x, m.final_heading, m.max_abs_py, worst
+            ));
         }
         text
     }
