@@ -57,44 +57,20 @@ impl<W: Write> CsvWriter<W> {
 
     /// Appends one row.
     pub fn write(&mut self, obs: &Observation) -> io::Result<()> {
-        let scalars = [
-            obs.t,
-            obs.px,
-            obs.py,
-            obs.vx,
-            obs.vy,
-            obs.forward_velocity,
-            obs.heading,
-        ];
-        let groups: [&[f64]; 8] = [
-            &scalars,
-            &obs.theta,
-            &obs.theta_rate,
-            &obs.phi,
-            &obs.phi_ref,
-            &obs.torques,
-            &obs.x,
-            &obs.y,
-        ];
-        let mut column = 0;
-        for group in groups {
-            for &v in group {
-                if !v.is_finite() {
-                    return Err(io::Error::new(
-                        io::ErrorKind::InvalidData,
-                        format!(
-                            "non-finite value {v} in column `{}` at t = {} s",
-                            self.names[column], obs.t
-                        ),
-                    ));
-                }
-                if column > 0 {
-                    self.out.write_all(b",")?;
-                }
-                self.out
-                    .write_all(self.number.format_finite(v).as_bytes())?;
-                column += 1;
+        for (column, v) in obs.row_values().enumerate() {
+            if !v.is_finite() {
+                return Err(io::Error::new(
+                    io::ErrorKind::InvalidData,
+                    format!(
+                        "non-finite value {v} in column `{}` at t = {} s",
+                        self.names[column], obs.t
+                    ),
+                ));
             }
+            if column > 0 {
+                self.out.write_all(b",")?;
+            }
+            self.out.write_all(self.number.format_finite(v).as_bytes())?;
         }
         self.out.write_all(b"\n")
     }
@@ -103,5 +79,34 @@ impl<W: Write> CsvWriter<W> {
     pub fn finish(mut self) -> io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
+    }
+}
+
+impl Observation {
+    /// The row's values in the order of [`column_names`].
+    pub fn row_values(&self) -> impl Iterator<Item = f64> + '_ {
+        [
+            self.t,
+            self.px,
+            self.py,
+            self.vx,
+            self.vy,
+            self.forward_velocity,
+            self.heading,
+        ]
+        .into_iter()
+        .chain(self.theta.iter().copied())
+        .chain(self.theta_rate.iter().copied())
+        .chain(self.phi.iter().copied())
+        .chain(self.phi_ref.iter().copied())
+        .chain(self.torques.iter().copied())
+        .chain(self.x.iter().copied())
+        .chain(self.y.iter().copied())
+    }
+
+    /// Appends the row's values (in the order of [`column_names`]) to a
+    /// row-major table.
+    pub fn append_row(&self, table: &mut Vec<f64>) {
+        table.extend(self.row_values());
     }
 }

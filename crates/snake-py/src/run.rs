@@ -40,32 +40,8 @@ fn group_len(per_link: bool, links: usize) -> usize {
     }
 }
 
-/// Appends an observation to a row-major table in CSV column order (the
-/// order of `snake_core::record::column_names`).
-fn push_row(data: &mut Vec<f64>, obs: &Observation) {
-    data.extend_from_slice(&[
-        obs.t,
-        obs.px,
-        obs.py,
-        obs.vx,
-        obs.vy,
-        obs.forward_velocity,
-        obs.heading,
-    ]);
-    for group in [
-        &obs.theta,
-        &obs.theta_rate,
-        &obs.phi,
-        &obs.phi_ref,
-        &obs.torques,
-        &obs.x,
-        &obs.y,
-    ] {
-        data.extend_from_slice(group);
-    }
-}
 
-/// The inverse of [`push_row`]: refills `obs` from one row.
+/// The inverse of `Observation::append_row`: refills `obs` from one row.
 fn fill_observation(row: &[f64], obs: &mut Observation) {
     let (scalars, mut rest) = row.split_at(SCALARS.len());
     obs.t = scalars[0];
@@ -107,7 +83,7 @@ impl SampleSink for TableSink {
     type Error = PyErr;
 
     fn sample(&mut self, observation: &Observation) -> Result<(), PyErr> {
-        push_row(&mut self.data, observation);
+        observation.append_row(&mut self.data);
         Ok(())
     }
 
@@ -513,7 +489,7 @@ impl PySolverStats {
 mod tests {
     use super::*;
 
-    /// push_row and fill_observation are inverses and follow the CSV column
+    /// append_row and fill_observation are inverses and follow the CSV column
     /// order.
     #[test]
     fn rows_round_trip_in_csv_order() {
@@ -545,7 +521,7 @@ mod tests {
             }
         }
         let mut row = Vec::new();
-        push_row(&mut row, &obs);
+        obs.append_row(&mut row);
         assert_eq!(row.len(), column_names(links).len());
         // Values were numbered in CSV order, so the row counts up.
         assert!(row.iter().enumerate().all(|(i, &v)| v == (i + 1) as f64));

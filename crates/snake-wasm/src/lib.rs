@@ -298,30 +298,6 @@ fn check_links(scenario: &Scenario, source_name: &str) -> Result<(), String> {
     Ok(())
 }
 
-/// Appends `obs` to `out` in the CSV's column order: `t, px, py, vx, vy, vt,
-/// heading, theta_*, dtheta_*, phi_*, phi_ref_*, u_*, x_*, y_*`.
-pub fn push_row(obs: &Observation, out: &mut Vec<f64>) {
-    out.extend_from_slice(&[
-        obs.t,
-        obs.px,
-        obs.py,
-        obs.vx,
-        obs.vy,
-        obs.forward_velocity,
-        obs.heading,
-    ]);
-    for group in [
-        &obs.theta,
-        &obs.theta_rate,
-        &obs.phi,
-        &obs.phi_ref,
-        &obs.torques,
-        &obs.x,
-        &obs.y,
-    ] {
-        out.extend_from_slice(group);
-    }
-}
 
 /// Collects samples as rows of numbers.
 struct RowSink {
@@ -331,7 +307,7 @@ struct RowSink {
 impl SampleSink for RowSink {
     type Error = std::convert::Infallible;
     fn sample(&mut self, observation: &Observation) -> Result<(), Self::Error> {
-        push_row(observation, &mut self.rows);
+        observation.append_row(&mut self.rows);
         Ok(())
     }
 }
@@ -469,7 +445,7 @@ impl Simulation {
     /// One row (CSV column order) of the current state.
     pub fn observe(&mut self) -> Vec<f64> {
         let mut row = Vec::new();
-        push_row(self.inner.observation(), &mut row);
+        self.inner.observation().append_row(&mut row);
         row
     }
 
