@@ -184,6 +184,30 @@ impl Simulation {
         self.stepper.advance_to(&mut self.model, t)
     }
 
+    /// Like [`advance_to`](Self::advance_to), but takes at most
+    /// `max_steps` accepted steps, so that one call's work stays bounded
+    /// (e.g. one animation frame when the parameters make the problem
+    /// stiff). Returns whether `t` was reached; the steps taken are exactly
+    /// those `advance_to(t)` would take, so calling again continues the
+    /// same sequence.
+    pub fn advance_to_within(&mut self, t: f64, max_steps: u64) -> Result<bool, SolverError> {
+        if t < self.time() {
+            return Err(SolverError::TimeInPast {
+                time: self.time(),
+                requested: t,
+            });
+        }
+        let mut taken = 0;
+        while self.time() < t {
+            if taken >= max_steps {
+                return Ok(false);
+            }
+            self.stepper.step(&mut self.model, Some(t))?;
+            taken += 1;
+        }
+        Ok(true)
+    }
+
     /// The observation (CSV row) of the current state.
     pub fn observe(&mut self) -> &Observation {
         let t = self.stepper.t();

@@ -180,39 +180,9 @@ impl LiveSimulation {
     /// taken are the ones `advance_to(t)` would take.
     pub fn advance_to_within(&mut self, t: f64, max_steps: u32) -> Result<bool, String> {
         self.observation_valid = false;
-        if t < self.time() {
-            // Let the core report it.
-            return self
-                .sim
-                .advance_to(t)
-                .map(|_| true)
-                .map_err(|e| e.to_string());
-        }
-        let mut steps = 0u32;
-        while self.time() < t {
-            if steps >= max_steps {
-                return Ok(false);
-            }
-            let h = self.sim.stepper().next_step_size();
-            let h = match self.sim.stepper().options().max_step {
-                Some(h_max) => h.min(h_max),
-                None => h,
-            };
-            if h <= 0.0 || self.time() + 1.01 * h >= t {
-                // First step (initial step selection sees the limit) or the
-                // step that lands on t: exactly what advance_to does.
-                let before = self.sim.stats().accepted_steps;
-                self.sim.advance_to(t).map_err(|e| e.to_string())?;
-                let taken = self.sim.stats().accepted_steps - before;
-                steps = steps.saturating_add(taken as u32);
-                // advance_to may take several steps when it starts far from t
-                // (the very first call); that is fine, it ends on t.
-            } else {
-                self.sim.step().map_err(|e| e.to_string())?;
-                steps += 1;
-            }
-        }
-        Ok(true)
+        self.sim
+            .advance_to_within(t, u64::from(max_steps))
+            .map_err(|e| e.to_string())
     }
 
     /// Takes one natural adaptive step; returns the new time (s).
@@ -297,7 +267,6 @@ fn check_links(scenario: &Scenario, source_name: &str) -> Result<(), String> {
     }
     Ok(())
 }
-
 
 /// Collects samples as rows of numbers.
 struct RowSink {

@@ -1,0 +1,58 @@
+//! The resumable simulator: bounded advancing takes the same steps as
+//! unbounded advancing, and inputs changed between calls take effect.
+
+use snake_core::{Scenario, Simulation};
+
+#[test]
+fn bounded_advance_takes_the_same_steps() {
+    let scenario = Scenario::paper();
+    let mut whole = Simulation::from_scenario(&scenario).unwrap();
+    let mut pieces = Simulation::from_scenario(&scenario).unwrap();
+    for k in 1..=20 {
+        let t = k as f64 * 0.37;
+        whole.advance_to(t).unwrap();
+        let mut calls = 0;
+        while !pieces.advance_to_within(t, 3).unwrap() {
+            calls += 1;
+            assert!(pieces.time() < t);
+        }
+        assert!(
+            k == 1 || calls > 0,
+            "a 0.37 s advance needs more than 3 steps"
+        );
+        assert_eq!(pieces.time(), t);
+        assert_eq!(pieces.state(), whole.state());
+        assert_eq!(pieces.stats(), whole.stats());
+    }
+    assert!(
+        pieces.advance_to_within(1.0, 5).is_err(),
+        "going back in time is an error"
+    );
+}
+
+#[test]
+fn changed_inputs_take_effect_from_the_current_time() {
+    // Raising cn mid-run must change the motion after, not before, the change.
+    let scenario = Scenario::paper();
+    let mut a = Simulation::from_scenario(&scenario).unwrap();
+    let mut b = Simulation::from_scenario(&scenario).unwrap();
+    a.advance_to(5.0).unwrap();
+    b.advance_to(5.0).unwrap();
+    assert_eq!(a.state(), b.state());
+    let mut stronger = scenario;
+    stronger.friction.cn = 10.0;
+    assert!(b.apply_scenario(&stronger).unwrap());
+    a.advance_to(15.0).unwrap();
+    b.advance_to(15.0).unwrap();
+    let n = 5;
+    assert!(
+        b.state()[n] - a.state()[n] > 0.3,
+        "higher cn should go faster: {} vs {}",
+        b.state()[n],
+        a.state()[n]
+    );
+    // A robot change cannot be applied live.
+    let mut longer = scenario;
+    longer.robot.links = 6;
+    assert!(!b.apply_scenario(&longer).unwrap());
+}
