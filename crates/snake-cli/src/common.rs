@@ -48,7 +48,12 @@ pub fn load_scenario(path: &Path, overrides: &[String]) -> Result<Scenario, Fail
 /// Where an output goes: a temporary file beside the target, renamed into
 /// place on success and removed on failure, or standard output.
 pub enum Destination {
-    File { temp: PathBuf, target: PathBuf },
+    File {
+        temp: PathBuf,
+        target: PathBuf,
+    },
+    /// Standard output, or an existing special file (a device such as
+    /// /dev/null, a FIFO) written in place: it must never be replaced.
     Stdout,
 }
 
@@ -62,15 +67,37 @@ impl Destination {
                 Box::new(BufWriter::new(io::stdout().lock())),
             ));
         }
-        let name = target.file_name().ok_or_else(|| {
-            Failure::input(format!("{}: output path names no file", target.display()))
-        })?;
         if target.is_dir() {
             return Err(Failure::input(format!(
                 "{}: output path is a directory",
                 target.display()
             )));
         }
+        // An existing device or FIFO (say /dev/null) is written directly:
+        // renaming a file over it would replace the special file itself.
+        if let Ok(meta) = fs::metadata(target) {
+            if !meta.is_file() {
+                let file = File::options().write(true).open(target).map_err(|e| {
+                    Failure::input(format!("{}: cannot write output: {e}", target.display()))
+                })?;
+                return Ok((Destination::Stdout, Box::new(BufWriter::new(file))));
+            }
+        }
+        // Through a symbolic link, the file it points to is replaced, not
+        // the link.
+        let resolved;
+        let target = match fs::symlink_metadata(target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                resolved = fs::canonicalize(target).map_err(|e| {
+                    Failure::input(format!("{}: cannot resolve link: {e}", target.display()))
+                })?;
+                resolved.as_path()
+            }
+            _ => target,
+        };
+        let name = target.file_name().ok_or_else(|| {
+            Failure::input(format!("{}: output path names no file", target.display()))
+        })?;
         let dir = match target.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),

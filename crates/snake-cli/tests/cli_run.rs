@@ -248,3 +248,63 @@ fn solver_failure_exits_1_and_leaves_no_file() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[cfg(unix)]
+#[test]
+fn special_files_and_links_are_written_through_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = scratch("special");
+    // A FIFO stands in for /dev/null and other devices: it must still be a
+    // FIFO afterwards (a temp-and-rename would replace it with a file).
+    let fifo = dir.join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(&fifo).unwrap().len())
+    };
+    let o = snake_cli(&[
+        "run",
+        "configs/paper.toml",
+        "-o",
+        fifo.to_str().unwrap(),
+        "--set",
+        "simulation.duration=1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // (Checked before joining: had the FIFO been replaced, its reader
+    // would never see a writer.)
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    assert!(
+        reader.join().unwrap() > 1000,
+        "the CSV went through the FIFO"
+    );
+    // Through a symbolic link the linked file is replaced; the link stays.
+    let real = dir.join("real.csv");
+    let link = dir.join("link.csv");
+    std::fs::write(&real, "old").unwrap();
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let o = snake_cli(&[
+        "run",
+        "configs/paper.toml",
+        "-o",
+        link.to_str().unwrap(),
+        "--set",
+        "simulation.duration=1",
+    ]);
+    assert!(o.status.success());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&real)
+        .unwrap()
+        .starts_with("t,px,py"));
+    let _ = std::fs::remove_dir_all(dir);
+}
