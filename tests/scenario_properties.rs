@@ -82,7 +82,7 @@ proptest! {
         let assignment = match mangle {
             0 => format!("{key}={value}"),
             1 => format!("{key} = {value}"),
-            2 => format!("{value}"),
+            2 => value.clone(),
             _ => format!("{key}{value}"),
         };
         let paper = Scenario::paper();
