@@ -4,7 +4,7 @@
 //! so that the noise of a shared machine hits both alike.
 //!
 //!     cargo bench --bench compare -- paper [repeats [variant]]  # the 60 s paper run
-//!     cargo bench --bench compare -- scaling FILE.csv     # RHS cost vs n, both forms
+//!     cargo bench --bench compare -- scaling FILE.csv [n1,n2,…]  # RHS cost vs n
 //!     cargo bench --bench compare -- ode-solvers          # vs the ode_solvers crate
 //!     cargo bench --bench compare -- long [links] [secs]  # a long snake, banded
 //!     cargo bench --bench compare -- sweep [repeats]      # 1 vs 2 threads
@@ -173,8 +173,11 @@ impl Timer {
     }
 }
 
-fn scaling(path: &str) {
-    let sizes = [2usize, 3, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000];
+fn scaling(path: &str, sizes: Option<&str>) {
+    let sizes: Vec<usize> = match sizes {
+        Some(list) => list.split(',').map(|v| v.parse().unwrap()).collect(),
+        None => vec![2, 3, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000],
+    };
     let mut rows = vec!["links,form,ns_per_rhs".to_string()];
     for &n in &sizes {
         let mut banded = Timer::new(scenario(n, "banded", "pi").build_model(), 0.02);
@@ -183,7 +186,7 @@ fn scaling(path: &str) {
             let target = if n >= 500 { 0.05 } else { 0.02 };
             Timer::new(scenario(n, "reduced", "pi").build_model(), target)
         });
-        for _ in 0..7 {
+        for _ in 0..11 {
             banded.batch();
             if let Some(r) = reduced.as_mut() {
                 r.batch();
@@ -256,10 +259,13 @@ fn ode_solvers_comparison() {
                 0.0,
                 10_000_000,
                 1000,
-                ode_solvers::OutputType::Dense,
+                // Every accepted step is stored (a copy of 14 numbers):
+                // the cheapest output it offers that is right at t_end.
+                ode_solvers::OutputType::Sparse,
             );
             let stats = solver.integrate().unwrap();
             peer_best = peer_best.min(cpu_now() - start);
+            assert_eq!(*solver.x_out().last().unwrap(), duration);
             let y = solver.y_out().last().unwrap();
             peer = (
                 stats.num_eval,
@@ -389,7 +395,7 @@ fn main() {
     let arg = |i: usize| args.get(i).map(String::as_str);
     match arg(0) {
         Some("paper") => paper(arg(1).map_or(5, |v| v.parse().unwrap()), arg(2)),
-        Some("scaling") => scaling(arg(1).unwrap_or("scaling.csv")),
+        Some("scaling") => scaling(arg(1).unwrap_or("scaling.csv"), arg(2)),
         Some("ode-solvers") => ode_solvers_comparison(),
         Some("sweep") => sweep(arg(1).map_or(3, |v| v.parse().unwrap())),
         Some("long") => long(

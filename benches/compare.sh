@@ -51,10 +51,10 @@ echo "== scipy baseline (paper scenario, 60 s, RK45 rtol 1e-3 atol 1e-6)" >&2
 "$PY" benches/scipy_baseline.py bench --repeat "$REPEATS" | tee "$OUT/scipy.txt" >&2
 
 echo "== in process (same scenario)" >&2
-"$BENCH" paper $((REPEATS * 2)) | tee "$OUT/ours.txt" >&2
+"$BENCH" paper $((REPEATS * 4)) | tee "$OUT/ours.txt" >&2
 
 echo "== CLI as a whole process (writes the CSV at 0.01 s)" >&2
-"$PY" - "$CLI" "$OUT" "$REPEATS" <<'EOF' | tee "$OUT/cli.txt" >&2
+"$PY" - "$CLI" "$OUT" $((REPEATS * 4)) <<'EOF' | tee "$OUT/cli.txt" >&2
 import resource, subprocess, sys, time
 cli, out, repeats = sys.argv[1], sys.argv[2], int(sys.argv[3])
 best_cpu = best_wall = float("inf")
@@ -81,7 +81,7 @@ echo "== 1000 links for 60 s (banded)" >&2
 "$BENCH" long 1000 60 | tee "$OUT/long.txt" >&2
 
 echo "== sweep of 8 scenarios on 1 and 2 threads" >&2
-"$BENCH" sweep "$REPEATS" | tee "$OUT/sweep.txt" >&2
+"$BENCH" sweep $((REPEATS * 4)) | tee "$OUT/sweep.txt" >&2
 
 if [ "${CROSSCHECK:-0}" = 1 ]; then
     echo "== physics cross-check: CM trajectory, scipy vs ours, rtol 1e-10 atol 1e-12, 60 s" >&2

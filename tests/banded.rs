@@ -238,3 +238,47 @@ fn switching_forms_keeps_the_derivative() {
     model.rhs(1.0, &state, &mut b);
     assert_eq!(a, b);
 }
+
+#[test]
+fn gait_references_by_angle_addition_match_direct_evaluation_for_long_snakes() {
+    // The serpenoid's sin/cos of ωt + iβ are advanced by rotation (a speed-up
+    // that came with the banded form); they must equal the direct values.
+    let mut rng = Rng::new(17);
+    for _ in 0..20 {
+        let gait = Serpenoid {
+            form: if rng.unit() < 0.5 {
+                GaitForm::Links
+            } else {
+                GaitForm::Joints
+            },
+            amplitude: rng.range(-1.0, 1.0),
+            angular_frequency: rng.range(0.1, 8.0),
+            phase_shift: rng.range(-3.0, 3.0),
+            offset: rng.range(-1.0, 1.0),
+        };
+        let t = rng.range(0.0, 100.0);
+        let joints = 1000;
+        let (mut phi, mut rate) = (vec![0.0; joints], vec![0.0; joints]);
+        gait.joint_references(t, &mut phi, &mut rate);
+        let (a, w, b) = (gait.amplitude, gait.angular_frequency, gait.phase_shift);
+        for i in 0..joints {
+            let arg = w * t + i as f64 * b;
+            let (want, want_rate) = match gait.form {
+                GaitForm::Joints => (a * arg.sin() + gait.offset, a * w * arg.cos()),
+                GaitForm::Links => (
+                    a * (arg.sin() - (arg + b).sin()),
+                    a * w * (arg.cos() - (arg + b).cos()),
+                ),
+            };
+            // The direct value is itself only as exact as the rounded
+            // argument ωt + iβ (one ulp of up to ~3000 rad is 4.5e-13).
+            let tol = 1e-14 + 8.0 * f64::EPSILON * ((w * t).abs() + (i as f64 * b).abs());
+            assert!(
+                (phi[i] - want).abs() < tol,
+                "joint {i}: {} vs {want}",
+                phi[i]
+            );
+            assert!((rate[i] - want_rate).abs() < tol * w);
+        }
+    }
+}

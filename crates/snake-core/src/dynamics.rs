@@ -71,9 +71,10 @@ pub enum Formulation {
 }
 
 /// Smallest number of links for which [`Formulation::Auto`] chooses the
-/// banded form. Measured with `cargo bench --bench core -- rhs` (see
-/// docs/performance.md): the banded form is faster than the reduced one
-/// from this size on.
+/// banded form. Measured with `cargo bench --bench compare -- scaling` (see
+/// docs/performance.md): the banded form is faster than the reduced one at
+/// every size, from 2 links (75 vs 123 ns per evaluation) to 1000
+/// (30 µs vs 144 ms), so `Auto` means banded for every snake.
 pub const AUTO_BANDED_FROM_LINKS: usize = 2;
 
 impl Formulation {

@@ -59,23 +59,38 @@ impl Serpenoid {
         let joints = phi_ref.len();
         debug_assert_eq!(phi_ref_rate.len(), joints);
         let (alpha, omega) = (self.amplitude, self.angular_frequency);
+        // sin and cos of ωt + iβ for i = 0, 1, …, by rotating by β (angle
+        // addition) instead of one libm call per link: the gait's trig was
+        // a fifth of the paper run's time. Re-seeded exactly every
+        // `RESEED` angles so the rounding error stays within a few ulps.
+        const RESEED: usize = 32;
+        let (sb, cb) = self.phase_shift.sin_cos();
+        let phase = |i: usize| omega * t + i as f64 * self.phase_shift;
+        let (mut s, mut c) = phase(0).sin_cos();
+        let advance = |i: usize, s: &mut f64, c: &mut f64| {
+            if i.is_multiple_of(RESEED) {
+                (*s, *c) = phase(i).sin_cos();
+            } else {
+                (*s, *c) = (*s * cb + *c * sb, *c * cb - *s * sb);
+            }
+        };
         match self.form {
             GaitForm::Joints => {
                 for i in 0..joints {
-                    let (s, c) = (omega * t + i as f64 * self.phase_shift).sin_cos();
+                    if i > 0 {
+                        advance(i, &mut s, &mut c);
+                    }
                     phi_ref[i] = alpha * s + self.offset;
                     phi_ref_rate[i] = alpha * omega * c;
                 }
             }
             GaitForm::Links => {
                 // φ_i,ref = θ_i,ref − θ_(i+1),ref: the offset cancels exactly.
-                let (mut s_prev, mut c_prev) = (omega * t).sin_cos();
                 for i in 0..joints {
-                    let (s, c) = (omega * t + (i + 1) as f64 * self.phase_shift).sin_cos();
+                    let (s_prev, c_prev) = (s, c);
+                    advance(i + 1, &mut s, &mut c);
                     phi_ref[i] = alpha * (s_prev - s);
                     phi_ref_rate[i] = alpha * omega * (c_prev - c);
-                    s_prev = s;
-                    c_prev = c;
                 }
             }
         }

@@ -70,7 +70,8 @@ impl<W: Write> CsvWriter<W> {
             if column > 0 {
                 self.out.write_all(b",")?;
             }
-            self.out.write_all(self.number.format_finite(v).as_bytes())?;
+            self.out
+                .write_all(self.number.format_finite(v).as_bytes())?;
         }
         self.out.write_all(b"\n")
     }

@@ -23,8 +23,8 @@ use crate::control::Controller;
 use crate::dynamics::{Formulation, SnakeModel};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
-use crate::metrics::MetricsWindow;
 use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
+use crate::metrics::MetricsWindow;
 use crate::record::column_count;
 use crate::robot::{Robot, RobotParams};
 
@@ -718,7 +718,9 @@ impl Scenario {
             0.0,
             self.simulation.duration,
             self.serpenoid().period(),
-            self.metrics.periods.map(|k| k.clamp(1, u32::MAX as i64) as u32),
+            self.metrics
+                .periods
+                .map(|k| k.clamp(1, u32::MAX as i64) as u32),
         )
     }
 
