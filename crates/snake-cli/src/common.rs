@@ -163,7 +163,7 @@ impl<W: Write> SampleSink for CsvSink<W> {
 /// CSV); `NaN`, `inf` and `-inf` for non-finite values.
 pub fn format_number(v: f64) -> String {
     if v.is_finite() {
-        ryu::Buffer::new().format_finite(v).to_string()
+        zmij::Buffer::new().format_finite(v).to_string()
     } else if v.is_nan() {
         "NaN".to_string()
     } else if v > 0.0 {

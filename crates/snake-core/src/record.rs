@@ -32,31 +32,36 @@ pub fn column_names(links: usize) -> Vec<String> {
 }
 
 /// Writes observations as CSV rows. Numbers use the shortest
-/// representation that reads back to the same f64 (Ryū). A non-finite value
+/// representation that reads back to the same f64 (zmij, a Schubfach
+/// algorithm; byte-for-byte the same text as Ryū, and faster). A non-finite value
 /// is refused with an error naming its column and time, so NaN never
 /// reaches a file silently.
 pub struct CsvWriter<W: Write> {
     out: W,
     names: Vec<String>,
-    number: ryu::Buffer,
+    number: zmij::Buffer,
+    /// The row being formatted: one write to `out` per row.
+    line: Vec<u8>,
 }
 
 impl<W: Write> CsvWriter<W> {
     /// Writes the header row for `links` links. Wrap files in a
-    /// `BufWriter`; the writer does no buffering of its own.
+    /// `BufWriter`; the writer hands it one whole row at a time.
     pub fn new(mut out: W, links: usize) -> io::Result<Self> {
         let names = column_names(links);
         out.write_all(names.join(",").as_bytes())?;
         out.write_all(b"\n")?;
         Ok(CsvWriter {
             out,
+            line: Vec::with_capacity(names.len() * 24),
             names,
-            number: ryu::Buffer::new(),
+            number: zmij::Buffer::new(),
         })
     }
 
     /// Appends one row.
     pub fn write(&mut self, obs: &Observation) -> io::Result<()> {
+        self.line.clear();
         for (column, v) in obs.row_values().enumerate() {
             if !v.is_finite() {
                 return Err(io::Error::new(
@@ -68,12 +73,13 @@ impl<W: Write> CsvWriter<W> {
                 ));
             }
             if column > 0 {
-                self.out.write_all(b",")?;
+                self.line.push(b',');
             }
-            self.out
-                .write_all(self.number.format_finite(v).as_bytes())?;
+            self.line
+                .extend_from_slice(self.number.format_finite(v).as_bytes());
         }
-        self.out.write_all(b"\n")
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)
     }
 
     /// Flushes and returns the underlying writer.
@@ -109,5 +115,41 @@ impl Observation {
     /// row-major table.
     pub fn append_row(&self, table: &mut Vec<f64>) {
         table.extend(self.row_values());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every formatted number reads back to the same f64 (the property the
+    /// CSV promises), over a spread of magnitudes and random bit patterns.
+    #[test]
+    fn numbers_round_trip() {
+        let mut buffer = zmij::Buffer::new();
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut checked = 0;
+        for i in 0..200_000u64 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let v = if i % 2 == 0 {
+                f64::from_bits(state)
+            } else {
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi((i % 40) as i32 - 20)
+            };
+            if !v.is_finite() {
+                continue;
+            }
+            let text = buffer.format_finite(v);
+            assert_eq!(
+                text.parse::<f64>().unwrap().to_bits(),
+                v.to_bits(),
+                "{v:e} -> {text}"
+            );
+            checked += 1;
+        }
+        assert!(checked > 150_000);
+        for (v, text) in [(0.0, "0.0"), (0.01, "0.01"), (-2.5, "-2.5"), (60.0, "60.0")] {
+            assert_eq!(buffer.format_finite(v), text);
+        }
     }
 }
