@@ -60,12 +60,9 @@ pub enum Destination {
 impl Destination {
     /// Creates the temporary file now, so that a bad output path fails
     /// before any simulating.
-    pub fn open(target: &Path) -> Result<(Destination, Box<dyn Write>), Failure> {
+    pub fn open(target: &Path) -> Result<(Destination, Box<dyn Write + Send>), Failure> {
         if target == Path::new("-") {
-            return Ok((
-                Destination::Stdout,
-                Box::new(BufWriter::new(io::stdout().lock())),
-            ));
+            return Ok((Destination::Stdout, Box::new(BufWriter::new(io::stdout()))));
         }
         if target.is_dir() {
             return Err(Failure::input(format!(

@@ -12,15 +12,15 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
-use snake_core::record::CsvWriter;
 use snake_core::{RunError, Scenario, Simulation};
 
 mod common;
+mod csv_thread;
 mod interrupt;
 mod plot;
 mod sweep;
 
-use common::{load_scenario, CsvSink, Destination, Failure};
+use common::{load_scenario, Destination, Failure};
 
 #[derive(Parser)]
 #[command(
@@ -146,12 +146,13 @@ impl Summary {
     }
 }
 
-fn simulate(scenario: &Scenario, out: Box<dyn Write>) -> Result<Summary, Failure> {
+fn simulate(scenario: &Scenario, out: Box<dyn Write + Send>) -> Result<Summary, Failure> {
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
     let links = scenario.robot.links as usize;
-    let writer =
-        CsvWriter::new(out, links).map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
-    let mut sink = interrupt::Interruptible(CsvSink { writer });
+    // Rows are formatted on a second thread while the integration goes on.
+    let writer = csv_thread::ThreadedCsvSink::new(out, links)
+        .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
+    let mut sink = interrupt::Interruptible(writer);
     let window = scenario.metrics_window();
     let report = sim
         .run(&scenario.output_times(), Some(window), &mut sink)
@@ -164,7 +165,6 @@ fn simulate(scenario: &Scenario, out: Box<dyn Write>) -> Result<Summary, Failure
             RunError::Sink(e) => Failure::runtime(format!("writing output: {e}")),
         })?;
     sink.0
-        .writer
         .finish()
         .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
     let layout = sim.model().layout();

@@ -308,3 +308,18 @@ fn special_files_and_links_are_written_through_not_replaced() {
         .starts_with("t,px,py"));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_is_a_runtime_failure() {
+    if !Path::new("/dev/full").exists() {
+        return;
+    }
+    let o = snake_cli(&["run", "configs/paper.toml", "-o", "/dev/full"]);
+    assert_eq!(o.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("writing output") && stderr.contains("No space"),
+        "{stderr}"
+    );
+}

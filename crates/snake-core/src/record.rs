@@ -61,14 +61,32 @@ impl<W: Write> CsvWriter<W> {
 
     /// Appends one row.
     pub fn write(&mut self, obs: &Observation) -> io::Result<()> {
+        self.write_values(obs.row_values())
+    }
+
+    /// Appends one row given as its values in column order (as
+    /// [`Observation::append_row`] lays them out); the first is the time.
+    ///
+    /// # Panics
+    /// If `values` does not have one value per column.
+    pub fn write_row(&mut self, values: &[f64]) -> io::Result<()> {
+        assert_eq!(values.len(), self.names.len(), "one value per column");
+        self.write_values(values.iter().copied())
+    }
+
+    fn write_values(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
         self.line.clear();
-        for (column, v) in obs.row_values().enumerate() {
+        let mut t = 0.0;
+        for (column, v) in values.enumerate() {
+            if column == 0 {
+                t = v;
+            }
             if !v.is_finite() {
                 return Err(io::Error::new(
                     io::ErrorKind::InvalidData,
                     format!(
-                        "non-finite value {v} in column `{}` at t = {} s",
-                        self.names[column], obs.t
+                        "non-finite value {v} in column `{}` at t = {t} s",
+                        self.names[column]
                     ),
                 ));
             }
