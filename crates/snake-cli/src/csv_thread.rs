@@ -1,24 +1,27 @@
-//! A CSV sink that formats on a second thread: the simulation hands over
-//! batches of rows (raw numbers) and goes on stepping while the writer
-//! thread turns them into text, so number formatting, which costs about a
-//! third of a run with the default output grid, overlaps the integration.
-//! The bytes written are exactly those of [`CsvWriter`] used directly.
+//! A CSV sink that does its work on a second thread: the simulation hands
+//! over batches of raw samples (t and the state, 2n + 5 numbers) and goes
+//! on stepping, while the writer thread builds each row (link positions,
+//! torques … with its own copy of the model) and formats it. Number
+//! formatting costs about as much as the integration at the default output
+//! grid, so this overlaps the two on two cores. The bytes written are
+//! exactly those of [`CsvWriter`] fed with [`SnakeModel::observe`].
 
 use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-use snake_core::record::{column_count, CsvWriter};
-use snake_core::{Observation, SampleSink};
+use snake_core::record::CsvWriter;
+use snake_core::{Observation, SampleSink, SnakeModel};
 
-/// Rows per batch handed to the writer thread.
-const BATCH_ROWS: usize = 256;
+/// Samples per batch handed to the writer thread.
+const BATCH_SAMPLES: usize = 256;
 /// Batches in flight before the simulation waits for the writer.
 const QUEUE: usize = 4;
 
 /// See the [module docs](self).
 pub struct ThreadedCsvSink {
-    columns: usize,
+    /// Numbers per sample: t and the state.
+    record: usize,
     batch: Vec<f64>,
     to_writer: Option<SyncSender<Vec<f64>>>,
     /// Emptied batches coming back for reuse (no allocation per batch).
@@ -27,19 +30,23 @@ pub struct ThreadedCsvSink {
 }
 
 impl ThreadedCsvSink {
-    /// Writes the header for `links` links at once, then starts the writer
-    /// thread.
-    pub fn new(out: Box<dyn Write + Send>, links: usize) -> io::Result<ThreadedCsvSink> {
-        let columns = column_count(links);
+    /// Writes the header at once, then starts the writer thread with a
+    /// copy of `model` (whose parameters must not change during the run).
+    pub fn new(out: Box<dyn Write + Send>, model: &SnakeModel) -> io::Result<ThreadedCsvSink> {
+        let links = model.links();
+        let record = 1 + model.layout().dimension();
         let mut csv = CsvWriter::new(out, links)?;
+        let mut model = model.clone();
         let (to_writer, batches) = mpsc::sync_channel::<Vec<f64>>(QUEUE);
         let (give_back, spare) = mpsc::channel::<Vec<f64>>();
         let writer = std::thread::Builder::new()
             .name("csv-writer".into())
             .spawn(move || -> io::Result<()> {
+                let mut observation = Observation::new(links);
                 for mut batch in batches {
-                    for row in batch.chunks_exact(columns) {
-                        csv.write_row(row)?;
+                    for sample in batch.chunks_exact(record) {
+                        model.observe(sample[0], &sample[1..], &mut observation);
+                        csv.write(&observation)?;
                     }
                     batch.clear();
                     let _ = give_back.send(batch);
@@ -47,8 +54,8 @@ impl ThreadedCsvSink {
                 csv.finish().map(|_| ())
             })?;
         Ok(ThreadedCsvSink {
-            columns,
-            batch: Vec::with_capacity(BATCH_ROWS * columns),
+            record,
+            batch: Vec::with_capacity(BATCH_SAMPLES * record),
             to_writer: Some(to_writer),
             spare,
             writer: Some(writer),
@@ -60,7 +67,7 @@ impl ThreadedCsvSink {
         let next = self
             .spare
             .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(BATCH_ROWS * self.columns));
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_SAMPLES * self.record));
         let full = std::mem::replace(&mut self.batch, next);
         let sender = self.to_writer.as_ref().expect("sink not finished");
         if sender.send(full).is_err() {
@@ -69,6 +76,15 @@ impl ThreadedCsvSink {
                 .join()
                 .err()
                 .unwrap_or_else(|| io::Error::other("the CSV writer thread stopped")));
+        }
+        Ok(())
+    }
+
+    fn push(&mut self, t: f64, state: impl IntoIterator<Item = f64>) -> io::Result<()> {
+        self.batch.push(t);
+        self.batch.extend(state);
+        if self.batch.len() >= BATCH_SAMPLES * self.record {
+            self.send()?;
         }
         Ok(())
     }
@@ -95,12 +111,27 @@ impl ThreadedCsvSink {
 
 impl SampleSink for ThreadedCsvSink {
     type Error = io::Error;
-    fn sample(&mut self, observation: &Observation) -> Result<(), io::Error> {
-        observation.append_row(&mut self.batch);
-        if self.batch.len() >= BATCH_ROWS * self.columns {
-            self.send()?;
-        }
-        Ok(())
+
+    /// An observation holds the whole state: it is taken apart again.
+    fn sample(&mut self, o: &Observation) -> Result<(), io::Error> {
+        let state = o
+            .theta
+            .iter()
+            .copied()
+            .chain([o.px, o.py])
+            .chain(o.theta_rate.iter().copied())
+            .chain([o.vx, o.vy]);
+        self.push(o.t, state)
+    }
+
+    fn sample_state(
+        &mut self,
+        _model: &mut SnakeModel,
+        t: f64,
+        state: &[f64],
+        _scratch: &mut Observation,
+    ) -> Result<(), io::Error> {
+        self.push(t, state.iter().copied())
     }
 }
 
@@ -109,5 +140,63 @@ impl Drop for ThreadedCsvSink {
         // On an early return (failure, interruption) stop the writer and
         // wait for it, so the caller can remove the temporary file safely.
         let _ = self.join();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use snake_core::{Scenario, Simulation};
+
+    fn scenario() -> Scenario {
+        let mut s = Scenario::paper();
+        s.simulation.duration = 3.0;
+        s.simulation.output_interval = 0.005; // several batches
+        s
+    }
+
+    fn temp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("snake-csv-thread-{}-{name}", std::process::id()))
+    }
+
+    #[test]
+    fn threaded_output_equals_the_direct_writer_byte_for_byte() {
+        let s = scenario();
+        // Direct: observations into CsvWriter.
+        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut observations = Vec::new();
+        sim.run(&s.output_times(), None, &mut observations).unwrap();
+        let mut direct = CsvWriter::new(Vec::new(), 5).unwrap();
+        for o in &observations {
+            direct.write(o).unwrap();
+        }
+        let direct = direct.finish().unwrap();
+        assert!(observations.len() > 2 * BATCH_SAMPLES);
+
+        // Threaded, fed by the run (raw states) and by observations.
+        let via_run = temp("run.csv");
+        let sim = Simulation::from_scenario(&s).unwrap();
+        let mut sink = ThreadedCsvSink::new(
+            Box::new(std::fs::File::create(&via_run).unwrap()),
+            sim.model(),
+        )
+        .unwrap();
+        let mut sim = sim;
+        sim.run(&s.output_times(), None, &mut sink).unwrap();
+        sink.finish().unwrap();
+        let via_obs = temp("obs.csv");
+        let mut sink = ThreadedCsvSink::new(
+            Box::new(std::fs::File::create(&via_obs).unwrap()),
+            sim.model(),
+        )
+        .unwrap();
+        for o in &observations {
+            sink.sample(o).unwrap();
+        }
+        sink.finish().unwrap();
+        assert_eq!(std::fs::read(&via_run).unwrap(), direct);
+        assert_eq!(std::fs::read(&via_obs).unwrap(), direct);
+        let _ = std::fs::remove_file(via_run);
+        let _ = std::fs::remove_file(via_obs);
     }
 }

@@ -6,7 +6,7 @@
 use std::io;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use snake_core::{Observation, SampleSink};
+use snake_core::{Observation, SampleSink, SnakeModel};
 
 /// Exit code after an interruption (128 + SIGINT, as shells report it).
 pub const EXIT_INTERRUPTED: u8 = 130;
@@ -42,6 +42,15 @@ impl<S: SampleSink<Error = io::Error>> SampleSink for Interruptible<S> {
     type Error = io::Error;
     fn sample(&mut self, observation: &Observation) -> Result<(), io::Error> {
         self.0.sample(observation)
+    }
+    fn sample_state(
+        &mut self,
+        model: &mut SnakeModel,
+        t: f64,
+        state: &[f64],
+        scratch: &mut Observation,
+    ) -> Result<(), io::Error> {
+        self.0.sample_state(model, t, state, scratch)
     }
     fn step_done(&mut self, t: f64) -> Result<(), io::Error> {
         if requested() {

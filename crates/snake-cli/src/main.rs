@@ -148,9 +148,8 @@ impl Summary {
 
 fn simulate(scenario: &Scenario, out: Box<dyn Write + Send>) -> Result<Summary, Failure> {
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
-    let links = scenario.robot.links as usize;
     // Rows are formatted on a second thread while the integration goes on.
-    let writer = csv_thread::ThreadedCsvSink::new(out, links)
+    let writer = csv_thread::ThreadedCsvSink::new(out, sim.model())
         .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
     let mut sink = interrupt::Interruptible(writer);
     let window = scenario.metrics_window();

@@ -12,6 +12,21 @@ pub trait SampleSink {
     type Error;
     /// Called once per output time, in order.
     fn sample(&mut self, observation: &Observation) -> Result<(), Self::Error>;
+    /// Called once per output time with the raw state; by default it
+    /// builds the observation with `model` into `scratch` and calls
+    /// [`sample`](Self::sample). A sink that builds observations elsewhere
+    /// (e.g. on another thread, with its own copy of the model) overrides
+    /// it and keeps `(t, state)`.
+    fn sample_state(
+        &mut self,
+        model: &mut SnakeModel,
+        t: f64,
+        state: &[f64],
+        scratch: &mut Observation,
+    ) -> Result<(), Self::Error> {
+        model.observe(t, state, scratch);
+        self.sample(scratch)
+    }
     /// Called after every accepted step with the time reached; an error
     /// stops the run (e.g. on Ctrl-C).
     fn step_done(&mut self, _t: f64) -> Result<(), Self::Error> {
@@ -254,14 +269,17 @@ impl Simulation {
                     break;
                 }
                 if t == self.stepper.t() {
-                    self.model
-                        .observe(t, self.stepper.y(), &mut self.observation);
+                    self.interpolated.copy_from_slice(self.stepper.y());
                 } else {
                     self.stepper.interpolate(t, &mut self.interpolated);
-                    self.model
-                        .observe(t, &self.interpolated, &mut self.observation);
                 }
-                sink.sample(&self.observation).map_err(RunError::Sink)?;
+                sink.sample_state(
+                    &mut self.model,
+                    t,
+                    &self.interpolated,
+                    &mut self.observation,
+                )
+                .map_err(RunError::Sink)?;
                 samples += 1;
                 next += 1;
             }
