@@ -245,17 +245,7 @@ fn gait_references_by_angle_addition_match_direct_evaluation_for_long_snakes() {
     // that came with the banded form); they must equal the direct values.
     let mut rng = Rng::new(17);
     for _ in 0..20 {
-        let gait = Serpenoid {
-            form: if rng.unit() < 0.5 {
-                GaitForm::Links
-            } else {
-                GaitForm::Joints
-            },
-            amplitude: rng.range(-1.0, 1.0),
-            angular_frequency: rng.range(0.1, 8.0),
-            phase_shift: rng.range(-3.0, 3.0),
-            offset: rng.range(-1.0, 1.0),
-        };
+        let gait = common::random_serpenoid(&mut rng);
         let t = rng.range(0.0, 100.0);
         let joints = 1000;
         let (mut phi, mut rate) = (vec![0.0; joints], vec![0.0; joints]);

@@ -315,17 +315,7 @@ fn cholesky_solve_matches_lu() {
 fn gait_references_match_model_md_closed_forms() {
     let mut rng = Rng::new(99);
     for _ in 0..50 {
-        let gait = Serpenoid {
-            form: if rng.unit() < 0.5 {
-                GaitForm::Links
-            } else {
-                GaitForm::Joints
-            },
-            amplitude: rng.range(-1.0, 1.0),
-            angular_frequency: rng.range(0.1, 8.0),
-            phase_shift: rng.range(-3.0, 3.0),
-            offset: rng.range(-1.0, 1.0),
-        };
+        let gait = common::random_serpenoid(&mut rng);
         let t = rng.range(0.0, 100.0);
         let joints = 6;
         let (mut phi, mut rate) = (vec![0.0; joints], vec![0.0; joints]);

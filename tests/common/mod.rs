@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use snake_core::integrate::OdeSystem;
+use snake_core::{GaitForm, Serpenoid};
 
 /// y' = cos(t)·y, y(0) = 1: y = exp(sin t). Non-autonomous, so wrong nodes
 /// c_i show up as a loss of order.
@@ -120,4 +121,20 @@ pub fn chain_velocities(
         x.iter().map(|v| v - mx + vx).collect(),
         y.iter().map(|v| v - my + vy).collect(),
     )
+}
+
+/// A serpenoid with random form, amplitude, frequency, phase and offset
+/// (wide ranges, for checks of the reference formulas).
+pub fn random_serpenoid(rng: &mut Rng) -> Serpenoid {
+    Serpenoid {
+        form: if rng.unit() < 0.5 {
+            GaitForm::Links
+        } else {
+            GaitForm::Joints
+        },
+        amplitude: rng.range(-1.0, 1.0),
+        angular_frequency: rng.range(0.1, 8.0),
+        phase_shift: rng.range(-3.0, 3.0),
+        offset: rng.range(-1.0, 1.0),
+    }
 }
