@@ -983,7 +983,7 @@ struct HeatMap {
     col_key: String,
     row_values: Vec<String>,
     col_values: Vec<String>,
-    /// cells[r][c]; None for a failed case.
+    /// `cells[r][c]`; None for a failed case.
     cells: Vec<Vec<Option<f64>>>,
     metric: String,
 }
