@@ -343,6 +343,13 @@ const CASES: &[Case] = &[
         2,
         &["output values", "200000000"],
     ),
+    case(
+        "dense form for a long snake",
+        "[robot]\nlinks = 5000\n[solver]\ndynamics = \"reduced\"\n",
+        &[],
+        2,
+        &["solver.dynamics", "1000 links", "banded"],
+    ),
     // --set: malformed pair, unknown key, bad value.
     case(
         "set without value",

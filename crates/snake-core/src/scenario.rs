@@ -30,6 +30,10 @@ use crate::robot::{Robot, RobotParams};
 
 /// Most links a scenario may have.
 pub const MAX_LINKS: i64 = 10_000;
+/// Most links the dense reduced form (`solver.dynamics = "reduced"`) may
+/// have: it builds n×n matrices and solves them at every evaluation
+/// (about 0.15 s per evaluation at 1000 links).
+pub const MAX_REDUCED_LINKS: i64 = 1_000;
 /// Most output samples (CSV rows) a scenario may ask for.
 pub const MAX_SAMPLES: u64 = 10_000_000;
 /// Most output values (rows × columns) a scenario may ask for (about 4 GB
@@ -566,6 +570,16 @@ impl Scenario {
             ));
         }
         positive("solver.atol", s.atol)?;
+        if s.dynamics == DynamicsName::Reduced && r.links > MAX_REDUCED_LINKS {
+            return Err(invalid(
+                "solver.dynamics",
+                "\"reduced\"".into(),
+                format!(
+                    "the dense reduced form is limited to {MAX_REDUCED_LINKS} links (its n×n solve costs O(n³) per evaluation); robot.links = {} needs \"banded\" or \"auto\"",
+                    r.links
+                ),
+            ));
+        }
         if let Some(h) = s.max_step {
             positive("solver.max_step", h)?;
             let needed = self.simulation.duration / h;
