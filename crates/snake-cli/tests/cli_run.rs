@@ -1,26 +1,14 @@
 //! `snake-cli run` end to end on the shipped configs.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::{repo, scratch};
+use std::path::Path;
 use std::process::{Command, Output};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
+/// Runs `snake-cli` from the repository root.
 fn snake_cli(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_snake-cli"))
-        .args(args)
-        .current_dir(repo())
-        .output()
-        .expect("snake-cli runs")
-}
-
-/// A fresh, empty directory for one test's files.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("snake-cli-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    common::run_in(args, &repo())
 }
 
 fn expected_header(n: usize) -> Vec<String> {

@@ -1,21 +1,14 @@
 //! `snake-cli sweep`: summary rows equal single runs, the physics a sweep
 //! must show, grids, failures and bad sweep files.
 
+mod common;
+
+use common::{run_in as snake, scratch as temp_dir, stderr};
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use snake_core::{MetricsWindow, Scenario, Simulation};
-
-const BIN: &str = env!("CARGO_BIN_EXE_snake-cli");
-
-/// A fresh directory for one test.
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("snake-cli-sweep-{name}-{}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 /// A short base scenario (the paper's, 10 s at 0.05 s output).
 fn write_base(dir: &Path) -> PathBuf {
@@ -26,18 +19,6 @@ fn write_base(dir: &Path) -> PathBuf {
     )
     .unwrap();
     path
-}
-
-fn snake(args: &[&str], cwd: &Path) -> Output {
-    Command::new(BIN)
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .unwrap()
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
 /// The summary as header and rows.
