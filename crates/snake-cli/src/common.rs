@@ -126,7 +126,7 @@ impl Destination {
 
     pub fn commit(&self) -> Result<(), Failure> {
         if let Destination::File { temp, target } = self {
-            fs::rename(temp, target).map_err(|e| {
+            replace_file(temp, target).map_err(|e| {
                 let _ = fs::remove_file(temp);
                 Failure::runtime(format!(
                     "{}: cannot move the finished output into place: {e}",
@@ -141,6 +141,57 @@ impl Destination {
         if let Destination::File { temp, .. } = self {
             let _ = fs::remove_file(temp);
         }
+    }
+}
+
+/// Moves the finished file `temp` to `target`, atomically: `target` is
+/// at every moment either its old content or the complete new one.
+///
+/// On Linux an existing `target` is swapped with `temp` in one
+/// `renameat2(RENAME_EXCHANGE)` and the old content, now under the
+/// temporary name, is unlinked. A plain `rename` over an existing file
+/// would do the same, but ext4 (`auto_da_alloc`, the default) then starts
+/// writing the new file out to disk inside the `rename` call: 5–9 ms for
+/// the paper's 4.6 MB CSV, more than the whole simulation costs. We do not
+/// promise that the output survives a power cut (nothing is `fsync`ed,
+/// with either call); we do promise that no reader ever sees a partial
+/// file. Where the exchange is not supported (other file systems or
+/// kernels) or `target` does not exist, this is a plain `rename`.
+fn replace_file(temp: &Path, target: &Path) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    if fs::symlink_metadata(target).is_ok_and(|m| m.is_file()) && exchange(temp, target).is_ok() {
+        // `temp` now names the old content.
+        return fs::remove_file(temp);
+    }
+    fs::rename(temp, target)
+}
+
+/// `renameat2(temp, target, RENAME_EXCHANGE)`.
+#[cfg(target_os = "linux")]
+fn exchange(temp: &Path, target: &Path) -> io::Result<()> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let c = |p: &Path| {
+        CString::new(p.as_os_str().as_bytes())
+            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "path contains NUL"))
+    };
+    let (from, to) = (c(temp)?, c(target)?);
+    // SAFETY: both are valid NUL-terminated strings that outlive the call;
+    // the syscall reads them and keeps no reference.
+    let rc = unsafe {
+        libc::syscall(
+            libc::SYS_renameat2,
+            libc::AT_FDCWD,
+            from.as_ptr(),
+            libc::AT_FDCWD,
+            to.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
     }
 }
 

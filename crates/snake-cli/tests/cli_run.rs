@@ -297,6 +297,42 @@ fn special_files_and_links_are_written_through_not_replaced() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// An existing output is replaced whole: the name then holds the new CSV,
+/// the old file (still reachable through a second hard link, as it is for
+/// a reader that has it open) keeps its old bytes, and no temporary file
+/// is left beside it. On Linux this goes through `renameat2(RENAME_EXCHANGE)`
+/// and an unlink rather than a rename over the file.
+#[test]
+fn an_existing_output_is_replaced_whole() {
+    let dir = scratch("replace");
+    let out = dir.join("out.csv");
+    let keep = dir.join("old-copy.csv");
+    std::fs::write(&out, "old contents\n").unwrap();
+    std::fs::hard_link(&out, &keep).unwrap();
+    for round in 0..2 {
+        let o = snake_cli(&[
+            "run",
+            "configs/paper.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--set",
+            &format!("simulation.duration={}", round + 1),
+        ]);
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let (header, rows) = read_csv(&out);
+        assert_eq!(header, expected_header(5));
+        assert_eq!(rows.len(), 100 * (round + 1) + 1, "round {round}");
+        assert_eq!(std::fs::read_to_string(&keep).unwrap(), "old contents\n");
+        let mut names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["old-copy.csv", "out.csv"], "round {round}");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
 #[cfg(target_os = "linux")]
 #[test]
 fn a_full_disk_is_a_runtime_failure() {
