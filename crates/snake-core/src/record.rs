@@ -40,9 +40,15 @@ pub struct CsvWriter<W: Write> {
     out: W,
     names: Vec<String>,
     number: zmij::Buffer,
-    /// The row being formatted: one write to `out` per row.
+    /// The row being formatted, long enough for the longest possible row
+    /// (every number at its longest, [`MAX_NUMBER_BYTES`], plus a
+    /// separator): one write to `out` per row.
     line: Vec<u8>,
 }
+
+/// The longest text zmij writes for an f64 (e.g. `-2.2250738585072014e-308`
+/// is 24 bytes); its buffer is this long.
+const MAX_NUMBER_BYTES: usize = 24;
 
 impl<W: Write> CsvWriter<W> {
     /// Writes the header row for `links` links. Wrap files in a
@@ -53,7 +59,7 @@ impl<W: Write> CsvWriter<W> {
         out.write_all(b"\n")?;
         Ok(CsvWriter {
             out,
-            line: Vec::with_capacity(names.len() * 24),
+            line: vec![0; names.len() * (MAX_NUMBER_BYTES + 1)],
             names,
             number: zmij::Buffer::new(),
         })
@@ -75,7 +81,7 @@ impl<W: Write> CsvWriter<W> {
     }
 
     fn write_values(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
-        self.line.clear();
+        let mut end = 0;
         let mut t = 0.0;
         for (column, v) in values.enumerate() {
             if column == 0 {
@@ -91,19 +97,47 @@ impl<W: Write> CsvWriter<W> {
                 ));
             }
             if column > 0 {
-                self.line.push(b',');
+                self.line[end] = b',';
+                end += 1;
             }
-            self.line
-                .extend_from_slice(self.number.format_finite(v).as_bytes());
+            let text = self.number.format_finite(v).as_bytes();
+            copy_short(&mut self.line[end..end + MAX_NUMBER_BYTES], text);
+            end += text.len();
         }
-        self.line.push(b'\n');
-        self.out.write_all(&self.line)
+        // Each column has room for its number and one separator: the
+        // last column's is the newline.
+        self.line[end] = b'\n';
+        self.out.write_all(&self.line[..=end])
     }
 
     /// Flushes and returns the underlying writer.
     pub fn finish(mut self) -> io::Result<W> {
         self.out.flush()?;
         Ok(self.out)
+    }
+}
+
+/// Copies `text` (at most [`MAX_NUMBER_BYTES`] long) to the start of
+/// `to` with a few fixed-size, possibly overlapping moves, instead of a
+/// call to `memcpy` per number: a quarter of the CSV writer's time went
+/// to those calls.
+#[inline(always)]
+fn copy_short(to: &mut [u8], text: &[u8]) {
+    let n = text.len();
+    debug_assert!(n <= MAX_NUMBER_BYTES && to.len() >= MAX_NUMBER_BYTES);
+    if n >= 8 {
+        to[..8].copy_from_slice(&text[..8]);
+        if n > 16 {
+            to[8..16].copy_from_slice(&text[8..16]);
+        }
+        to[n - 8..n].copy_from_slice(&text[n - 8..]);
+    } else if n >= 4 {
+        to[..4].copy_from_slice(&text[..4]);
+        to[n - 4..n].copy_from_slice(&text[n - 4..]);
+    } else {
+        for (d, s) in to.iter_mut().zip(text) {
+            *d = *s;
+        }
     }
 }
 
@@ -138,6 +172,77 @@ impl Observation {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
+    /// The short copy equals a plain copy at every length it can be given.
+    #[test]
+    fn copy_short_copies_every_length() {
+        let text: Vec<u8> = (b'a'..).take(MAX_NUMBER_BYTES).collect();
+        for n in 0..=MAX_NUMBER_BYTES {
+            let mut to = [b'#'; MAX_NUMBER_BYTES + 3];
+            copy_short(&mut to, &text[..n]);
+            assert_eq!(&to[..n], &text[..n], "length {n}");
+            assert!(
+                to[n..].iter().all(|&b| b == b'#'),
+                "length {n}: wrote past the text"
+            );
+        }
+    }
+
+    /// Rows of numbers of every length (down to one character and up to
+    /// the longest zmij writes) read back to the same bits, one row per
+    /// line, one field per column.
+    #[test]
+    fn rows_read_back_exactly() {
+        let links = 3;
+        let columns = column_count(links);
+        let longest = [-2.2250738585072014e-308, -1.7976931348623157e308, -5e-324];
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rows = Vec::new();
+        for r in 0..400 {
+            let row: Vec<f64> = (0..columns)
+                .map(|c| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    match (r + c) % 5 {
+                        // Any bit pattern (any magnitude and sign), if finite.
+                        0 => Some(f64::from_bits(state))
+                            .filter(|v| v.is_finite())
+                            .unwrap_or(1.5),
+                        1 => -f64::from_bits(state >> 2), // |v| < 2, often tiny
+                        2 => (state % 10) as f64,         // "0.0" … "9.0"
+                        3 => longest[(state % 3) as usize],
+                        _ => (state >> 11) as f64 / (1u64 << 53) as f64,
+                    }
+                })
+                .collect();
+            rows.push(row);
+        }
+        let mut csv = CsvWriter::new(Vec::new(), links).unwrap();
+        for row in &rows {
+            csv.write_row(row).unwrap();
+        }
+        let text = String::from_utf8(csv.finish().unwrap()).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(lines.next().unwrap(), column_names(links).join(","));
+        let mut longest_seen = 0;
+        for (row, line) in rows.iter().zip(lines.by_ref()) {
+            let fields: Vec<&str> = line.split(',').collect();
+            assert_eq!(fields.len(), columns, "{line}");
+            for (v, field) in row.iter().zip(&fields) {
+                assert_eq!(
+                    field.parse::<f64>().unwrap().to_bits(),
+                    v.to_bits(),
+                    "{field}"
+                );
+                longest_seen = longest_seen.max(field.len());
+            }
+        }
+        assert_eq!(lines.next(), None);
+        assert_eq!(longest_seen, MAX_NUMBER_BYTES);
+    }
+
     /// Every formatted number reads back to the same f64 (the property the
     /// CSV promises), over a spread of magnitudes and random bit patterns.
     #[test]
