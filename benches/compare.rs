@@ -9,6 +9,7 @@
 //!     cargo bench --bench compare -- long [links] [secs]  # a long snake, banded
 //!     cargo bench --bench compare -- sweep [repeats]      # 1 vs 2 threads
 //!     cargo bench --bench compare -- trajectory RTOL ATOL FILE.csv
+//!     cargo bench --bench compare -- cli SNAKE_CLI DIR [rounds]  # CLI process vs in process
 //!
 //! Output lines are `key value`. Times are the CPU time of the measuring
 //! thread (`CLOCK_THREAD_CPUTIME_ID`), not wall time: on a machine shared
@@ -387,6 +388,95 @@ fn sweep(repeats: usize) {
     println!("sweep_2_threads_parallelism {:.2}", cpu[1] / best[1]);
 }
 
+/// Children's CPU time so far, user + system (s).
+fn children_cpu_now() -> f64 {
+    // SAFETY: `rusage` is plain data, written by getrusage.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `usage` is a valid, writable rusage.
+    let rc = unsafe { libc::getrusage(libc::RUSAGE_CHILDREN, &mut usage) };
+    assert_eq!(rc, 0, "getrusage failed");
+    let secs = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    secs(usage.ru_utime) + secs(usage.ru_stime)
+}
+
+fn median(values: &[f64]) -> f64 {
+    let mut v = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let m = v.len() / 2;
+    if v.len() % 2 == 1 {
+        v[m]
+    } else {
+        0.5 * (v[m - 1] + v[m])
+    }
+}
+
+fn best(values: &[f64]) -> f64 {
+    values.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// The CLI as a whole process (`snake-cli run configs/paper.toml -o …`:
+/// parse, simulate, write the 6,001-row CSV) against the same run in
+/// process (forming every row, not writing it), interleaved round by
+/// round so that both see the same machine. Two CLI cases: into a new
+/// file, and over the file the previous round wrote (what a user rerunning
+/// a scenario does). Prints the median and the best of each, wall and CPU,
+/// and the ratios.
+fn cli(cli: &str, dir: &str, rounds: usize) {
+    let paper_toml = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/paper.toml");
+    let s = Scenario::from_file(std::path::Path::new(paper_toml)).unwrap();
+    let fresh = format!("{dir}/cli-new.csv");
+    let existing = format!("{dir}/cli-existing.csv");
+    let run_cli = |out: &str| -> (f64, f64) {
+        let (start, cpu) = (std::time::Instant::now(), children_cpu_now());
+        let status = std::process::Command::new(cli)
+            .args(["run", paper_toml, "-o", out])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .expect("snake-cli runs");
+        assert!(status.success(), "snake-cli failed");
+        (start.elapsed().as_secs_f64(), children_cpu_now() - cpu)
+    };
+    run_cli(&existing);
+    let names = ["in_process", "cli_new_file", "cli_existing_file"];
+    let mut wall: [Vec<f64>; 3] = Default::default();
+    let mut cpu: [Vec<f64>; 3] = Default::default();
+    for _ in 0..rounds {
+        let start = std::time::Instant::now();
+        let (secs, ..) = full_run(&s);
+        wall[0].push(start.elapsed().as_secs_f64());
+        cpu[0].push(secs);
+        let _ = std::fs::remove_file(&fresh);
+        for (k, out) in [(1, &fresh), (2, &existing)] {
+            let (w, c) = run_cli(out);
+            wall[k].push(w);
+            cpu[k].push(c);
+        }
+    }
+    let _ = std::fs::remove_file(&fresh);
+    let _ = std::fs::remove_file(&existing);
+    println!("cli_rounds {rounds}");
+    for (k, name) in names.iter().enumerate() {
+        println!("{name}_wall_median_seconds {:.5}", median(&wall[k]));
+        println!("{name}_wall_best_seconds {:.5}", best(&wall[k]));
+        println!("{name}_cpu_median_seconds {:.5}", median(&cpu[k]));
+        println!("{name}_cpu_best_seconds {:.5}", best(&cpu[k]));
+    }
+    for (k, name) in names.iter().enumerate().skip(1) {
+        let ratio = median(&wall[k]) / median(&wall[0]);
+        println!("{name}_over_in_process_wall_median {ratio:.2}");
+        // Round by round, then the median: the runs of one round are
+        // milliseconds apart, so this ratio sees the least of the drift.
+        let paired: Vec<f64> = wall[k].iter().zip(&wall[0]).map(|(c, i)| c / i).collect();
+        println!(
+            "{name}_over_in_process_wall_paired_median {:.2}",
+            median(&paired)
+        );
+        let ratio = median(&cpu[k]) / median(&cpu[0]);
+        println!("{name}_over_in_process_cpu_median {ratio:.2}");
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args()
         .skip(1)
@@ -407,7 +497,12 @@ fn main() {
             arg(2).unwrap().parse().unwrap(),
             arg(3).unwrap(),
         ),
+        Some("cli") => cli(
+            arg(1).expect("path of the snake-cli binary"),
+            arg(2).expect("a scratch directory"),
+            arg(3).map_or(20, |v| v.parse().unwrap()),
+        ),
         // `cargo bench` with no filter runs every bench binary: do nothing.
-        _ => eprintln!("usage: compare paper|scaling|ode-solvers|long|sweep|trajectory …"),
+        _ => eprintln!("usage: compare paper|scaling|ode-solvers|long|sweep|trajectory|cli …"),
     }
 }

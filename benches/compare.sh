@@ -47,29 +47,40 @@ CLI="$TARGET/release/snake-cli"
     rustc --version
 } | tee "$OUT/machine.txt" >&2
 
-echo "== scipy baseline (paper scenario, 60 s, RK45 rtol 1e-3 atol 1e-6)" >&2
-"$PY" benches/scipy_baseline.py bench --repeat "$REPEATS" | tee "$OUT/scipy.txt" >&2
-
-echo "== in process (same scenario)" >&2
-"$BENCH" paper $((REPEATS * 4)) | tee "$OUT/ours.txt" >&2
-
-echo "== CLI as a whole process (writes the CSV at 0.01 s)" >&2
-"$PY" - "$CLI" "$OUT" $((REPEATS * 4)) <<'EOF' | tee "$OUT/cli.txt" >&2
-import resource, subprocess, sys, time
-cli, out, repeats = sys.argv[1], sys.argv[2], int(sys.argv[3])
-best_cpu = best_wall = float("inf")
-for _ in range(repeats):
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    start = time.perf_counter()
-    subprocess.run([cli, "run", "configs/paper.toml", "-o", f"{out}/paper.csv"],
-                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    best_cpu, best_wall = min(best_cpu, cpu), min(best_wall, wall)
-print(f"cli_cpu_seconds {best_cpu:.4f}")
-print(f"cli_wall_seconds {best_wall:.4f}")
+# This machine has slow stretches of seconds to tens of seconds (every
+# process in them 50-70 % slower), so the two sides are measured in turns,
+# REPEATS rounds of one scipy run and four in-process runs of each variant,
+# and the best of each side over all rounds is kept: both then sample the
+# same stretches of time.
+echo "== scipy baseline (paper scenario, 60 s, RK45 rtol 1e-3 atol 1e-6) and in process, in turns" >&2
+for round in $(seq "$REPEATS"); do
+    "$PY" benches/scipy_baseline.py bench --repeat 1 > "$OUT/scipy.$round.txt"
+    "$BENCH" paper 4 > "$OUT/ours.$round.txt"
+    cat "$OUT/scipy.$round.txt" "$OUT/ours.$round.txt" | grep _seconds >&2
+done
+# Best of the rounds for every *_seconds key (and the per-RHS times that
+# derive from them); everything else from round 1: RHS counts and final
+# positions are the same in every round.
+for side in scipy ours; do
+    "$PY" - "$OUT" "$side" "$REPEATS" <<'EOF' | tee "$OUT/$side.txt" >&2
+import sys
+out, side, rounds = sys.argv[1], sys.argv[2], int(sys.argv[3])
+merged = {}
+for r in range(1, rounds + 1):
+    for line in open(f"{out}/{side}.{r}.txt"):
+        key, _, value = line.strip().partition(" ")
+        timed = key.endswith(("_seconds", "_per_rhs"))
+        if key in merged and timed:
+            merged[key] = str(min(float(merged[key]), float(value)))
+        else:
+            merged.setdefault(key, value)
+for key, value in merged.items():
+    print(key, value)
 EOF
+done
+
+echo "== CLI as a whole process (writes the CSV at 0.01 s) vs in process, interleaved" >&2
+"$BENCH" cli "$(realpath "$CLI")" "$OUT" $((REPEATS * 10)) | tee "$OUT/cli.txt" >&2
 
 echo "== ode_solvers Dopri5 vs ours (paper scenario, 60 s, no output)" >&2
 "$BENCH" ode-solvers | tee "$OUT/peer.txt" >&2
@@ -130,8 +141,20 @@ row("ours ns per RHS in the paper run (banded, pi; incl. stepper)", f"{v['ours_b
 row("scipy us per RHS", f"{v['scipy_us_per_rhs']:.1f}", "")
 dx = abs(v["ours_banded_integral_final_px"] - v["scipy_final_px"])
 row("|px(60 s)| ours (integral) - scipy, same tolerances (m)", f"{dx:.1e}", "")
-row("CLI process CPU / in-process CPU (auto = banded, pi)", f"{v['cli_cpu_seconds'] / v['ours_banded_pi_seconds']:.2f}", "(target <= 2)")
-row("CLI process wall / in-process CPU", f"{v['cli_wall_seconds'] / v['ours_banded_pi_seconds']:.2f}", "")
+for case in ["new_file", "existing_file"]:
+    c = f"cli_{case}"
+    row(f"CLI process wall / in process wall, medians ({case.replace('_', ' ')})",
+        f"{v[f'{c}_over_in_process_wall_median']:.2f}", "(target <= 2)")
+    row(f"  paired by round; best / best",
+        f"{v[f'{c}_over_in_process_wall_paired_median']:.2f}",
+        f"{v[f'{c}_wall_best_seconds'] / v['in_process_wall_best_seconds']:.2f}")
+    row(f"  CPU (all threads) / in process CPU, medians",
+        f"{v[f'{c}_over_in_process_cpu_median']:.2f}", "")
+row("CLI wall ms, median (best), new file / existing file",
+    f"{1e3 * v['cli_new_file_wall_median_seconds']:.1f} ({1e3 * v['cli_new_file_wall_best_seconds']:.1f})",
+    f"{1e3 * v['cli_existing_file_wall_median_seconds']:.1f} ({1e3 * v['cli_existing_file_wall_best_seconds']:.1f})")
+row("in process wall ms, median (best), same rounds",
+    f"{1e3 * v['in_process_wall_median_seconds']:.1f} ({1e3 * v['in_process_wall_best_seconds']:.1f})", "")
 for tag in ["rtol1e-3", "rtol1e-6", "rtol1e-9"]:
     row(f"ode_solvers Dopri5 / ours, time, {tag}", f"{v[f'odesolvers_{tag}_peer_over_ours']:.2f}", "")
     row(f"  RHS ours / peer; CM error ours, peer (m)",

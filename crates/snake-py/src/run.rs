@@ -40,7 +40,6 @@ fn group_len(per_link: bool, links: usize) -> usize {
     }
 }
 
-
 /// The inverse of `Observation::append_row`: refills `obs` from one row.
 fn fill_observation(row: &[f64], obs: &mut Observation) {
     let (scalars, mut rest) = row.split_at(SCALARS.len());
