@@ -11,6 +11,16 @@ fn snake_cli(args: &[&str]) -> Output {
     common::run_in(args, &repo())
 }
 
+/// `snake-cli run configs/paper.toml -o OUT --set S…` from the repository
+/// root.
+fn run_paper(out: &Path, sets: &[&str]) -> Output {
+    let mut args = vec!["run", "configs/paper.toml", "-o", out.to_str().unwrap()];
+    for set in sets {
+        args.extend(["--set", set]);
+    }
+    snake_cli(&args)
+}
+
 fn expected_header(n: usize) -> Vec<String> {
     let mut h: Vec<String> = ["t", "px", "py", "vx", "vy", "vt", "heading"]
         .map(String::from)
@@ -102,18 +112,14 @@ fn paper_scenario_writes_the_documented_csv() {
 fn set_overrides_change_the_run() {
     let dir = scratch("set");
     let out = dir.join("seven.csv");
-    let o = snake_cli(&[
-        "run",
-        "configs/paper.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--set",
-        "robot.links=7",
-        "--set",
-        "simulation.duration=2",
-        "--set",
-        "simulation.output_interval=0.5",
-    ]);
+    let o = run_paper(
+        &out,
+        &[
+            "robot.links=7",
+            "simulation.duration=2",
+            "simulation.output_interval=0.5",
+        ],
+    );
     assert!(
         o.status.success(),
         "stderr: {}",
@@ -135,16 +141,13 @@ fn output_interval_does_not_change_the_trajectory() {
     let dir = scratch("grid");
     let (fine, coarse) = (dir.join("fine.csv"), dir.join("coarse.csv"));
     for (path, dt) in [(&fine, "0.01"), (&coarse, "0.25")] {
-        let o = snake_cli(&[
-            "run",
-            "configs/paper.toml",
-            "-o",
-            path.to_str().unwrap(),
-            "--set",
-            "simulation.duration=10",
-            "--set",
-            &format!("simulation.output_interval={dt}"),
-        ]);
+        let o = run_paper(
+            path,
+            &[
+                "simulation.duration=10",
+                &format!("simulation.output_interval={dt}"),
+            ],
+        );
         assert!(o.status.success());
     }
     let (_, f) = read_csv(&fine);
@@ -196,12 +199,7 @@ fn bad_input_exits_2_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("does-not-exist.toml"));
     let missing_dir = dir.join("no/such/dir/out.csv");
-    let o = snake_cli(&[
-        "run",
-        "configs/paper.toml",
-        "-o",
-        missing_dir.to_str().unwrap(),
-    ]);
+    let o = run_paper(&missing_dir, &[]);
     assert_eq!(o.status.code(), Some(2));
     // Nothing else appeared in the directory (no temporary files left).
     let names: Vec<_> = std::fs::read_dir(&dir)
@@ -216,14 +214,7 @@ fn bad_input_exits_2_and_writes_nothing() {
 fn solver_failure_exits_1_and_leaves_no_file() {
     let dir = scratch("fail");
     let out = dir.join("out.csv");
-    let o = snake_cli(&[
-        "run",
-        "configs/paper.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--set",
-        "solver.max_steps=50",
-    ]);
+    let o = run_paper(&out, &["solver.max_steps=50"]);
     assert_eq!(o.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -254,14 +245,7 @@ fn special_files_and_links_are_written_through_not_replaced() {
         let fifo = fifo.clone();
         std::thread::spawn(move || std::fs::read(&fifo).unwrap().len())
     };
-    let o = snake_cli(&[
-        "run",
-        "configs/paper.toml",
-        "-o",
-        fifo.to_str().unwrap(),
-        "--set",
-        "simulation.duration=1",
-    ]);
+    let o = run_paper(&fifo, &["simulation.duration=1"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // (Checked before joining: had the FIFO been replaced, its reader
     // would never see a writer.)
@@ -278,14 +262,7 @@ fn special_files_and_links_are_written_through_not_replaced() {
     let link = dir.join("link.csv");
     std::fs::write(&real, "old").unwrap();
     std::os::unix::fs::symlink(&real, &link).unwrap();
-    let o = snake_cli(&[
-        "run",
-        "configs/paper.toml",
-        "-o",
-        link.to_str().unwrap(),
-        "--set",
-        "simulation.duration=1",
-    ]);
+    let o = run_paper(&link, &["simulation.duration=1"]);
     assert!(o.status.success());
     assert!(std::fs::symlink_metadata(&link)
         .unwrap()
@@ -310,14 +287,7 @@ fn an_existing_output_is_replaced_whole() {
     std::fs::write(&out, "old contents\n").unwrap();
     std::fs::hard_link(&out, &keep).unwrap();
     for round in 0..2 {
-        let o = snake_cli(&[
-            "run",
-            "configs/paper.toml",
-            "-o",
-            out.to_str().unwrap(),
-            "--set",
-            &format!("simulation.duration={}", round + 1),
-        ]);
+        let o = run_paper(&out, &[&format!("simulation.duration={}", round + 1)]);
         assert!(o.status.success(), "{}", common::stderr(&o));
         let (header, rows) = read_csv(&out);
         assert_eq!(header, expected_header(5));
