@@ -160,8 +160,16 @@ impl Destination {
 fn replace_file(temp: &Path, target: &Path) -> io::Result<()> {
     #[cfg(target_os = "linux")]
     if fs::symlink_metadata(target).is_ok_and(|m| m.is_file()) && exchange(temp, target).is_ok() {
-        // `temp` now names the old content.
-        return fs::remove_file(temp);
+        // `temp` now names the old content. The new output is in place
+        // whatever happens next, so a failure here is only a warning.
+        if let Err(e) = fs::remove_file(temp) {
+            eprintln!(
+                "snake-cli: warning: the previous {} is left at {}: {e}",
+                target.display(),
+                temp.display()
+            );
+        }
+        return Ok(());
     }
     fs::rename(temp, target)
 }
