@@ -1,11 +1,12 @@
 //! Pieces shared by the subcommands: failures and their exit codes,
-//! scenario loading with `--set` overrides, and output files written to a
-//! temporary file that is renamed into place only when complete.
+//! scenario loading with `--set` overrides, and output destinations
+//! (standard output, or a [`snake_core::output::OutputFile`] that appears
+//! only when complete).
 
-use std::fs::{self, File};
 use std::io::{self, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use snake_core::output::OutputFile;
 use snake_core::record::CsvWriter;
 use snake_core::{Observation, SampleSink, Scenario};
 
@@ -45,161 +46,42 @@ pub fn load_scenario(path: &Path, overrides: &[String]) -> Result<Scenario, Fail
         .map_err(Failure::input)
 }
 
-/// Where an output goes: a temporary file beside the target, renamed into
-/// place on success and removed on failure, or standard output.
+/// Where an output goes: an [`OutputFile`] (a temporary file beside the
+/// target, moved into place on success and removed on failure), or
+/// standard output.
 pub enum Destination {
-    File {
-        temp: PathBuf,
-        target: PathBuf,
-    },
-    /// Standard output, or an existing special file (a device such as
-    /// /dev/null, a FIFO) written in place: it must never be replaced.
+    File(OutputFile),
     Stdout,
 }
 
 impl Destination {
-    /// Creates the temporary file now, so that a bad output path fails
-    /// before any simulating.
+    /// Opens the output now, so that a bad output path fails before any
+    /// simulating.
     pub fn open(target: &Path) -> Result<(Destination, Box<dyn Write + Send>), Failure> {
         if target == Path::new("-") {
             return Ok((Destination::Stdout, Box::new(BufWriter::new(io::stdout()))));
         }
-        if target.is_dir() {
-            return Err(Failure::input(format!(
-                "{}: output path is a directory",
-                target.display()
-            )));
-        }
-        // An existing device or FIFO (say /dev/null) is written directly:
-        // renaming a file over it would replace the special file itself.
-        if let Ok(meta) = fs::metadata(target) {
-            if !meta.is_file() {
-                let file = File::options().write(true).open(target).map_err(|e| {
-                    Failure::input(format!("{}: cannot write output: {e}", target.display()))
-                })?;
-                return Ok((Destination::Stdout, Box::new(BufWriter::new(file))));
-            }
-        }
-        // Through a symbolic link, the file it points to is replaced, not
-        // the link.
-        let resolved;
-        let target = match fs::symlink_metadata(target) {
-            Ok(m) if m.file_type().is_symlink() => {
-                resolved = fs::canonicalize(target).map_err(|e| {
-                    Failure::input(format!("{}: cannot resolve link: {e}", target.display()))
-                })?;
-                resolved.as_path()
-            }
-            _ => target,
-        };
-        let name = target.file_name().ok_or_else(|| {
-            Failure::input(format!("{}: output path names no file", target.display()))
-        })?;
-        let dir = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let temp = dir.join(format!(
-            ".{}.{}.tmp",
-            name.to_string_lossy(),
-            std::process::id()
-        ));
-        let file = File::options()
-            .write(true)
-            .create_new(true)
-            .open(&temp)
-            .map_err(|e| {
-                Failure::input(format!(
-                    "{}: cannot write output in directory {}: {e}",
-                    target.display(),
-                    dir.display()
-                ))
-            })?;
+        let (output, file) = OutputFile::create(target).map_err(Failure::input)?;
         Ok((
-            Destination::File {
-                temp,
-                target: target.to_path_buf(),
-            },
+            Destination::File(output),
             Box::new(BufWriter::with_capacity(1 << 16, file)),
         ))
     }
 
-    pub fn commit(&self) -> Result<(), Failure> {
-        if let Destination::File { temp, target } = self {
-            replace_file(temp, target).map_err(|e| {
-                let _ = fs::remove_file(temp);
-                Failure::runtime(format!(
-                    "{}: cannot move the finished output into place: {e}",
-                    target.display()
-                ))
-            })?;
-        }
-        Ok(())
-    }
-
-    pub fn discard(&self) {
-        if let Destination::File { temp, .. } = self {
-            let _ = fs::remove_file(temp);
+    /// Puts the finished output in place (the writer must be flushed and
+    /// dropped first).
+    pub fn commit(self) -> Result<(), Failure> {
+        match self {
+            Destination::File(output) => output.commit().map_err(Failure::runtime),
+            Destination::Stdout => Ok(()),
         }
     }
-}
 
-/// Moves the finished file `temp` to `target`, atomically: `target` is
-/// at every moment either its old content or the complete new one.
-///
-/// On Linux an existing `target` is swapped with `temp` in one
-/// `renameat2(RENAME_EXCHANGE)` and the old content, now under the
-/// temporary name, is unlinked. A plain `rename` over an existing file
-/// would do the same, but ext4 (`auto_da_alloc`, the default) then starts
-/// writing the new file out to disk inside the `rename` call: 5–9 ms for
-/// the paper's 4.6 MB CSV, more than the whole simulation costs. We do not
-/// promise that the output survives a power cut (nothing is `fsync`ed,
-/// with either call); we do promise that no reader ever sees a partial
-/// file. Where the exchange is not supported (other file systems or
-/// kernels) or `target` does not exist, this is a plain `rename`.
-fn replace_file(temp: &Path, target: &Path) -> io::Result<()> {
-    #[cfg(target_os = "linux")]
-    if fs::symlink_metadata(target).is_ok_and(|m| m.is_file()) && exchange(temp, target).is_ok() {
-        // `temp` now names the old content. The new output is in place
-        // whatever happens next, so a failure here is only a warning.
-        if let Err(e) = fs::remove_file(temp) {
-            eprintln!(
-                "snake-cli: warning: the previous {} is left at {}: {e}",
-                target.display(),
-                temp.display()
-            );
+    /// Gives the output up, leaving an existing target as it was.
+    pub fn discard(self) {
+        if let Destination::File(output) = self {
+            output.discard();
         }
-        return Ok(());
-    }
-    fs::rename(temp, target)
-}
-
-/// `renameat2(temp, target, RENAME_EXCHANGE)`.
-#[cfg(target_os = "linux")]
-fn exchange(temp: &Path, target: &Path) -> io::Result<()> {
-    use std::ffi::CString;
-    use std::os::unix::ffi::OsStrExt;
-    let c = |p: &Path| {
-        CString::new(p.as_os_str().as_bytes())
-            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "path contains NUL"))
-    };
-    let (from, to) = (c(temp)?, c(target)?);
-    // SAFETY: both are valid NUL-terminated strings that outlive the call;
-    // the syscall reads them and keeps no reference.
-    let rc = unsafe {
-        libc::syscall(
-            libc::SYS_renameat2,
-            libc::AT_FDCWD,
-            from.as_ptr(),
-            libc::AT_FDCWD,
-            to.as_ptr(),
-            libc::RENAME_EXCHANGE,
-        )
-    };
-    if rc == 0 {
-        Ok(())
-    } else {
-        Err(io::Error::last_os_error())
     }
 }
 

@@ -6,6 +6,7 @@
 //! (`SNAKE_FONT`, or Debian's fonts-dejavu-core DejaVuSans.ttf), so no
 //! system font library is needed.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
@@ -14,6 +15,7 @@ use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use snake_core::output::OutputFile;
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 
 use crate::common::{load_scenario, Failure};
@@ -70,8 +72,8 @@ trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>;
 }
 
-/// Writes `dir/stem.png` and/or `dir/stem.svg` (each through a temporary
-/// file renamed into place).
+/// Writes `dir/stem.png` and/or `dir/stem.svg`, each an [`OutputFile`]
+/// (it appears only when complete; an existing figure is replaced whole).
 fn save(
     fig: &impl Figure,
     dir: &Path,
@@ -86,11 +88,10 @@ fn save(
             e.0
         ))
     };
-    let pid = std::process::id();
     if formats != Formats::Svg {
         let path = dir.join(format!("{stem}.png"));
-        let temp = dir.join(format!(".{stem}.{pid}.tmp.png"));
-        let result = (|| {
+        let (output, file) = OutputFile::create(&path).map_err(Failure::runtime)?;
+        (|| {
             // Draw into memory, then encode with the best compression
             // (plotters' own encoder favours speed: files 2-3 times larger).
             let (w, h) = fig.size();
@@ -101,42 +102,35 @@ fn save(
                 fig.draw(&root)?;
                 root.present()?;
             }
-            let file = std::io::BufWriter::new(std::fs::File::create(&temp)?);
-            let encoder =
-                PngEncoder::new_with_quality(file, CompressionType::Best, FilterType::Adaptive);
-            encoder.write_image(&pixels, w, h, ColorType::Rgb8)?;
+            let mut file = std::io::BufWriter::new(file);
+            PngEncoder::new_with_quality(&mut file, CompressionType::Best, FilterType::Adaptive)
+                .write_image(&pixels, w, h, ColorType::Rgb8)?;
+            file.flush()?;
             Ok::<(), PlotError>(())
-        })();
-        finish(result, &temp, &path).map_err(|e| fail(&path, e))?;
+        })()
+        .map_err(|e| fail(&path, e))?;
+        output.commit().map_err(Failure::runtime)?;
         written.push(path);
     }
     if formats != Formats::Png {
         let path = dir.join(format!("{stem}.svg"));
-        let temp = dir.join(format!(".{stem}.{pid}.tmp.svg"));
-        let result = (|| {
-            let root = SVGBackend::new(&temp, fig.size()).into_drawing_area();
-            root.fill(&WHITE)?;
-            fig.draw(&root)?;
-            root.present()?;
+        let (output, mut file) = OutputFile::create(&path).map_err(Failure::runtime)?;
+        (|| {
+            let mut svg = String::new();
+            {
+                let root = SVGBackend::with_string(&mut svg, fig.size()).into_drawing_area();
+                root.fill(&WHITE)?;
+                fig.draw(&root)?;
+                root.present()?;
+            }
+            file.write_all(svg.as_bytes())?;
             Ok::<(), PlotError>(())
-        })();
-        finish(result, &temp, &path).map_err(|e| fail(&path, e))?;
+        })()
+        .map_err(|e| fail(&path, e))?;
+        output.commit().map_err(Failure::runtime)?;
         written.push(path);
     }
     Ok(())
-}
-
-fn finish(result: Result<(), PlotError>, temp: &Path, path: &Path) -> Result<(), PlotError> {
-    match result {
-        Ok(()) => std::fs::rename(temp, path).map_err(|e| {
-            let _ = std::fs::remove_file(temp);
-            PlotError(e.to_string())
-        }),
-        Err(e) => {
-            let _ = std::fs::remove_file(temp);
-            Err(e)
-        }
-    }
 }
 
 // ---------------------------------------------------------------- panels

@@ -9,7 +9,8 @@
 //! Data flows one way: a TOML [`Scenario`] (validated) builds a
 //! [`SnakeModel`] and its solver options; a [`Simulation`] steps them and
 //! delivers [`Observation`]s at the output times; [`record::CsvWriter`]
-//! writes them.
+//! writes them, into an [`output::OutputFile`] that appears only when
+//! complete.
 //!
 //! ```
 //! use snake_core::{Scenario, Simulation, MetricsWindow};
@@ -32,6 +33,7 @@ pub mod friction;
 pub mod gait;
 pub mod integrate;
 pub mod metrics;
+pub mod output;
 pub mod record;
 pub mod robot;
 pub mod scenario;

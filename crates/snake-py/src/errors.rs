@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use pyo3::exceptions::{
-    PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError,
+    PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyRuntimeError,
+    PyValueError,
 };
 use pyo3::prelude::*;
 use snake_core::{ScenarioError as CoreScenarioError, SolverError};
@@ -95,10 +96,20 @@ pub fn simulation_error(py: Python<'_>, error: &SolverError) -> PyErr {
 
 /// An I/O error on `path` as the matching `OSError` subclass, naming the path.
 pub fn io_error(path: &Path, what: &str, error: &std::io::Error) -> PyErr {
-    let message = format!("{}: {what}: {error}", path.display());
-    match error.kind() {
+    os_error(error.kind(), format!("{}: {what}: {error}", path.display()))
+}
+
+/// An output that could not be opened or put in place (its message names
+/// the path already).
+pub fn output_error(error: snake_core::output::OutputError) -> PyErr {
+    os_error(error.kind(), error.to_string())
+}
+
+fn os_error(kind: std::io::ErrorKind, message: String) -> PyErr {
+    match kind {
         std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(message),
         std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(message),
+        std::io::ErrorKind::IsADirectory => PyIsADirectoryError::new_err(message),
         _ => PyOSError::new_err(message),
     }
 }

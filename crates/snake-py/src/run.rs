@@ -1,7 +1,6 @@
 //! `snake_rs.run` and its `Result`: the CLI's run (same stepper, same
 //! metrics window, same CSV writer), collected in memory.
 
-use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -11,10 +10,11 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use snake_core::output::OutputFile;
 use snake_core::record::{column_names, CsvWriter};
 use snake_core::{Metrics, Observation, RunError, SampleSink, Simulation, SolverStats};
 
-use crate::errors::{io_error, simulation_error};
+use crate::errors::{io_error, output_error, simulation_error};
 use crate::scenario::{resolve, PyScenario};
 
 /// The scalar columns at the start of every row, in CSV order.
@@ -298,18 +298,17 @@ impl PyRunResult {
             }
             Some(path) => {
                 py.detach(|| {
-                    let file = File::create(&path).map_err(|e| ("cannot create output file", e))?;
+                    // As the CLI: a temporary file beside `path`, moved into
+                    // place when complete (an existing file is replaced
+                    // atomically, or kept as it was on failure); an existing
+                    // device or FIFO such as /dev/null is written in place.
+                    let (output, file) = OutputFile::create(&path).map_err(output_error)?;
                     let out = BufWriter::with_capacity(1 << 16, file);
-                    let written = self
-                        .write_csv(out)
+                    self.write_csv(out)
                         .and_then(|w| w.into_inner().map_err(|e| e.into_error()))
-                        .and_then(|f| f.sync_all().map(|_| ()));
-                    written.map_err(|e| {
-                        let _ = std::fs::remove_file(&path);
-                        ("writing CSV", e)
-                    })
-                })
-                .map_err(|(what, e)| io_error(&path, what, &e))?;
+                        .map_err(|e| io_error(&path, "writing CSV", &e))?;
+                    output.commit().map_err(output_error)
+                })?;
                 Ok(None)
             }
         }

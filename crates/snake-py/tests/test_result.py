@@ -1,6 +1,10 @@
 """snake_rs.run's Result: the CSV's columns as numpy arrays, copies, and
 the same stepper as Simulator."""
 
+import os
+import stat
+import threading
+
 import numpy as np
 import pytest
 
@@ -91,8 +95,37 @@ def test_to_csv_text_and_file_agree(result, tmp_path):
     assert lines[0] == ",".join(result.columns)
     assert len(lines) == len(result) + 1
     assert lines[1].split(",")[0] == "0.0"
-    with pytest.raises(OSError):
+    with pytest.raises(FileNotFoundError, match="missing-dir"):
         result.to_csv(tmp_path / "missing-dir" / "r.csv")
+    with pytest.raises(IsADirectoryError):
+        result.to_csv(tmp_path)
+
+
+def test_to_csv_replaces_a_file_whole(result, tmp_path):
+    # The old file is replaced, not rewritten: another link to it (as a
+    # reader holding it open) keeps the old bytes; no temporary file stays.
+    out = tmp_path / "r.csv"
+    out.write_text("old\n")
+    os.link(out, tmp_path / "old-copy")
+    result.to_csv(out)
+    assert out.read_text() == result.to_csv()
+    assert (tmp_path / "old-copy").read_text() == "old\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old-copy", "r.csv"]
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+def test_to_csv_writes_special_files_in_place(result, tmp_path):
+    # A FIFO stands in for /dev/null: it is written through, never replaced
+    # or removed (an earlier version's error path deleted /dev/null).
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    got = []
+    reader = threading.Thread(target=lambda: got.append(fifo.read_bytes()))
+    reader.start()
+    result.to_csv(fifo)
+    reader.join(timeout=30)
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    assert got and got[0].decode() == result.to_csv()
 
 
 def test_simulation_error_carries_the_time():

@@ -1,0 +1,359 @@
+//! Output files that appear only when complete.
+//!
+//! [`OutputFile::create`] opens a temporary file beside the target;
+//! [`OutputFile::commit`] moves it into place in one atomic step, so that
+//! the target is at every moment either what it was before or the whole
+//! new output, never a partial file. Dropping an [`OutputFile`] without
+//! committing it (an error, an interruption) removes the temporary file and
+//! leaves the target untouched.
+//!
+//! Two kinds of target are not replaced but written in place: an existing
+//! special file (a device such as `/dev/null`, a FIFO), which a rename
+//! would replace with a regular file, and — through a symbolic link — the
+//! file the link points to, which is replaced while the link stays.
+//!
+//! ```no_run
+//! use std::io::Write;
+//! use snake_core::output::OutputFile;
+//!
+//! let (output, mut file) = OutputFile::create("trajectory.csv".as_ref())?;
+//! writeln!(file, "t,px")?;
+//! drop(file);
+//! output.commit()?; // trajectory.csv appears, complete
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+use std::fmt;
+use std::fs::{self, File};
+use std::io;
+use std::path::{Path, PathBuf};
+
+/// An output being written; see the [module docs](self).
+#[derive(Debug)]
+pub struct OutputFile {
+    /// `None` once committed or for a target written in place.
+    pending: Option<Pending>,
+    target: PathBuf,
+}
+
+#[derive(Debug)]
+struct Pending {
+    temp: PathBuf,
+}
+
+/// Why an output could not be opened or put in place: the message names
+/// the path and what failed.
+#[derive(Debug)]
+pub struct OutputError {
+    message: String,
+    source: io::Error,
+}
+
+impl OutputError {
+    fn new(message: String, source: io::Error) -> OutputError {
+        OutputError { message, source }
+    }
+
+    /// The kind of the underlying I/O error (`NotFound` for a missing
+    /// directory, `PermissionDenied`, …).
+    pub fn kind(&self) -> io::ErrorKind {
+        self.source.kind()
+    }
+}
+
+impl fmt::Display for OutputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for OutputError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.source)
+    }
+}
+
+impl OutputFile {
+    /// Opens the output for `target` and returns the file to write to
+    /// (unbuffered: wrap it in a `BufWriter`). Fails at once, before any
+    /// work is done, if `target` is a directory, names no file, or its
+    /// directory is missing or not writable.
+    pub fn create(target: &Path) -> Result<(OutputFile, File), OutputError> {
+        if target.is_dir() {
+            return Err(OutputError::new(
+                format!("{}: output path is a directory", target.display()),
+                io::Error::new(io::ErrorKind::IsADirectory, "is a directory"),
+            ));
+        }
+        // An existing device or FIFO is written directly: renaming a file
+        // over it would replace the special file itself.
+        if let Ok(meta) = fs::metadata(target) {
+            if !meta.is_file() {
+                let file = File::options().write(true).open(target).map_err(|e| {
+                    OutputError::new(format!("{}: cannot write output: {e}", target.display()), e)
+                })?;
+                let output = OutputFile {
+                    pending: None,
+                    target: target.to_path_buf(),
+                };
+                return Ok((output, file));
+            }
+        }
+        // Through a symbolic link, the file it points to is replaced, not
+        // the link.
+        let resolved;
+        let target = match fs::symlink_metadata(target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                resolved = fs::canonicalize(target).map_err(|e| {
+                    OutputError::new(format!("{}: cannot resolve link: {e}", target.display()), e)
+                })?;
+                resolved.as_path()
+            }
+            _ => target,
+        };
+        let name = target.file_name().ok_or_else(|| {
+            OutputError::new(
+                format!("{}: output path names no file", target.display()),
+                io::Error::new(io::ErrorKind::InvalidInput, "names no file"),
+            )
+        })?;
+        let dir = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let temp = dir.join(format!(
+            ".{}.{}.tmp",
+            name.to_string_lossy(),
+            std::process::id()
+        ));
+        let file = File::options()
+            .write(true)
+            .create_new(true)
+            .open(&temp)
+            .map_err(|e| {
+                OutputError::new(
+                    format!(
+                        "{}: cannot write output in directory {}: {e}",
+                        target.display(),
+                        dir.display()
+                    ),
+                    e,
+                )
+            })?;
+        let output = OutputFile {
+            pending: Some(Pending { temp }),
+            target: target.to_path_buf(),
+        };
+        Ok((output, file))
+    }
+
+    /// The file that is replaced (for a symbolic link, the file it points
+    /// to).
+    pub fn target(&self) -> &Path {
+        &self.target
+    }
+
+    /// Whether the target is written in place (an existing special file)
+    /// rather than replaced when committed.
+    pub fn in_place(&self) -> bool {
+        self.pending.is_none()
+    }
+
+    /// Puts the finished output in place. Close (or flush) the file first.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let Some(Pending { temp }) = self.pending.take() else {
+            return Ok(());
+        };
+        replace_file(&temp, &self.target).map_err(|e| {
+            let _ = fs::remove_file(&temp);
+            OutputError::new(
+                format!(
+                    "{}: cannot move the finished output into place: {e}",
+                    self.target.display()
+                ),
+                e,
+            )
+        })
+    }
+
+    /// Gives the output up: the temporary file is removed and the target
+    /// left as it was (the same as dropping it).
+    pub fn discard(self) {}
+}
+
+impl Drop for OutputFile {
+    fn drop(&mut self) {
+        if let Some(Pending { temp }) = self.pending.take() {
+            let _ = fs::remove_file(temp);
+        }
+    }
+}
+
+/// Moves the finished file `temp` to `target`, atomically: `target` is
+/// at every moment either its old content or the complete new one.
+///
+/// On Linux an existing `target` is swapped with `temp` in one
+/// `renameat2(RENAME_EXCHANGE)` and the old content, now under the
+/// temporary name, is unlinked. A plain `rename` over an existing file
+/// would do the same, but ext4 (`auto_da_alloc`, the default) then starts
+/// writing the new file out to disk inside the `rename` call: 5–9 ms for
+/// the paper's 4.6 MB CSV, more than the whole simulation costs. We do not
+/// promise that the output survives a power cut (nothing is `fsync`ed,
+/// with either call); we do promise that no reader ever sees a partial
+/// file. Where the exchange is not supported (other file systems or
+/// kernels) or `target` does not exist, this is a plain `rename`.
+fn replace_file(temp: &Path, target: &Path) -> io::Result<()> {
+    #[cfg(target_os = "linux")]
+    if fs::symlink_metadata(target).is_ok_and(|m| m.is_file()) && exchange(temp, target).is_ok() {
+        // `temp` now names the old content. The new output is in place
+        // whatever happens next, so a failure here is only a warning.
+        if let Err(e) = fs::remove_file(temp) {
+            eprintln!(
+                "snake-rs: warning: the previous {} is left at {}: {e}",
+                target.display(),
+                temp.display()
+            );
+        }
+        return Ok(());
+    }
+    fs::rename(temp, target)
+}
+
+/// `renameat2(temp, target, RENAME_EXCHANGE)`.
+#[cfg(target_os = "linux")]
+fn exchange(temp: &Path, target: &Path) -> io::Result<()> {
+    use std::ffi::CString;
+    use std::os::unix::ffi::OsStrExt;
+    let c = |p: &Path| {
+        CString::new(p.as_os_str().as_bytes())
+            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "path contains NUL"))
+    };
+    let (from, to) = (c(temp)?, c(target)?);
+    // SAFETY: both are valid NUL-terminated strings that outlive the call;
+    // the syscall reads them and keeps no reference.
+    let rc = unsafe {
+        libc::syscall(
+            libc::SYS_renameat2,
+            libc::AT_FDCWD,
+            from.as_ptr(),
+            libc::AT_FDCWD,
+            to.as_ptr(),
+            libc::RENAME_EXCHANGE,
+        )
+    };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::last_os_error())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn scratch(name: &str) -> PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("snake-core-output-{}-{name}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        dir
+    }
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn nothing_appears_until_commit_and_drop_discards() {
+        let dir = scratch("commit");
+        let target = dir.join("out.csv");
+        let (output, mut file) = OutputFile::create(&target).unwrap();
+        file.write_all(b"new\n").unwrap();
+        assert!(!target.exists(), "visible before commit");
+        drop(file);
+        output.commit().unwrap();
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new\n");
+        // An uncommitted replacement leaves the old content and no file.
+        let (output, mut file) = OutputFile::create(&target).unwrap();
+        file.write_all(b"partial").unwrap();
+        drop(output);
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new\n");
+        assert_eq!(names(&dir), ["out.csv"]);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn replacing_keeps_other_links_to_the_old_file() {
+        let dir = scratch("replace");
+        let target = dir.join("out.csv");
+        fs::write(&target, "old\n").unwrap();
+        fs::hard_link(&target, dir.join("keep")).unwrap();
+        let (output, mut file) = OutputFile::create(&target).unwrap();
+        file.write_all(b"new\n").unwrap();
+        drop(file);
+        output.commit().unwrap();
+        assert_eq!(fs::read_to_string(&target).unwrap(), "new\n");
+        assert_eq!(fs::read_to_string(dir.join("keep")).unwrap(), "old\n");
+        assert_eq!(names(&dir), ["keep", "out.csv"]);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn special_files_are_written_in_place_and_links_through() {
+        let dir = scratch("special");
+        // A copy of /dev/null's kind of file: a FIFO with a reader.
+        let fifo = dir.join("pipe");
+        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        let reader = {
+            let fifo = fifo.clone();
+            std::thread::spawn(move || fs::read(fifo).unwrap())
+        };
+        let (output, mut file) = OutputFile::create(&fifo).unwrap();
+        assert!(output.in_place());
+        file.write_all(b"through\n").unwrap();
+        drop(file);
+        output.commit().unwrap();
+        assert_eq!(reader.join().unwrap(), b"through\n");
+        use std::os::unix::fs::FileTypeExt;
+        assert!(fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        // A symbolic link: the file it names is replaced, the link stays.
+        let real = dir.join("real.csv");
+        let link = dir.join("link.csv");
+        fs::write(&real, "old").unwrap();
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        let (output, mut file) = OutputFile::create(&link).unwrap();
+        assert_eq!(output.target(), fs::canonicalize(&real).unwrap());
+        file.write_all(b"new").unwrap();
+        drop(file);
+        output.commit().unwrap();
+        assert!(fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(fs::read_to_string(&real).unwrap(), "new");
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    #[test]
+    fn bad_targets_fail_at_create_and_name_the_path() {
+        let dir = scratch("bad");
+        let e = OutputFile::create(&dir).unwrap_err();
+        assert!(e.to_string().contains("is a directory"), "{e}");
+        let missing = dir.join("no/such/out.csv");
+        let e = OutputFile::create(&missing).unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::NotFound);
+        assert!(e.to_string().contains("no/such/out.csv"), "{e}");
+        assert!(names(&dir).is_empty());
+        let _ = fs::remove_dir_all(dir);
+    }
+}
