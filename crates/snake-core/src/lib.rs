@@ -28,6 +28,7 @@
 
 pub mod banded;
 pub mod control;
+mod display;
 pub mod dynamics;
 pub mod friction;
 pub mod gait;

@@ -3,6 +3,7 @@
 
 use std::io::{self, Write};
 
+use crate::display::Compact;
 use crate::dynamics::Observation;
 
 /// Number of columns for `links` links: 7 + 2n + 3(n − 1) + 2n.
@@ -91,8 +92,9 @@ impl<W: Write> CsvWriter<W> {
                 return Err(io::Error::new(
                     io::ErrorKind::InvalidData,
                     format!(
-                        "non-finite value {v} in column `{}` at t = {t} s",
-                        self.names[column]
+                        "non-finite value {v} in column `{}` at t = {} s",
+                        self.names[column],
+                        Compact(t)
                     ),
                 ));
             }

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::control::Controller;
+use crate::display::{Compact, Count};
 use crate::dynamics::{Formulation, SnakeModel};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
@@ -588,7 +589,8 @@ impl Scenario {
                     "solver.max_step",
                     fmt_f64(h),
                     format!(
-                        "needs at least {needed:.0} steps over simulation.duration = {}, more than solver.max_steps = {}",
+                        "needs at least {} steps over simulation.duration = {}, more than solver.max_steps = {}",
+                        Count(needed),
                         fmt_f64(self.simulation.duration),
                         s.max_steps
                     ),
@@ -627,7 +629,8 @@ impl Scenario {
                 "simulation.output_interval",
                 fmt_f64(sim.output_interval),
                 format!(
-                    "gives about {samples:.0} samples over simulation.duration = {}; at most {MAX_SAMPLES} are allowed",
+                    "gives about {} samples over simulation.duration = {}; at most {MAX_SAMPLES} are allowed",
+                    Count(samples),
                     fmt_f64(sim.duration)
                 ),
             ));
@@ -638,7 +641,8 @@ impl Scenario {
                 "simulation.output_interval",
                 fmt_f64(sim.output_interval),
                 format!(
-                    "gives about {values:.0} output values (samples × columns) for {} links; at most {MAX_OUTPUT_VALUES} are allowed",
+                    "gives about {} output values (samples × columns) for {} links; at most {MAX_OUTPUT_VALUES} are allowed",
+                    Count(values),
                     r.links
                 ),
             ));
@@ -1031,15 +1035,5 @@ fn value_text(value: &toml::Value) -> String {
 }
 
 fn fmt_f64(v: f64) -> String {
-    if v.is_nan() {
-        "nan".into()
-    } else if v.is_infinite() {
-        if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        }
-    } else {
-        format!("{v}")
-    }
+    Compact(v).to_string()
 }

@@ -42,6 +42,8 @@ pub use dopri5::DormandPrince;
 
 use thiserror::Error;
 
+use crate::display::Compact;
+
 /// A first-order system y' = f(t, y) of fixed dimension.
 pub trait OdeSystem {
     /// Length of the state vector.
@@ -118,7 +120,7 @@ pub enum SolverError {
     /// The controller asked for a step too small to change `t` in floating
     /// point: the problem is too stiff for an explicit method at this
     /// tolerance, or the solution is blowing up.
-    #[error("step size {step:e} s too small at t = {time} s (problem too stiff for the tolerance, e.g. gains too high, or the solution blows up)")]
+    #[error("step size {step:e} s too small at t = {} s (problem too stiff for the tolerance, e.g. gains too high, or the solution blows up)", Compact(*.time))]
     StepSizeTooSmall {
         /// Time reached (s).
         time: f64,
@@ -126,13 +128,13 @@ pub enum SolverError {
         step: f64,
     },
     /// The state or its derivative became NaN or infinite.
-    #[error("non-finite state or derivative at t = {time} s (the solution diverged)")]
+    #[error("non-finite state or derivative at t = {} s (the solution diverged)", Compact(*.time))]
     NonFiniteState {
         /// Time reached (s).
         time: f64,
     },
     /// More steps than [`SolverOptions::max_steps`] were taken.
-    #[error("step budget of {max_steps} steps exhausted at t = {time} s (problem too stiff for an explicit method, or the tolerance too tight)")]
+    #[error("step budget of {max_steps} steps exhausted at t = {} s (problem too stiff for an explicit method, or the tolerance too tight)", Compact(*.time))]
     StepBudgetExhausted {
         /// Time reached (s).
         time: f64,
@@ -141,7 +143,9 @@ pub enum SolverError {
     },
     /// A requested time lies before the current time.
     #[error(
-        "cannot go back in time: requested t = {requested} s but the integrator is at t = {time} s"
+        "cannot go back in time: requested t = {} s but the integrator is at t = {} s",
+        Compact(*.requested),
+        Compact(*.time)
     )]
     TimeInPast {
         /// Time reached (s).
