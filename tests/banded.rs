@@ -182,7 +182,7 @@ fn both_forms_give_the_same_trajectories() {
 }
 
 #[test]
-fn auto_chooses_by_links_and_the_banded_form_builds_no_dense_matrix() {
+fn auto_chooses_banded_for_ordinary_links_and_it_builds_no_dense_matrix() {
     let links = |n: usize| {
         Scenario::paper()
             .with_override_str("simulation.output_interval=1", "t")
@@ -191,7 +191,8 @@ fn auto_chooses_by_links_and_the_banded_form_builds_no_dense_matrix() {
     };
     for n in [2usize, 5, 100, 5000] {
         let model = links(n).unwrap().build_model();
-        assert_eq!(model.formulation(), Formulation::Auto.resolve(n), "n = {n}");
+        // The paper's links (inertia ratio 3.02): banded at every n.
+        assert_eq!(model.formulation(), Formulation::Banded, "n = {n}");
         assert_eq!(
             model.robot().has_dense_matrices(),
             model.formulation() == Formulation::Reduced

@@ -11,7 +11,7 @@ use crate::control::Controller;
 use crate::friction::ViscousFriction;
 use crate::gait::Serpenoid;
 use crate::integrate::OdeSystem;
-use crate::robot::Robot;
+use crate::robot::{Robot, RobotParams};
 
 /// Where each quantity sits in the state vector
 /// x = (θ₁…θₙ, px, py, θ̇₁…θ̇ₙ, ṗx, ṗy) of length 2n + 4.
@@ -65,7 +65,10 @@ pub enum Formulation {
     /// ([`crate::banded`]): O(n) time and memory.
     Banded,
     /// [`Formulation::Banded`] from [`AUTO_BANDED_FROM_LINKS`] links on,
-    /// [`Formulation::Reduced`] below.
+    /// unless the links' inertia ratio exceeds
+    /// [`AUTO_BANDED_MAX_INERTIA_RATIO`] (then [`Formulation::Reduced`], up
+    /// to [`crate::scenario::MAX_REDUCED_LINKS`] links); [`Formulation::Reduced`]
+    /// below.
     #[default]
     Auto,
 }
@@ -74,15 +77,42 @@ pub enum Formulation {
 /// banded form. Measured with `cargo bench --bench compare -- scaling` (see
 /// docs/performance.md): the banded form is faster than the reduced one at
 /// every size, from 2 links (75 vs 123 ns per evaluation) to 1000
-/// (30 µs vs 144 ms), so `Auto` means banded for every snake.
+/// (30 µs vs 144 ms), so `Auto` means banded for every snake of ordinary
+/// links.
 pub const AUTO_BANDED_FROM_LINKS: usize = 2;
 
+/// Largest inertia ratio m·l²/J ([`RobotParams::inertia_ratio`]) for which
+/// [`Formulation::Auto`] chooses the banded form.
+///
+/// The banded form solves for the joint forces, a system
+/// (I₂⊗DDᵀ)/m + (l²/J)GGᵀ whose condition number grows with m·l²/J
+/// (GGᵀ is rank-deficient), and then divides by J: its relative error
+/// grows as about 1e-16·(m·l²/J)². Measured against the reduced form and
+/// the independent constrained formulation (which agree to 1e-15 at every
+/// ratio): 1e-15 at a ratio of 3 (a uniform rod, the paper's links),
+/// 2e-14 at 100, 2e-12 at 1e3, 4e-10 at 1e4, 1e-5 at 1e6
+/// (`tests/banded.rs`). Up to this bound its error stays below 1e-13.
+pub const AUTO_BANDED_MAX_INERTIA_RATIO: f64 = 100.0;
+
+/// Largest inertia ratio at which a scenario may use the banded form at
+/// all (relative error about 1e-9 there); beyond it the scenario is
+/// refused unless the reduced form is chosen (see
+/// [`AUTO_BANDED_MAX_INERTIA_RATIO`]).
+pub const BANDED_MAX_INERTIA_RATIO: f64 = 1e4;
+
 impl Formulation {
-    /// The concrete form (never `Auto`) used for `links` links.
-    pub fn resolve(self, links: usize) -> Formulation {
+    /// The concrete form (never `Auto`) used for a robot.
+    pub fn resolve(self, params: &RobotParams) -> Formulation {
         match self {
-            Formulation::Auto if links >= AUTO_BANDED_FROM_LINKS => Formulation::Banded,
-            Formulation::Auto => Formulation::Reduced,
+            Formulation::Auto => {
+                let long = params.links > crate::scenario::MAX_REDUCED_LINKS as usize;
+                let well_conditioned = params.inertia_ratio() <= AUTO_BANDED_MAX_INERTIA_RATIO;
+                if params.links >= AUTO_BANDED_FROM_LINKS && (well_conditioned || long) {
+                    Formulation::Banded
+                } else {
+                    Formulation::Reduced
+                }
+            }
             other => other,
         }
     }
@@ -242,7 +272,7 @@ impl SnakeModel {
         formulation: Formulation,
     ) -> Self {
         let n = robot.links();
-        let formulation = formulation.resolve(n);
+        let formulation = formulation.resolve(robot.params());
         let dense = formulation == Formulation::Reduced;
         if dense {
             robot.build_dense_matrices();
@@ -265,14 +295,14 @@ impl SnakeModel {
         self.formulation
     }
 
-    /// Switches the formulation (`Auto` is resolved by the number of
-    /// links). Switching to the reduced form allocates its n×n work space
+    /// Switches the formulation (`Auto` is resolved as in
+    /// [`Formulation::resolve`]). Switching to the reduced form allocates its n×n work space
     /// and the robot's dense matrices (once); switching to the banded form
     /// frees the work space. Callers driving an integrator need not
     /// invalidate its derivative: both forms give the same values.
     pub fn set_formulation(&mut self, formulation: Formulation) {
         let n = self.links();
-        let formulation = formulation.resolve(n);
+        let formulation = formulation.resolve(self.robot.params());
         if formulation == self.formulation {
             return;
         }

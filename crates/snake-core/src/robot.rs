@@ -27,6 +27,15 @@ impl RobotParams {
         mass: 1.0,
         inertia: 0.0065,
     };
+
+    /// The inertia ratio m·l²/J (dimensionless): 3 for a uniform rod, 3.02
+    /// for the paper's links, at least 1 for any link whose mass lies
+    /// within its length; large when the link's mass sits near its centre.
+    /// It sets the conditioning of the banded formulation (see
+    /// [`crate::dynamics::AUTO_BANDED_MAX_INERTIA_RATIO`]).
+    pub fn inertia_ratio(&self) -> f64 {
+        self.mass * self.half_length * self.half_length / self.inertia
+    }
 }
 
 /// The dense constant matrices, O(n²) memory: built on first use only.

@@ -21,7 +21,7 @@ use thiserror::Error;
 
 use crate::control::Controller;
 use crate::display::{Compact, Count};
-use crate::dynamics::{Formulation, SnakeModel};
+use crate::dynamics::{Formulation, SnakeModel, BANDED_MAX_INERTIA_RATIO};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
 use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
@@ -203,8 +203,9 @@ pub struct SolverSection {
     /// `"integral"` (SciPy's RK45).
     pub step_controller: StepControllerName,
     /// Formulation of the dynamics: `"reduced"` (dense n×n), `"banded"`
-    /// (O(n)) or `"auto"` (default: banded from
-    /// [`crate::dynamics::AUTO_BANDED_FROM_LINKS`] links on).
+    /// (O(n)) or `"auto"` (default: banded, unless the links' inertia ratio
+    /// m·l²/J exceeds [`crate::dynamics::AUTO_BANDED_MAX_INERTIA_RATIO`];
+    /// see [`Formulation::resolve`]).
     pub dynamics: DynamicsName,
 }
 
@@ -212,13 +213,24 @@ pub struct SolverSection {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum DynamicsName {
-    /// Chosen by the number of links.
+    /// Chosen by the robot ([`Formulation::resolve`]).
     #[default]
     Auto,
     /// The reduced form M(θ)θ̈ = … (dense).
     Reduced,
     /// The banded O(n) constrained form.
     Banded,
+}
+
+impl DynamicsName {
+    /// The name as written in a scenario file.
+    pub fn name(self) -> &'static str {
+        match self {
+            DynamicsName::Auto => "auto",
+            DynamicsName::Reduced => "reduced",
+            DynamicsName::Banded => "banded",
+        }
+    }
 }
 
 /// Step-size controller names.
@@ -578,6 +590,31 @@ impl Scenario {
                 format!(
                     "the dense reduced form is limited to {MAX_REDUCED_LINKS} links (its n×n solve costs O(n³) per evaluation); robot.links = {} needs \"banded\" or \"auto\"",
                     r.links
+                ),
+            ));
+        }
+        let params = self.robot_params();
+        if self.formulation().resolve(&params) == Formulation::Banded
+            && params.inertia_ratio() > BANDED_MAX_INERTIA_RATIO
+        {
+            let fix = if r.links > MAX_REDUCED_LINKS {
+                format!(
+                    "a larger robot.inertia or fewer than {} links (for the reduced form)",
+                    MAX_REDUCED_LINKS + 1
+                )
+            } else {
+                "\"reduced\" or \"auto\"".to_string()
+            };
+            return Err(invalid(
+                "solver.dynamics",
+                match self.solver.dynamics {
+                    DynamicsName::Auto => "\"auto\" (banded beyond 1000 links)".to_string(),
+                    other => format!("\"{}\"", other.name()),
+                },
+                format!(
+                    "the banded form's relative error grows as about 1e-16·(m·l²/J)², and robot.mass·robot.half_length²/robot.inertia = {} exceeds {}; use {fix}",
+                    Compact((params.inertia_ratio() * 1e3).round() / 1e3),
+                    Compact(BANDED_MAX_INERTIA_RATIO)
                 ),
             ));
         }
