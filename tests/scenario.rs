@@ -228,3 +228,25 @@ fn the_banded_form_is_refused_where_it_would_be_inaccurate() {
         Formulation::Banded
     );
 }
+
+/// Input files are read up to a limit: exactly the limit is accepted, one
+/// byte more is refused with the limit in the message, and invalid UTF-8
+/// is named as such with its offset.
+#[test]
+fn input_reads_are_bounded() {
+    use snake_core::scenario::{read_bounded, read_text_bounded};
+    let dir = std::env::temp_dir().join(format!("snake-read-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("f.toml");
+    std::fs::write(&path, vec![b'#'; 1000]).unwrap();
+    assert_eq!(read_bounded(&path, 1000).unwrap().len(), 1000);
+    let e = read_bounded(&path, 999).unwrap_err();
+    assert!(e.to_string().contains("longer than 999 bytes"), "{e}");
+    std::fs::write(&path, b"ok = 1 # \xff\n").unwrap();
+    let e = read_text_bounded(&path, 1000).unwrap_err();
+    assert!(
+        e.to_string().contains("UTF-8") && e.to_string().contains("offset 9"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

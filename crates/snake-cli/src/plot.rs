@@ -16,6 +16,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use snake_core::output::OutputFile;
+use snake_core::scenario::read_bounded;
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 
 use crate::common::{load_scenario, Failure};
@@ -33,7 +34,8 @@ pub fn ensure_font() -> Result<(), Failure> {
             let path = std::env::var_os("SNAKE_FONT")
                 .map(PathBuf::from)
                 .unwrap_or_else(|| PathBuf::from(DEFAULT_FONT));
-            let bytes = std::fs::read(&path).map_err(|e| {
+            // Fonts run to a few MB (CJK ones to ~20 MB).
+            let bytes = read_bounded(&path, 64 << 20).map_err(|e| {
                 format!(
                     "cannot read the font {}: {e}; the figures need a TrueType font: install Debian's \
                      fonts-dejavu-core (apt-get install fonts-dejavu-core) or set SNAKE_FONT to a .ttf file",

@@ -36,6 +36,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::Deserialize;
 use snake_core::record::CsvWriter;
+use snake_core::scenario::{read_text_bounded, MAX_INPUT_BYTES};
 use snake_core::{
     MetricsWindow, Observation, RunError, RunReport, SampleSink, Scenario, Simulation, SolverStats,
 };
@@ -167,7 +168,7 @@ impl Sweep {
     /// overrides the file's `[metrics] periods`.
     pub fn from_file(path: &Path, periods: Option<u32>) -> Result<Sweep, Failure> {
         let source = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = read_text_bounded(path, MAX_INPUT_BYTES)
             .map_err(|e| Failure::input(format!("{source}: cannot read sweep file: {e}")))?;
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),

@@ -480,18 +480,32 @@ fn bad_paths_are_refused_before_simulating() {
     std::fs::create_dir(dir.join("sub")).unwrap();
     let paper = repo().join("configs/paper.toml");
     let paper = paper.to_str().unwrap();
-    let cases: &[(&[&str], &str)] = &[
-        (&["run", "missing.toml", "-o", "out.csv"], "missing.toml"),
-        (&["run", "sub", "-o", "out.csv"], "sub"),
-        (&["run", "latin1.toml", "-o", "out.csv"], "latin1.toml"),
-        (&["run", paper, "-o", "no/such/dir/out.csv"], "no/such/dir"),
-        (&["run", paper, "-o", "sub"], "directory"),
-        (&["run", paper, "-o", "/proc/snake-out.csv"], "/proc"),
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "missing.toml", "-o", "out.csv"], "missing.toml"),
+        (vec!["run", "sub", "-o", "out.csv"], "sub"),
+        (vec!["run", "latin1.toml", "-o", "out.csv"], "UTF-8"),
+        (
+            vec!["run", paper, "-o", "no/such/dir/out.csv"],
+            "no/such/dir",
+        ),
+        (vec!["run", paper, "-o", "sub"], "directory"),
+        (vec!["run", paper, "-o", "/proc/snake-out.csv"], "/proc"),
     ];
-    for (args, needle) in cases {
+    // An endless "file": refused after the input limit, not read until
+    // memory runs out.
+    if Path::new("/dev/zero").exists() {
+        cases.push((vec!["run", "/dev/zero", "-o", "out.csv"], "8 MiB"));
+        cases.push((vec!["sweep", "/dev/zero", "-o", "out.csv"], "8 MiB"));
+    }
+    for (mut args, needle) in cases {
         let before = listing(&dir);
-        let started = Instant::now();
-        let o = snake_cli(args, &dir);
+        // A one-step budget: had the run simulated before checking its
+        // paths, it would fail with exit 1 and "step budget", not exit 2
+        // and the path. (`sweep` takes no --set; its file is refused first.)
+        if args[0] == "run" {
+            args.extend(["--set", "solver.max_steps=1"]);
+        }
+        let o = snake_cli(&args, &dir);
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(
@@ -500,10 +514,6 @@ fn bad_paths_are_refused_before_simulating() {
         );
         assert_eq!(listing(&dir), before, "{args:?} changed the directory");
         assert_eq!(std::fs::read_to_string(&out).unwrap(), PRECIOUS);
-        // Refused up front, not after a 60 s simulation (generous bound:
-        // the full paper run takes well under this even on a loaded machine,
-        // so this only catches "simulated first, failed after").
-        let _ = started;
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
