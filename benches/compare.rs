@@ -10,6 +10,7 @@
 //!     cargo bench --bench compare -- sweep [repeats]      # 1 vs 2 threads
 //!     cargo bench --bench compare -- trajectory RTOL ATOL FILE.csv
 //!     cargo bench --bench compare -- cli SNAKE_CLI DIR [rounds]  # CLI process vs in process
+//!     cargo bench --bench compare -- inertia-ratio [n1,n2,…]  # banded paths vs reduced
 //!
 //! Output lines are `key value`. Times are the CPU time of the measuring
 //! thread (`CLOCK_THREAD_CPUTIME_ID`), not wall time: on a machine shared
@@ -388,6 +389,45 @@ fn sweep(repeats: usize) {
     println!("sweep_2_threads_parallelism {:.2}", cpu[1] / best[1]);
 }
 
+/// RHS cost of the banded form's two paths: at the paper's inertia ratio
+/// (3.02: the joint-force system) and at 1e3 (the augmented system, see
+/// `JOINT_FORCE_MAX_INERTIA_RATIO`), against the reduced form at 1e3; the
+/// three timers alternate batch by batch.
+fn inertia_ratio(sizes: Option<&str>) {
+    let sizes: Vec<usize> = match sizes {
+        Some(list) => list.split(',').map(|v| v.parse().unwrap()).collect(),
+        None => vec![2, 5, 10, 20, 100, 1000],
+    };
+    let tiny_j = |n: usize, form: &str| {
+        scenario(n, form, "pi")
+            .with_override_str("robot.inertia=1.96e-5", "bench") // 0.14² / 1e3
+            .unwrap()
+            .build_model()
+    };
+    for &n in &sizes {
+        let mut timers = vec![
+            Timer::new(scenario(n, "banded", "pi").build_model(), 0.02),
+            Timer::new(tiny_j(n, "banded"), 0.02),
+        ];
+        if n <= 200 {
+            timers.push(Timer::new(tiny_j(n, "reduced"), 0.02));
+        }
+        for _ in 0..11 {
+            for t in timers.iter_mut() {
+                t.batch();
+            }
+        }
+        let ns: Vec<f64> = timers.iter().map(|t| t.best * 1e9).collect();
+        println!("rhs_banded_joint_force_n{n}_ns {:.1}", ns[0]);
+        println!("rhs_banded_augmented_n{n}_ns {:.1}", ns[1]);
+        println!("rhs_augmented_over_joint_force_n{n} {:.2}", ns[1] / ns[0]);
+        if let Some(r) = ns.get(2) {
+            println!("rhs_reduced_ratio1e3_n{n}_ns {r:.1}");
+            println!("rhs_reduced_over_augmented_n{n} {:.2}", r / ns[1]);
+        }
+    }
+}
+
 /// Children's CPU time so far, user + system (s).
 fn children_cpu_now() -> f64 {
     // SAFETY: `rusage` is plain data, written by getrusage.
@@ -497,12 +537,15 @@ fn main() {
             arg(2).unwrap().parse().unwrap(),
             arg(3).unwrap(),
         ),
+        Some("inertia-ratio") => inertia_ratio(arg(1)),
         Some("cli") => cli(
             arg(1).expect("path of the snake-cli binary"),
             arg(2).expect("a scratch directory"),
             arg(3).map_or(20, |v| v.parse().unwrap()),
         ),
         // `cargo bench` with no filter runs every bench binary: do nothing.
-        _ => eprintln!("usage: compare paper|scaling|ode-solvers|long|sweep|trajectory|cli …"),
+        _ => eprintln!(
+            "usage: compare paper|scaling|ode-solvers|long|sweep|trajectory|cli|inertia-ratio …"
+        ),
     }
 }

@@ -149,14 +149,21 @@ fn run(scenario: &Scenario, form: &str) -> (Vec<f64>, snake_core::SolverStats) {
 
 #[test]
 fn both_forms_give_the_same_trajectories() {
-    // The paper's scenario at its tolerances, and longer snakes tightly.
-    for (links, seconds, rtol, atol, tol) in [
-        (5, 20.0, 1e-3, 1e-6, 1e-8),
-        (5, 5.0, 1e-10, 1e-12, 1e-9),
-        (12, 5.0, 1e-8, 1e-10, 1e-8),
-        (40, 2.0, 1e-6, 1e-8, 1e-7),
+    // The paper's scenario at its tolerances, longer snakes tightly, and
+    // links of tiny inertia (J = 0.0196 kg·m² / ratio: the banded form
+    // then solves the augmented system).
+    for (links, inertia_ratio, seconds, rtol, atol, tol) in [
+        (5, None, 20.0, 1e-3, 1e-6, 1e-8),
+        (5, None, 5.0, 1e-10, 1e-12, 1e-9),
+        (12, None, 5.0, 1e-8, 1e-10, 1e-8),
+        (40, None, 2.0, 1e-6, 1e-8, 1e-7),
+        (5, Some(1e4), 5.0, 1e-10, 1e-12, 1e-9),
+        (12, Some(1e6), 2.0, 1e-8, 1e-10, 1e-8),
     ] {
+        let inertia = inertia_ratio.map_or(0.0065, |r: f64| 0.14 * 0.14 / r);
         let scenario = Scenario::paper()
+            .with_override_str(&format!("robot.inertia={inertia}"), "test")
+            .unwrap()
             .with_override_str(&format!("robot.links={links}"), "test")
             .unwrap()
             .with_override_str(&format!("simulation.duration={seconds}"), "test")
@@ -172,17 +179,20 @@ fn both_forms_give_the_same_trajectories() {
             .zip(&yb)
             .fold(0.0f64, |a, (r, b)| a.max((r - b).abs()));
         eprintln!(
-            "n = {links}, {seconds} s, rtol {rtol:e}: max |Δy| = {diff:e}, steps {} vs {}",
+            "n = {links}, ratio {inertia_ratio:?}, {seconds} s, rtol {rtol:e}: max |Δy| = {diff:e}, steps {} vs {}",
             sr.accepted_steps, sb.accepted_steps
         );
-        assert!(diff < tol, "n = {links}: trajectories differ by {diff:e}");
+        assert!(
+            diff < tol,
+            "n = {links}, ratio {inertia_ratio:?}: trajectories differ by {diff:e}"
+        );
         let (a, b) = (sr.accepted_steps as f64, sb.accepted_steps as f64);
         assert!((a - b).abs() <= 0.01 * a + 2.0, "step counts {a} vs {b}");
     }
 }
 
 #[test]
-fn auto_chooses_banded_for_ordinary_links_and_it_builds_no_dense_matrix() {
+fn auto_chooses_the_faster_form_and_banded_builds_no_dense_matrix() {
     let links = |n: usize| {
         Scenario::paper()
             .with_override_str("simulation.output_interval=1", "t")
@@ -197,6 +207,23 @@ fn auto_chooses_banded_for_ordinary_links_and_it_builds_no_dense_matrix() {
             model.robot().has_dense_matrices(),
             model.formulation() == Formulation::Reduced
         );
+    }
+    // Links of inertia ratio 1e4: the banded form's augmented path is the
+    // slower one below AUTO_AUGMENTED_FROM_LINKS links.
+    use snake_core::dynamics::AUTO_AUGMENTED_FROM_LINKS;
+    let m = AUTO_AUGMENTED_FROM_LINKS;
+    for (n, expected) in [
+        (2, Formulation::Reduced),
+        (m - 1, Formulation::Reduced),
+        (m, Formulation::Banded),
+        (5000, Formulation::Banded),
+    ] {
+        let model = links(n)
+            .unwrap()
+            .with_override_str("robot.inertia=1.96e-6", "t")
+            .unwrap()
+            .build_model();
+        assert_eq!(model.formulation(), expected, "tiny J, n = {n}");
     }
     // A 5000-link snake in the banded form: one derivative, O(n) memory.
     let scenario = links(5000)

@@ -69,10 +69,18 @@ fn scenario(links: usize, form: &str) -> Scenario {
 
 #[test]
 fn a_right_hand_side_call_does_not_allocate() {
-    for form in ["reduced", "banded"] {
+    // "banded-tiny-j": links of inertia ratio 1e4, where the banded form
+    // solves its augmented system.
+    for form in ["reduced", "banded", "banded-tiny-j"] {
         for links in [2usize, 5, 33, 200] {
-            let mut model = scenario(links, form).build_model();
-            let expected = if form == "banded" {
+            let mut model = match form {
+                "banded-tiny-j" => scenario(links, "banded")
+                    .with_override_str("robot.inertia=1.96e-6", "test")
+                    .unwrap()
+                    .build_model(),
+                _ => scenario(links, form).build_model(),
+            };
+            let expected = if form.starts_with("banded") {
                 Formulation::Banded
             } else {
                 Formulation::Reduced

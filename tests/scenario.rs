@@ -193,42 +193,6 @@ fn overrides_apply_together_whatever_their_order() {
     assert!(e.contains("simulation.output_interval = 2"), "{e}");
 }
 
-/// Links whose inertia is tiny for their mass and length (inertia ratio
-/// m·l²/J far above a uniform rod's 3): `auto` turns to the reduced form,
-/// an explicit "banded" is refused with the ratio and the bound, and so is
-/// a snake too long for the reduced form. Ordinary links stay banded.
-#[test]
-fn the_banded_form_is_refused_where_it_would_be_inaccurate() {
-    use snake_core::dynamics::BANDED_MAX_INERTIA_RATIO;
-    use snake_core::Formulation;
-    let with = |sets: &[&str]| Scenario::paper().with_overrides_str(sets, "--set");
-    // Paper: l = 0.14 m, m = 1 kg, so the ratio is 0.0196 / J.
-    let tiny = "robot.inertia=1e-7"; // ratio 1.96e5
-    let s = with(&[tiny]).unwrap();
-    assert_eq!(s.build_model().formulation(), Formulation::Reduced);
-    let m = message(with(&[tiny, "solver.dynamics=banded"]).unwrap_err());
-    assert!(
-        m.contains("solver.dynamics")
-            && m.contains("196000")
-            && m.contains(&BANDED_MAX_INERTIA_RATIO.to_string())
-            && m.contains("\"reduced\""),
-        "{m}"
-    );
-    let m = message(with(&[tiny, "robot.links=1500", "simulation.output_interval=1"]).unwrap_err());
-    assert!(m.contains("auto") && m.contains("robot.inertia"), "{m}");
-    // Just inside the bound, banded may still be chosen explicitly.
-    let edge = format!(
-        "robot.inertia={}",
-        0.0196 / (0.99 * BANDED_MAX_INERTIA_RATIO)
-    );
-    let s = with(&[&edge, "solver.dynamics=banded"]).unwrap();
-    assert_eq!(s.build_model().formulation(), Formulation::Banded);
-    assert_eq!(
-        Scenario::paper().build_model().formulation(),
-        Formulation::Banded
-    );
-}
-
 /// Input files are read up to a limit: exactly the limit is accepted, one
 /// byte more is refused with the limit in the message, and invalid UTF-8
 /// is named as such with its offset.

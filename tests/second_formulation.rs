@@ -378,21 +378,22 @@ fn controllers_follow_their_laws() {
     assert_eq!(u, [4.0, -3.0]);
 }
 
-/// The links' inertia ratio m·l²/J sets how well the banded form is
-/// conditioned (its error grows as ~1e-16·ratio²); the reduced form does
-/// not care. Against the constrained formulation, over ratios from 1e-3
-/// to 1e10: the reduced form agrees to 1e-12 everywhere, the banded form
-/// to 1e-12 up to `AUTO_BANDED_MAX_INERTIA_RATIO` and to 1e-8 up to
-/// `BANDED_MAX_INERTIA_RATIO`, and the form `Auto` picks agrees to 1e-12
-/// everywhere. (Mutation check: with the ratio bound of `Auto` raised to
-/// 1e10 this test fails, first at a ratio of 1e4.)
+/// The links' inertia ratio m·l²/J sets how well the banded form's
+/// joint-force system is conditioned (its error grows as ~1e-16·ratio²), so
+/// above `JOINT_FORCE_MAX_INERTIA_RATIO` the banded form solves the
+/// augmented system in (θ̈, h) instead. Against the constrained
+/// formulation, over ratios from 1e-3 to 1e10 and n = 2 … 30, every form
+/// agrees to 1e-10 (worst seen 2e-11; 1e-13-level typically). Mutation
+/// check: with that bound raised to 1e10 (the joint-force system at every
+/// ratio) this test fails (first case: n = 2 at a ratio of 1e8, off by
+/// 6e-9).
 #[test]
-fn auto_stays_accurate_at_any_inertia_ratio() {
-    use snake_core::dynamics::{AUTO_BANDED_MAX_INERTIA_RATIO, BANDED_MAX_INERTIA_RATIO};
+fn every_form_is_accurate_at_any_inertia_ratio() {
     use snake_core::Formulation;
     let mut rng = Rng::new(77);
+    let mut worst: f64 = 0.0;
     for &n in &[2usize, 5, 12, 30] {
-        for &ratio in &[1e-3, 1.0, 3.0, 30.0, 100.0, 1e3, 1e4, 1e6, 1e8, 1e10] {
+        for &ratio in &[1e-3, 1.0, 3.0, 30.0, 100.0, 101.0, 1e3, 1e4, 1e6, 1e8, 1e10] {
             for _ in 0..3 {
                 let mut case = random_case(&mut rng, n);
                 let p = &mut case.params;
@@ -400,9 +401,9 @@ fn auto_stays_accurate_at_any_inertia_ratio() {
                 assert!((p.inertia_ratio() / ratio - 1.0).abs() < 1e-12);
                 let state: Vec<f64> = (0..2 * n + 4).map(|_| rng.range(-2.0, 2.0)).collect();
                 let t = rng.range(0.0, 20.0);
-                let (want, _, _) = constrained_accelerations(&case, t, &state);
+                let (want, pxdd, pydd) = constrained_accelerations(&case, t, &state);
                 let scale = 1.0 + want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                let error = |formulation| {
+                for formulation in [Formulation::Reduced, Formulation::Banded, Formulation::Auto] {
                     let mut model = SnakeModel::with_formulation(
                         Robot::new(case.params),
                         case.friction,
@@ -412,22 +413,18 @@ fn auto_stays_accurate_at_any_inertia_ratio() {
                     );
                     let mut d = vec![0.0; 2 * n + 4];
                     model.rhs(t, &state, &mut d);
-                    (0..n).fold(0.0f64, |a, i| a.max((d[n + 2 + i] - want[i]).abs())) / scale
-                };
-                let (reduced, banded, auto) = (
-                    error(Formulation::Reduced),
-                    error(Formulation::Banded),
-                    error(Formulation::Auto),
-                );
-                let at = format!("n = {n}, ratio {ratio:e}");
-                assert!(reduced < 1e-12, "{at}: reduced off by {reduced:e}");
-                if ratio <= AUTO_BANDED_MAX_INERTIA_RATIO {
-                    assert!(banded < 1e-12, "{at}: banded off by {banded:e}");
-                } else if ratio <= BANDED_MAX_INERTIA_RATIO {
-                    assert!(banded < 1e-8, "{at}: banded off by {banded:e}");
+                    let e =
+                        (0..n).fold(0.0f64, |a, i| a.max((d[n + 2 + i] - want[i]).abs())) / scale;
+                    let ep = (d[2 * n + 2] - pxdd).abs().max((d[2 * n + 3] - pydd).abs())
+                        / (1.0 + pxdd.abs().max(pydd.abs()));
+                    worst = worst.max(e).max(ep);
+                    assert!(
+                        e < 1e-10 && ep < 1e-10,
+                        "n = {n}, ratio {ratio:e}, {formulation:?}: θ̈ off by {e:e}, p̈ by {ep:e}"
+                    );
                 }
-                assert!(auto < 1e-12, "{at}: auto off by {auto:e}");
             }
         }
     }
+    eprintln!("worst relative disagreement: {worst:e}");
 }

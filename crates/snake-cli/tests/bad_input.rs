@@ -333,13 +333,6 @@ const CASES: &[Case] = &[
         2,
         &["solver.dynamics", "1000 links", "banded"],
     ),
-    case(
-        "banded form for links of tiny inertia",
-        "[robot]\ninertia = 1e-7\n[solver]\ndynamics = \"banded\"\n",
-        &[],
-        2,
-        &["solver.dynamics", "196000", "10000", "\"reduced\""],
-    ),
     // --set: malformed pair, unknown key, bad value.
     case(
         "set without value",

@@ -27,6 +27,15 @@
 //! needed for an SPD matrix) in O(n); θ̈ follows from the torque balance and
 //! p̈ = Σ f_R / (n m) (the joint forces cancel in the sum, Σ Dᵀh = 0).
 //!
+//! That system is badly conditioned when the links' inertia ratio m·l²/J
+//! is large (GGᵀ is rank-deficient, and θ̈ is then recovered by dividing by
+//! a small J): its relative error grows as about 1e-16·(m·l²/J)². Above
+//! [`JOINT_FORCE_MAX_INERTIA_RATIO`] (100; a uniform rod has 3) the
+//! accelerations come instead from the augmented system in (θ̈, h) before
+//! θ̈ is eliminated — symmetric quasi-definite, banded with the unknowns
+//! ordered joint by joint, factored by LDLᵀ without division by J — accurate
+//! at every ratio and still O(n), at 3–4× the cost.
+//!
 //! Link velocities come from the chain itself instead of the dense K
 //! products: differentiating the joint constraints link by link,
 //! ẋ_(i+1) = ẋ_i − l(sin θ_i θ̇_i + sin θ_(i+1) θ̇_(i+1)) and
@@ -59,7 +68,20 @@ pub struct BandedWorkspace {
     /// Right-hand side after forward elimination, then the joint forces
     /// (h_x,k, h_y,k).
     forces: Vec<[f64; 2]>,
+    /// The augmented system of [`augmented`](Self::augmented), lower band
+    /// by rows: entry (i, i − d) at `i * (AUG_BAND + 1) + d`; after the
+    /// factorisation, L's entries below the diagonal.
+    aug_band: Vec<f64>,
+    /// D of the augmented LDLᵀ.
+    aug_pivot: Vec<f64>,
+    /// Right-hand side, then solution, of the augmented system.
+    aug_x: Vec<f64>,
 }
+
+/// Half-bandwidth of the augmented system with the unknowns ordered
+/// (h_x,0, h_y,0, θ̈_0, h_x,1, h_y,1, θ̈_1, …, θ̈_(n−1)): θ̈_i couples to
+/// h_(i−1), five places back.
+const AUG_BAND: usize = 5;
 
 impl BandedWorkspace {
     /// Work space for `links` ≥ 2 links.
@@ -78,6 +100,9 @@ impl BandedWorkspace {
             pivot_inv: vec![[0.0; 3]; joints],
             coupling: vec![[0.0; 3]; joints],
             forces: vec![[0.0; 2]; joints],
+            aug_band: vec![0.0; (3 * links - 2) * (AUG_BAND + 1)],
+            aug_pivot: vec![0.0; 3 * links - 2],
+            aug_x: vec![0.0; 3 * links - 2],
         }
     }
 
@@ -164,6 +189,27 @@ impl BandedWorkspace {
             self.torque[i] = dtu - cn * j * rate[i];
         }
 
+        if params.inertia_ratio() > JOINT_FORCE_MAX_INERTIA_RATIO {
+            self.augmented(params, rate, theta_dd);
+        } else {
+            self.joint_force_elimination(params, rate, theta_dd);
+        }
+        let total_mass = n as f64 * m;
+        (sum_fx / total_mass, sum_fy / total_mass)
+    }
+
+    /// θ̈ through the joint forces alone: the block-tridiagonal SPD system
+    /// of the module docs, eliminated joint by joint. The fastest form,
+    /// accurate while m·l²/J is moderate (see
+    /// [`JOINT_FORCE_MAX_INERTIA_RATIO`]).
+    fn joint_force_elimination(
+        &mut self,
+        params: &RobotParams,
+        rate: &[f64],
+        theta_dd: &mut [f64],
+    ) {
+        let n = self.sin.len();
+        let (l, m, j) = (params.half_length, params.mass, params.inertia);
         // Assemble the block-tridiagonal system joint by joint and eliminate
         // forward (block LDLᵀ). Joint k joins links k and k+1.
         //
@@ -244,11 +290,123 @@ impl BandedWorkspace {
         }
         theta_dd[0] =
             inv_j * (self.torque[0] - l * self.sin[0] * next[0] + l * self.cos[0] * next[1]);
+    }
 
-        let total_mass = n as f64 * m;
-        (sum_fx / total_mass, sum_fy / total_mass)
+    /// θ̈ and the joint forces together, from the augmented system in
+    /// (θ̈, h) that the joint-force form eliminates θ̈ from:
+    ///
+    /// ```text
+    /// J θ̈_i + l sin θ_i (h_x,(i−1) + h_x,i) − l cos θ_i (h_y,(i−1) + h_y,i) = b_i
+    /// −(DDᵀh_x)_k/m + l (sin θ_k θ̈_k + sin θ_(k+1) θ̈_(k+1)) = (f_x,k − f_x,(k+1))/m − l (cos θ_k θ̇_k² + cos θ_(k+1) θ̇_(k+1)²)
+    /// −(DDᵀh_y)_k/m − l (cos θ_k θ̈_k + cos θ_(k+1) θ̈_(k+1)) = (f_y,k − f_y,(k+1))/m − l (sin θ_k θ̇_k² + sin θ_(k+1) θ̇_(k+1)²)
+    /// ```
+    ///
+    /// (the torque balance, and the twice-differentiated joint constraints
+    /// with Ẍ, Ÿ substituted, negated). The matrix [[J·I, Bᵀ], [B, −(I₂⊗DDᵀ)/m]]
+    /// is symmetric quasi-definite, so LDLᵀ exists in any order without
+    /// pivoting; ordered joint by joint, each joint's forces before its
+    /// link's θ̈, it is banded (half-bandwidth [`AUG_BAND`]) and every θ̈
+    /// pivot is at least J + m·l²/2-sized rather than J: no quantity is
+    /// divided by J, so nothing cancels when J is small. About 2× the cost
+    /// of the joint-force form; O(n).
+    fn augmented(&mut self, params: &RobotParams, rate: &[f64], theta_dd: &mut [f64]) {
+        const W: usize = AUG_BAND;
+        let n = self.sin.len();
+        let size = 3 * n - 2;
+        let (l, m, j) = (params.half_length, params.mass, params.inertia);
+        let inv_m = 1.0 / m;
+        let hx = |k: usize| 3 * k;
+        let hy = |k: usize| 3 * k + 1;
+        let th = |i: usize| if i + 1 < n { 3 * i + 2 } else { 3 * n - 3 };
+        let band = &mut self.aug_band;
+        let x = &mut self.aug_x;
+        band.fill(0.0);
+        // Entry (r, c) of the symmetric matrix, r ≥ c, r − c ≤ W.
+        let at = |r: usize, c: usize| {
+            debug_assert!(r >= c && r - c <= W);
+            r * (W + 1) + (r - c)
+        };
+        for i in 0..n {
+            band[at(th(i), th(i))] = j;
+            x[th(i)] = self.torque[i];
+        }
+        for k in 0..n - 1 {
+            let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
+            let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
+            band[at(hx(k), hx(k))] = -2.0 * inv_m;
+            band[at(hy(k), hy(k))] = -2.0 * inv_m;
+            if k + 1 < n - 1 {
+                band[at(hx(k + 1), hx(k))] = inv_m;
+                band[at(hy(k + 1), hy(k))] = inv_m;
+            }
+            // h_k acts on links k (θ̈_k after it) and k + 1 (after it too).
+            band[at(th(k), hx(k))] = l * s0;
+            band[at(th(k), hy(k))] = -l * c0;
+            band[at(th(k + 1), hx(k))] = l * s1;
+            band[at(th(k + 1), hy(k))] = -l * c1;
+            x[hx(k)] = inv_m * (self.force_x[k] - self.force_x[k + 1]) - l * (c0 * w0 + c1 * w1);
+            x[hy(k)] = inv_m * (self.force_y[k] - self.force_y[k + 1]) - l * (s0 * w0 + s1 * w1);
+        }
+        // LDLᵀ in place: band holds L below the diagonal, aug_pivot D.
+        let pivot = &mut self.aug_pivot;
+        for c in 0..size {
+            let first = c.saturating_sub(W);
+            let mut d = band[at(c, c)];
+            for k in first..c {
+                let lck = band[at(c, k)];
+                d -= lck * lck * pivot[k];
+            }
+            pivot[c] = d;
+            let inv_d = 1.0 / d;
+            for r in c + 1..(c + W + 1).min(size) {
+                let mut v = band[at(r, c)];
+                for k in r.saturating_sub(W)..c {
+                    v -= band[at(r, k)] * band[at(c, k)] * pivot[k];
+                }
+                band[at(r, c)] = v * inv_d;
+            }
+        }
+        // L z = rhs, then D, then Lᵀ x = z.
+        for r in 0..size {
+            let mut v = x[r];
+            for k in r.saturating_sub(W)..r {
+                v -= band[at(r, k)] * x[k];
+            }
+            x[r] = v;
+        }
+        for r in 0..size {
+            x[r] /= pivot[r];
+        }
+        for r in (0..size).rev() {
+            let mut v = x[r];
+            for k in r + 1..(r + W + 1).min(size) {
+                v -= band[at(k, r)] * x[k];
+            }
+            x[r] = v;
+        }
+        for i in 0..n {
+            theta_dd[i] = x[th(i)];
+        }
+        for k in 0..n - 1 {
+            self.forces[k] = [x[hx(k)], x[hy(k)]];
+        }
     }
 }
+
+/// Largest inertia ratio m·l²/J ([`RobotParams::inertia_ratio`]) at which
+/// the banded form eliminates θ̈ and solves for the joint forces alone;
+/// above it, it solves the augmented system in (θ̈, h)
+/// ([`BandedWorkspace::accelerations`]).
+///
+/// The joint-force system (I₂⊗DDᵀ)/m + (l²/J)GGᵀ has GGᵀ rank-deficient,
+/// so its conditioning worsens with m·l²/J, and θ̈ then comes from a
+/// division by J: the relative error grows as about 1e-16·(m·l²/J)²
+/// (measured against the reduced form and an independent constrained
+/// formulation: 1e-15 at a ratio of 3 — a uniform rod, the paper's links —
+/// 2e-14 at 100, 2e-12 at 1e3, 4e-10 at 1e4, 1e-5 at 1e6). The augmented
+/// system has no such loss (1e-15-level at every ratio tested, 1e-3 to
+/// 1e10, `tests/second_formulation.rs`) but costs about twice as much.
+pub const JOINT_FORCE_MAX_INERTIA_RATIO: f64 = 100.0;
 
 /// Link CM positions from the chain in O(n):
 /// x_(i+1) = x_i + l(cos θ_i + cos θ_(i+1)), y_(i+1) = y_i + l(sin θ_i +

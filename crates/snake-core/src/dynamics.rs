@@ -64,11 +64,10 @@ pub enum Formulation {
     /// block-tridiagonal SPD system solved by block elimination
     /// ([`crate::banded`]): O(n) time and memory.
     Banded,
-    /// [`Formulation::Banded`] from [`AUTO_BANDED_FROM_LINKS`] links on,
-    /// unless the links' inertia ratio exceeds
-    /// [`AUTO_BANDED_MAX_INERTIA_RATIO`] (then [`Formulation::Reduced`], up
-    /// to [`crate::scenario::MAX_REDUCED_LINKS`] links); [`Formulation::Reduced`]
-    /// below.
+    /// The faster of the two for the robot: [`Formulation::Banded`] from
+    /// [`AUTO_BANDED_FROM_LINKS`] links on (from [`AUTO_AUGMENTED_FROM_LINKS`]
+    /// for links of large inertia ratio), [`Formulation::Reduced`] below.
+    /// Both are accurate for every robot.
     #[default]
     Auto,
 }
@@ -81,38 +80,28 @@ pub enum Formulation {
 /// links.
 pub const AUTO_BANDED_FROM_LINKS: usize = 2;
 
-/// Largest inertia ratio m·l²/J ([`RobotParams::inertia_ratio`]) for which
-/// [`Formulation::Auto`] chooses the banded form.
-///
-/// The banded form solves for the joint forces, a system
-/// (I₂⊗DDᵀ)/m + (l²/J)GGᵀ whose condition number grows with m·l²/J
-/// (GGᵀ is rank-deficient), and then divides by J: its relative error
-/// grows as about 1e-16·(m·l²/J)². Measured against the reduced form and
-/// the independent constrained formulation (which agree to 1e-15 at every
-/// ratio): 1e-15 at a ratio of 3 (a uniform rod, the paper's links),
-/// 2e-14 at 100, 2e-12 at 1e3, 4e-10 at 1e4, 1e-5 at 1e6
-/// (`tests/banded.rs`). Up to this bound its error stays below 1e-13.
-pub const AUTO_BANDED_MAX_INERTIA_RATIO: f64 = 100.0;
-
-/// Largest inertia ratio at which a scenario may use the banded form at
-/// all (relative error about 1e-9 there); beyond it the scenario is
-/// refused unless the reduced form is chosen (see
-/// [`AUTO_BANDED_MAX_INERTIA_RATIO`]).
-pub const BANDED_MAX_INERTIA_RATIO: f64 = 1e4;
+/// Smallest number of links for which [`Formulation::Auto`] chooses the
+/// banded form when the links' inertia ratio m·l²/J exceeds
+/// [`crate::banded::JOINT_FORCE_MAX_INERTIA_RATIO`]: the banded form then
+/// solves its larger augmented system, 2.5–3.7× the cost of its
+/// joint-force path, and is slower than the reduced form below about 15
+/// links (`cargo bench --bench compare -- inertia-ratio`: 408 vs 327 ns at
+/// n = 5, 1.3 vs 0.92 µs at 10, 1.95 vs 2.84 µs at 20, 12.6 vs 132 µs at
+/// 100).
+pub const AUTO_AUGMENTED_FROM_LINKS: usize = 16;
 
 impl Formulation {
     /// The concrete form (never `Auto`) used for a robot.
     pub fn resolve(self, params: &RobotParams) -> Formulation {
+        let augmented = params.inertia_ratio() > crate::banded::JOINT_FORCE_MAX_INERTIA_RATIO;
+        let from = if augmented {
+            AUTO_AUGMENTED_FROM_LINKS
+        } else {
+            AUTO_BANDED_FROM_LINKS
+        };
         match self {
-            Formulation::Auto => {
-                let long = params.links > crate::scenario::MAX_REDUCED_LINKS as usize;
-                let well_conditioned = params.inertia_ratio() <= AUTO_BANDED_MAX_INERTIA_RATIO;
-                if params.links >= AUTO_BANDED_FROM_LINKS && (well_conditioned || long) {
-                    Formulation::Banded
-                } else {
-                    Formulation::Reduced
-                }
-            }
+            Formulation::Auto if params.links >= from => Formulation::Banded,
+            Formulation::Auto => Formulation::Reduced,
             other => other,
         }
     }

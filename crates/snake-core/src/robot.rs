@@ -31,8 +31,8 @@ impl RobotParams {
     /// The inertia ratio m·l²/J (dimensionless): 3 for a uniform rod, 3.02
     /// for the paper's links, at least 1 for any link whose mass lies
     /// within its length; large when the link's mass sits near its centre.
-    /// It sets the conditioning of the banded formulation (see
-    /// [`crate::dynamics::AUTO_BANDED_MAX_INERTIA_RATIO`]).
+    /// It sets the conditioning of the banded formulation's joint-force
+    /// system (see [`crate::banded::JOINT_FORCE_MAX_INERTIA_RATIO`]).
     pub fn inertia_ratio(&self) -> f64 {
         self.mass * self.half_length * self.half_length / self.inertia
     }

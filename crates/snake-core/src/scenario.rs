@@ -21,7 +21,7 @@ use thiserror::Error;
 
 use crate::control::Controller;
 use crate::display::{Compact, Count};
-use crate::dynamics::{Formulation, SnakeModel, BANDED_MAX_INERTIA_RATIO};
+use crate::dynamics::{Formulation, SnakeModel};
 use crate::friction::ViscousFriction;
 use crate::gait::{GaitForm, Serpenoid};
 use crate::integrate::{SolverOptions, StepController, DEFAULT_MAX_STEPS};
@@ -242,9 +242,8 @@ pub struct SolverSection {
     /// `"integral"` (SciPy's RK45).
     pub step_controller: StepControllerName,
     /// Formulation of the dynamics: `"reduced"` (dense n×n), `"banded"`
-    /// (O(n)) or `"auto"` (default: banded, unless the links' inertia ratio
-    /// m·l²/J exceeds [`crate::dynamics::AUTO_BANDED_MAX_INERTIA_RATIO`];
-    /// see [`Formulation::resolve`]).
+    /// (O(n)) or `"auto"` (default: banded from
+    /// [`crate::dynamics::AUTO_BANDED_FROM_LINKS`] links on).
     pub dynamics: DynamicsName,
 }
 
@@ -629,31 +628,6 @@ impl Scenario {
                 format!(
                     "the dense reduced form is limited to {MAX_REDUCED_LINKS} links (its n×n solve costs O(n³) per evaluation); robot.links = {} needs \"banded\" or \"auto\"",
                     r.links
-                ),
-            ));
-        }
-        let params = self.robot_params();
-        if self.formulation().resolve(&params) == Formulation::Banded
-            && params.inertia_ratio() > BANDED_MAX_INERTIA_RATIO
-        {
-            let fix = if r.links > MAX_REDUCED_LINKS {
-                format!(
-                    "a larger robot.inertia or fewer than {} links (for the reduced form)",
-                    MAX_REDUCED_LINKS + 1
-                )
-            } else {
-                "\"reduced\" or \"auto\"".to_string()
-            };
-            return Err(invalid(
-                "solver.dynamics",
-                match self.solver.dynamics {
-                    DynamicsName::Auto => "\"auto\" (banded beyond 1000 links)".to_string(),
-                    other => format!("\"{}\"", other.name()),
-                },
-                format!(
-                    "the banded form's relative error grows as about 1e-16·(m·l²/J)², and robot.mass·robot.half_length²/robot.inertia = {} exceeds {}; use {fix}",
-                    Compact((params.inertia_ratio() * 1e3).round() / 1e3),
-                    Compact(BANDED_MAX_INERTIA_RATIO)
                 ),
             ));
         }
