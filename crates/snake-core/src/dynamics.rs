@@ -61,7 +61,8 @@ pub enum Formulation {
     /// Cholesky factorisation, and O(n²) memory.
     Reduced,
     /// The constrained form with the joint forces as unknowns, a
-    /// block-tridiagonal SPD system solved by block elimination
+    /// block-tridiagonal SPD system solved by block elimination, or, for
+    /// links of large inertia ratio, the augmented banded system in (θ̈, h)
     /// ([`crate::banded`]): O(n) time and memory.
     Banded,
     /// The faster of the two for the robot: [`Formulation::Banded`] from
@@ -285,8 +286,9 @@ impl SnakeModel {
     }
 
     /// Switches the formulation (`Auto` is resolved as in
-    /// [`Formulation::resolve`]). Switching to the reduced form allocates its n×n work space
-    /// and the robot's dense matrices (once); switching to the banded form
+    /// [`Formulation::resolve`]). Switching to the reduced form allocates
+    /// its n×n work space and the robot's dense matrices (once); switching
+    /// to the banded form
     /// frees the work space. Callers driving an integrator need not
     /// invalidate its derivative: both forms give the same values.
     pub fn set_formulation(&mut self, formulation: Formulation) {
