@@ -146,28 +146,23 @@ impl BandedWorkspace {
         let (l, m, j) = (params.half_length, params.mass, params.inertia);
         let (ct, cn) = (friction.tangential, friction.normal);
 
-        // Link velocities relative to link 1 along the chain, and their sum.
-        let (mut rvx, mut rvy) = (0.0, 0.0);
-        let (mut sum_vx, mut sum_vy) = (0.0, 0.0);
-        let (mut prev_s, mut prev_c) = (0.0, 0.0);
-        for i in 0..n {
-            let (s, c) = theta[i].sin_cos();
-            let (sw, cw) = (s * rate[i], c * rate[i]);
-            if i > 0 {
-                rvx -= l * (prev_s + sw);
-                rvy += l * (prev_c + cw);
-            }
-            self.sin[i] = s;
-            self.cos[i] = c;
-            self.link_vx[i] = rvx;
-            self.link_vy[i] = rvy;
-            sum_vx += rvx;
-            sum_vy += rvy;
-            prev_s = sw;
-            prev_c = cw;
-        }
-        let shift_x = cm_velocity.0 - sum_vx / n as f64;
-        let shift_y = cm_velocity.1 - sum_vy / n as f64;
+        // Link velocities along the chain (relative to link 1), keeping the
+        // sines and cosines for the rest of the evaluation.
+        let (sin, cos) = (&mut self.sin, &mut self.cos);
+        let (mean_vx, mean_vy) = chain_walk(
+            l,
+            n,
+            |i| {
+                let (s, c) = theta[i].sin_cos();
+                sin[i] = s;
+                cos[i] = c;
+                (-s * rate[i], c * rate[i])
+            },
+            &mut self.link_vx,
+            &mut self.link_vy,
+        );
+        let shift_x = cm_velocity.0 - mean_vx;
+        let shift_y = cm_velocity.1 - mean_vy;
 
         // Friction forces and b = Dᵀu − c_n J θ̇.
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
@@ -404,9 +399,42 @@ impl BandedWorkspace {
 /// (measured against the reduced form and an independent constrained
 /// formulation: 1e-15 at a ratio of 3 — a uniform rod, the paper's links —
 /// 2e-14 at 100, 2e-12 at 1e3, 4e-10 at 1e4, 1e-5 at 1e6). The augmented
-/// system has no such loss (1e-15-level at every ratio tested, 1e-3 to
-/// 1e10, `tests/second_formulation.rs`) but costs about twice as much.
+/// system has no such loss (within 1e-10 of the constrained formulation at
+/// every ratio tested, 1e-3 to 1e10, worst 7e-13:
+/// `tests/second_formulation.rs`) but costs 2.5–3.7× as much.
 pub const JOINT_FORCE_MAX_INERTIA_RATIO: f64 = 100.0;
+
+/// The walk along the chain shared by link positions and link velocities:
+/// r_0 = 0, r_(i+1) = r_i + l(a_i + a_(i+1)) with the per-link term
+/// a_i = `term(i)` (called once per link, in order), written to `x`, `y`;
+/// returns the mean of the r_i, so that callers can shift them onto the
+/// CM's position or velocity.
+#[inline(always)]
+fn chain_walk(
+    half_length: f64,
+    n: usize,
+    mut term: impl FnMut(usize) -> (f64, f64),
+    x: &mut [f64],
+    y: &mut [f64],
+) -> (f64, f64) {
+    let (mut rx, mut ry) = (0.0, 0.0);
+    let (mut sum_x, mut sum_y) = (0.0, 0.0);
+    let (mut prev_x, mut prev_y) = (0.0, 0.0);
+    for i in 0..n {
+        let (ax, ay) = term(i);
+        if i > 0 {
+            rx += half_length * (prev_x + ax);
+            ry += half_length * (prev_y + ay);
+        }
+        x[i] = rx;
+        y[i] = ry;
+        sum_x += rx;
+        sum_y += ry;
+        prev_x = ax;
+        prev_y = ay;
+    }
+    (sum_x / n as f64, sum_y / n as f64)
+}
 
 /// Link CM positions from the chain in O(n):
 /// x_(i+1) = x_i + l(cos θ_i + cos θ_(i+1)), y_(i+1) = y_i + l(sin θ_i +
@@ -420,27 +448,17 @@ pub fn chain_link_positions(
     y: &mut [f64],
 ) {
     let n = theta.len();
-    let (mut rx, mut ry) = (0.0, 0.0);
-    let (mut sx, mut sy) = (0.0, 0.0);
-    let (mut prev_s, mut prev_c) = (0.0, 0.0);
-    for i in 0..n {
-        let (s, c) = theta[i].sin_cos();
-        if i > 0 {
-            rx += half_length * (prev_c + c);
-            ry += half_length * (prev_s + s);
-        }
-        x[i] = rx;
-        y[i] = ry;
-        sx += rx;
-        sy += ry;
-        prev_s = s;
-        prev_c = c;
-    }
-    let (dx, dy) = (cm.0 - sx / n as f64, cm.1 - sy / n as f64);
-    for i in 0..n {
-        x[i] += dx;
-        y[i] += dy;
-    }
+    let (mean_x, mean_y) = chain_walk(
+        half_length,
+        n,
+        |i| {
+            let (s, c) = theta[i].sin_cos();
+            (c, s)
+        },
+        x,
+        y,
+    );
+    shift(x, y, cm.0 - mean_x, cm.1 - mean_y);
 }
 
 /// Link CM velocities from the chain in O(n) (see the module docs); equal
@@ -454,26 +472,22 @@ pub fn chain_link_velocities(
     vy: &mut [f64],
 ) {
     let n = theta.len();
-    let (mut rx, mut ry) = (0.0, 0.0);
-    let (mut sx, mut sy) = (0.0, 0.0);
-    let (mut prev_s, mut prev_c) = (0.0, 0.0);
-    for i in 0..n {
-        let (s, c) = theta[i].sin_cos();
-        let (sw, cw) = (s * rate[i], c * rate[i]);
-        if i > 0 {
-            rx -= half_length * (prev_s + sw);
-            ry += half_length * (prev_c + cw);
-        }
-        vx[i] = rx;
-        vy[i] = ry;
-        sx += rx;
-        sy += ry;
-        prev_s = sw;
-        prev_c = cw;
-    }
-    let (dx, dy) = (cm_velocity.0 - sx / n as f64, cm_velocity.1 - sy / n as f64);
-    for i in 0..n {
-        vx[i] += dx;
-        vy[i] += dy;
+    let (mean_x, mean_y) = chain_walk(
+        half_length,
+        n,
+        |i| {
+            let (s, c) = theta[i].sin_cos();
+            (-s * rate[i], c * rate[i])
+        },
+        vx,
+        vy,
+    );
+    shift(vx, vy, cm_velocity.0 - mean_x, cm_velocity.1 - mean_y);
+}
+
+fn shift(x: &mut [f64], y: &mut [f64], dx: f64, dy: f64) {
+    for (x, y) in x.iter_mut().zip(y.iter_mut()) {
+        *x += dx;
+        *y += dy;
     }
 }
