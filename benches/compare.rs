@@ -16,34 +16,35 @@
 //! thread (`CLOCK_THREAD_CPUTIME_ID`), not wall time: on a machine shared
 //! with other work, wall time mostly measures the other work.
 
+mod common;
+
 use std::cell::RefCell;
 use std::hint::black_box;
 
+use common::moving_state;
 use snake_core::integrate::OdeSystem;
 use snake_core::{Observation, SampleSink, Scenario, Simulation, SnakeModel};
 
-/// CPU time of this thread (s).
-fn cpu_now() -> f64 {
+/// Time on `clock` (s).
+fn clock_seconds(clock: libc::clockid_t) -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: `ts` is a valid, writable timespec.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
     assert_eq!(rc, 0, "clock_gettime failed");
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
+/// CPU time of this thread (s).
+fn cpu_now() -> f64 {
+    clock_seconds(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
 /// CPU time of the whole process, all threads (s).
 fn process_cpu_now() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
-    assert_eq!(rc, 0, "clock_gettime failed");
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    clock_seconds(libc::CLOCK_PROCESS_CPUTIME_ID)
 }
 
 fn scenario(links: usize, form: &str, controller: &str) -> Scenario {
@@ -112,18 +113,6 @@ fn paper(repeats: usize, only: Option<&str>) {
             1e9 * best[k] / last[k].1 as f64
         );
     }
-}
-
-/// A mid-gait state (bent, moving).
-fn moving_state(n: usize) -> Vec<f64> {
-    let mut y = vec![0.0; 2 * n + 4];
-    for i in 0..n {
-        y[i] = 0.5 * (0.3 + i as f64 * 1.047).sin();
-        y[n + 2 + i] = 1.2 * (0.3 + i as f64 * 1.047).cos();
-    }
-    y[2 * n + 2] = 0.1;
-    y[2 * n + 3] = -0.01;
-    y
 }
 
 /// Seconds per RHS call: the best of `batches` batches of calls, each batch

@@ -8,12 +8,15 @@
 //! Timings on a shared machine are noisy: compare figures of one run with
 //! each other (docs/performance.md), not with another day's.
 
+mod common;
+
 use std::hint::black_box;
 
+use common::moving_state;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rayon::prelude::*;
 use snake_core::integrate::OdeSystem;
-use snake_core::{Scenario, Simulation, SnakeModel};
+use snake_core::{Scenario, Simulation};
 
 /// The paper's scenario with `links` links and the given formulation.
 fn scenario(links: usize, form: &str) -> Scenario {
@@ -24,25 +27,12 @@ fn scenario(links: usize, form: &str) -> Scenario {
         .unwrap()
 }
 
-/// A mid-gait state (bent, moving) for `model`.
-fn moving_state(model: &SnakeModel) -> Vec<f64> {
-    let n = model.links();
-    let mut y = vec![0.0; 2 * n + 4];
-    for i in 0..n {
-        y[i] = 0.5 * (0.3 + i as f64 * 1.047).sin();
-        y[n + 2 + i] = 1.2 * (0.3 + i as f64 * 1.047).cos();
-    }
-    y[2 * n + 2] = 0.1;
-    y[2 * n + 3] = -0.01;
-    y
-}
-
 fn rhs(c: &mut Criterion) {
     let mut group = c.benchmark_group("rhs");
     for n in [5usize, 20, 100, 1000] {
         for form in ["reduced", "banded"] {
             let mut model = scenario(n, form).build_model();
-            let y = moving_state(&model);
+            let y = moving_state(model.links());
             let mut dydt = vec![0.0; y.len()];
             group.throughput(Throughput::Elements(n as u64));
             group.bench_with_input(BenchmarkId::new(form, n), &n, |b, _| {

@@ -1,0 +1,15 @@
+//! Pieces shared by the bench binaries (`core`, `compare`).
+
+/// A mid-gait state (bent, moving) for `n` links: the state every RHS
+/// timing uses, so that criterion's and compare's figures are of the same
+/// evaluation.
+pub fn moving_state(n: usize) -> Vec<f64> {
+    let mut y = vec![0.0; 2 * n + 4];
+    for i in 0..n {
+        y[i] = 0.5 * (0.3 + i as f64 * 1.047).sin();
+        y[n + 2 + i] = 1.2 * (0.3 + i as f64 * 1.047).cos();
+    }
+    y[2 * n + 2] = 0.1;
+    y[2 * n + 3] = -0.01;
+    y
+}
