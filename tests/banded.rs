@@ -6,40 +6,11 @@ mod common;
 
 use common::Rng;
 use snake_core::integrate::OdeSystem;
-use snake_core::{
-    Controller, Formulation, GaitForm, Robot, RobotParams, Scenario, Serpenoid, Simulation,
-    SnakeModel, ViscousFriction,
-};
+use snake_core::{Formulation, GaitForm, Robot, Scenario, Simulation, SnakeModel};
 
 /// A random robot, ground, gait and controller for `n` links, in both forms.
 fn random_models(rng: &mut Rng, n: usize) -> (SnakeModel, SnakeModel) {
-    let params = RobotParams {
-        links: n,
-        half_length: rng.range(0.05, 0.5),
-        mass: rng.range(0.2, 3.0),
-        inertia: rng.range(0.001, 0.05),
-    };
-    let friction = ViscousFriction {
-        tangential: rng.range(0.0, 2.0),
-        normal: rng.range(0.0, 20.0),
-    };
-    let gait = Serpenoid {
-        form: if rng.unit() < 0.5 {
-            GaitForm::Links
-        } else {
-            GaitForm::Joints
-        },
-        amplitude: rng.range(-1.0, 1.0),
-        angular_frequency: rng.range(0.5, 6.0),
-        phase_shift: rng.range(-2.0, 2.0),
-        offset: rng.range(-0.5, 0.5),
-    };
-    let (kp, kd) = (rng.range(0.0, 200.0), rng.range(0.0, 5.0));
-    let controller = if rng.unit() < 0.5 {
-        Controller::Pd { kp, kd }
-    } else {
-        Controller::PdReferenceRate { kp, kd }
-    };
+    let (params, friction, gait, controller) = common::random_model_parts(rng, n);
     let make = |f| SnakeModel::with_formulation(Robot::new(params), friction, gait, controller, f);
     (make(Formulation::Reduced), make(Formulation::Banded))
 }

@@ -21,41 +21,12 @@ struct Case {
 }
 
 fn random_case(rng: &mut Rng, n: usize) -> Case {
-    let form = if rng.unit() < 0.5 {
-        GaitForm::Links
-    } else {
-        GaitForm::Joints
-    };
-    let gains = (rng.range(0.0, 200.0), rng.range(0.0, 5.0));
+    let (params, friction, gait, controller) = common::random_model_parts(rng, n);
     Case {
-        params: RobotParams {
-            links: n,
-            half_length: rng.range(0.05, 0.5),
-            mass: rng.range(0.2, 3.0),
-            inertia: rng.range(0.001, 0.05),
-        },
-        friction: ViscousFriction {
-            tangential: rng.range(0.0, 2.0),
-            normal: rng.range(0.0, 20.0),
-        },
-        gait: Serpenoid {
-            form,
-            amplitude: rng.range(-1.0, 1.0),
-            angular_frequency: rng.range(0.5, 6.0),
-            phase_shift: rng.range(-2.0, 2.0),
-            offset: rng.range(-0.5, 0.5),
-        },
-        controller: if rng.unit() < 0.5 {
-            Controller::Pd {
-                kp: gains.0,
-                kd: gains.1,
-            }
-        } else {
-            Controller::PdReferenceRate {
-                kp: gains.0,
-                kd: gains.1,
-            }
-        },
+        params,
+        friction,
+        gait,
+        controller,
     }
 }
 
@@ -385,8 +356,8 @@ fn controllers_follow_their_laws() {
 /// formulation, over ratios from 1e-3 to 1e10 and n = 2 … 30, every form
 /// agrees to 1e-10 (worst seen 2e-11; 1e-13-level typically). Mutation
 /// check: with that bound raised to 1e10 (the joint-force system at every
-/// ratio) this test fails (first case: n = 2 at a ratio of 1e8, off by
-/// 6e-9).
+/// ratio) this test fails (first case: n = 2 at a ratio of 1e6, off by
+/// 2.7e-10).
 #[test]
 fn every_form_is_accurate_at_any_inertia_ratio() {
     use snake_core::Formulation;

@@ -2,7 +2,7 @@
 #![allow(dead_code)]
 
 use snake_core::integrate::OdeSystem;
-use snake_core::{GaitForm, Serpenoid};
+use snake_core::{Controller, GaitForm, RobotParams, Serpenoid, ViscousFriction};
 
 /// y' = cos(t)·y, y(0) = 1: y = exp(sin t). Non-autonomous, so wrong nodes
 /// c_i show up as a loss of order.
@@ -137,4 +137,41 @@ pub fn random_serpenoid(rng: &mut Rng) -> Serpenoid {
         phase_shift: rng.range(-3.0, 3.0),
         offset: rng.range(-1.0, 1.0),
     }
+}
+
+/// A random robot of `n` links, ground, gait and PD controller (either
+/// form), over moderate ranges: the cases on which the formulations of the
+/// dynamics are compared.
+pub fn random_model_parts(
+    rng: &mut Rng,
+    n: usize,
+) -> (RobotParams, ViscousFriction, Serpenoid, Controller) {
+    let params = RobotParams {
+        links: n,
+        half_length: rng.range(0.05, 0.5),
+        mass: rng.range(0.2, 3.0),
+        inertia: rng.range(0.001, 0.05),
+    };
+    let friction = ViscousFriction {
+        tangential: rng.range(0.0, 2.0),
+        normal: rng.range(0.0, 20.0),
+    };
+    let gait = Serpenoid {
+        form: if rng.unit() < 0.5 {
+            GaitForm::Links
+        } else {
+            GaitForm::Joints
+        },
+        amplitude: rng.range(-1.0, 1.0),
+        angular_frequency: rng.range(0.5, 6.0),
+        phase_shift: rng.range(-2.0, 2.0),
+        offset: rng.range(-0.5, 0.5),
+    };
+    let (kp, kd) = (rng.range(0.0, 200.0), rng.range(0.0, 5.0));
+    let controller = if rng.unit() < 0.5 {
+        Controller::Pd { kp, kd }
+    } else {
+        Controller::PdReferenceRate { kp, kd }
+    };
+    (params, friction, gait, controller)
 }
