@@ -260,17 +260,6 @@ pub enum DynamicsName {
     Banded,
 }
 
-impl DynamicsName {
-    /// The name as written in a scenario file.
-    pub fn name(self) -> &'static str {
-        match self {
-            DynamicsName::Auto => "auto",
-            DynamicsName::Reduced => "reduced",
-            DynamicsName::Banded => "banded",
-        }
-    }
-}
-
 /// Step-size controller names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
