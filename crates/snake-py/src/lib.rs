@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 
 mod envcore;
 mod errors;
+mod optimize;
 mod run;
 mod scenario;
 mod simulator;
@@ -43,6 +44,10 @@ fn column_names(links: usize) -> PyResult<Vec<String>> {
 ///   arrays, with metrics, solver statistics and the CLI's CSV.
 /// * `Simulator(scenario)`: the resumable stepper, with external joint
 ///   torques for Python controllers.
+/// * `evaluate_many(scenario, keys, x) -> SweepResult`: N points of k
+///   numeric keys run in parallel (for optimisers driven from Python);
+///   `optimize(path or keywords) -> OptimizationResult`: the CMA-ES
+///   optimisation of `snake-cli optimize`.
 /// * `EnvStepper`, `VecEnvStepper`: the reinforcement-learning engines of
 ///   `snake_rs.gym` (one snake; many in parallel).
 /// * `ScenarioError` (a ValueError) and `SimulationError` (a RuntimeError).
@@ -64,6 +69,9 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sweep::PySweepResult>()?;
     m.add_function(wrap_pyfunction!(sweep::run_many, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::_run_chunk, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize::evaluate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
+    m.add_class::<optimize::PyOptimizationResult>()?;
     // Scenario pickles as its TOML text (snake_rs._pickle rebuilds it).
     py.import("copyreg")?.call_method1(
         "pickle",
@@ -88,6 +96,7 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
             "__version__",
             "EnvStepper",
             "Metrics",
+            "OptimizationResult",
             "Result",
             "Scenario",
             "ScenarioError",
@@ -98,6 +107,8 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
             "SweepResult",
             "VecEnvStepper",
             "column_names",
+            "evaluate_many",
+            "optimize",
             "run",
             "run_many",
         ],

@@ -26,7 +26,7 @@ const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
 
 /// A study error as a Python exception: bad input is a `ScenarioError`
 /// (a ValueError), the rest a RuntimeError.
-fn study_error(e: snake_study::Error) -> PyErr {
+pub(crate) fn study_error(e: snake_study::Error) -> PyErr {
     match e.kind {
         ErrorKind::Input => ScenarioError::new_err(e.message),
         _ => pyo3::exceptions::PyRuntimeError::new_err(e.message),
@@ -37,7 +37,7 @@ fn study_error(e: snake_study::Error) -> PyErr {
 /// while this thread looks for Ctrl-C every 50 ms; on KeyboardInterrupt
 /// (or any signal handler's exception) it sets `cancel`, waits for the
 /// work to stop and raises. `tick` is called at every look (for progress).
-fn run_interruptible<T: Send>(
+pub(crate) fn run_interruptible<T: Send>(
     py: Python<'_>,
     cancel: &AtomicBool,
     work: impl FnOnce() -> T + Send,
@@ -77,7 +77,7 @@ fn run_interruptible<T: Send>(
 
 /// A Python value as a TOML value: bool, int, float (or anything with
 /// `__index__` / `__float__`, e.g. numpy scalars) and str.
-fn toml_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub(crate) fn toml_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if let Ok(b) = value.cast::<PyBool>() {
         return Ok(toml::Value::Boolean(b.is_true()));
     }
@@ -110,7 +110,7 @@ fn toml_value(key: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 }
 
 /// Reads a mapping of key → value (or key → sequence of values).
-fn mapping_items<'py>(
+pub(crate) fn mapping_items<'py>(
     what: &str,
     obj: &Bound<'py, PyAny>,
 ) -> PyResult<Vec<(String, Bound<'py, PyAny>)>> {
@@ -506,13 +506,13 @@ pub fn run_many(
 
 /// Type of a result column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum ColumnKind {
+pub(crate) enum ColumnKind {
     Int,
     Float,
     Text,
 }
 
-fn kinds_for(header: &[String], parameters: &[(String, KeyKind)]) -> Vec<ColumnKind> {
+pub(crate) fn kinds_for(header: &[String], parameters: &[(String, KeyKind)]) -> Vec<ColumnKind> {
     header
         .iter()
         .map(|h| match h.as_str() {
@@ -529,7 +529,7 @@ fn kinds_for(header: &[String], parameters: &[(String, KeyKind)]) -> Vec<ColumnK
         .collect()
 }
 
-fn column_kinds(sweep: &Sweep) -> Vec<ColumnKind> {
+pub(crate) fn column_kinds(sweep: &Sweep) -> Vec<ColumnKind> {
     let params: Vec<(String, KeyKind)> = sweep
         .parameters
         .iter()
@@ -572,7 +572,7 @@ pub struct PySweepResult {
 }
 
 impl PySweepResult {
-    fn new(table: Summary, kinds: Vec<ColumnKind>) -> Self {
+    pub(crate) fn new(table: Summary, kinds: Vec<ColumnKind>) -> Self {
         PySweepResult { table, kinds }
     }
 

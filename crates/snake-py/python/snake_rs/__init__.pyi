@@ -16,6 +16,7 @@ __all__ = [
     "__version__",
     "EnvStepper",
     "Metrics",
+    "OptimizationResult",
     "Result",
     "Scenario",
     "ScenarioError",
@@ -26,6 +27,8 @@ __all__ = [
     "SweepResult",
     "VecEnvStepper",
     "column_names",
+    "evaluate_many",
+    "optimize",
     "run",
     "run_many",
 ]
@@ -473,6 +476,123 @@ def run_many(
     scenarios: Iterable[Union[Scenario, _Path]], threads: Optional[int] = None
 ) -> SweepResult:
     """Runs scenarios in parallel, one row each (no parameter columns)."""
+
+# ------------------------------------------------------------ optimisation
+# (evaluate_many, optimize: snake_study::evaluate_points and
+# run_optimization, the engine of ``snake-cli optimize``.)
+
+_Parameters = Union[
+    Mapping[str, Union[Tuple[float, float], Sequence[float], Mapping[str, Union[float, str]]]],
+    Sequence[Mapping[str, Union[float, str]]],
+]
+_Objective = Union[str, Mapping[str, float]]
+
+def evaluate_many(
+    scenario: Union[Scenario, _Path],
+    keys: Sequence[str],
+    x: npt.ArrayLike,
+    *,
+    overrides: Optional[_Overrides] = None,
+    threads: Optional[int] = None,
+) -> SweepResult:
+    """Runs the scenario at each row of ``x`` (N × k, row i sets ``keys[j]``
+    to ``x[i, j]``), in parallel (GIL released, Ctrl-C stops it), and
+    returns one row of metrics per point in the order of ``x``: the columns
+    of a sweep table (``case`` = row of ``x``, the keys, ``status``, the
+    metrics in m/s, W, J, N·m, …, ``message``). A point whose scenario is
+    invalid or whose run fails is a "failed" row with masked cells (never
+    NaN). The numbers equal ``run(scenario with the point)``'s and do not
+    depend on ``threads``.
+
+    Raises ValueError for ``x`` not an N × k array of finite numbers and
+    ScenarioError (a ValueError) for an unknown, text or repeated key,
+    before running anything.
+    """
+
+_Progress = Callable[[dict[str, Any]], Any]
+
+@final
+class OptimizationResult:
+    """The result of ``optimize``: every evaluation and the best.
+
+    ``history`` is the table of ``snake-cli optimize -o history.csv`` (its
+    ``to_csv()`` writes the CLI's bytes): ``generation``, ``evaluation``,
+    ``restart``, the parameters, ``status``, ``feasible`` ("true" or
+    "false"), ``objective``, ``best_so_far``, ``violation``, the metrics,
+    ``message``. The ``best_*`` attributes are None when no evaluation
+    succeeded.
+    """
+
+    @property
+    def history(self) -> SweepResult:
+        """Every evaluation, in order."""
+    @property
+    def keys(self) -> list[str]:
+        """The parameter keys, in column order."""
+    @property
+    def best_parameters(self) -> Optional[dict[str, float]]:
+        """The best parameters {key: value} (inside their bounds)."""
+    @property
+    def best_x(self) -> Optional[_Array]:
+        """The best parameters as an array in key order."""
+    @property
+    def best_objective(self) -> Optional[float]:
+        """The best objective (its own units and sense)."""
+    @property
+    def best_feasible(self) -> bool:
+        """Whether the best evaluation meets every constraint."""
+    @property
+    def best_metrics(self) -> Optional[dict[str, Optional[float]]]:
+        """The metrics of the best evaluation (sweep-summary names)."""
+    @property
+    def best_scenario(self) -> Optional[Scenario]:
+        """The base scenario with the best parameters."""
+    @property
+    def best_toml(self) -> Optional[str]:
+        """The text of ``snake-cli optimize --best``."""
+    @property
+    def termination(self) -> str:
+        """Why the strategy stopped (``max_evaluations``, ``tolfun``, …)."""
+    @property
+    def objective(self) -> str:
+        """The objective in words (``maximize mean_forward_velocity``)."""
+    @property
+    def evaluations(self) -> int:
+        """Number of evaluations."""
+    @property
+    def generations(self) -> int:
+        """Number of generations (over all restarts)."""
+    def to_pandas(self) -> Any:
+        """The history as a pandas DataFrame."""
+
+def optimize(
+    path: Optional[_Path] = None,
+    *,
+    base: Optional[Union[Scenario, _Path]] = None,
+    parameters: Optional[_Parameters] = None,
+    maximize: Optional[_Objective] = None,
+    minimize: Optional[_Objective] = None,
+    constraints: Optional[Union[str, Sequence[str]]] = None,
+    set: Optional[Mapping[str, _Value]] = None,
+    cmaes: Optional[Mapping[str, Union[int, float]]] = None,
+    title: Optional[str] = None,
+    threads: Optional[int] = None,
+    progress: Optional[_Progress] = None,
+) -> OptimizationResult:
+    """CMA-ES over scenario keys, exactly as ``snake-cli optimize``.
+
+    ``path``: an optimisation file; or its content as keywords (``base``,
+    ``parameters`` {key: (min, max)}, ``maximize``/``minimize`` a metric
+    or {metric: weight}, ``constraints`` ["peak_torque <= 2.0"], ``set``,
+    ``cmaes`` {"seed", "population", "sigma0", "max_evaluations",
+    "tolerance", "restarts"}). Populations run in parallel (GIL released,
+    Ctrl-C stops it); same seed, same result, whatever ``threads``.
+    ``progress(info)`` is called after each generation with
+    {"generation", "evaluations", "restart", "sigma", "objectives",
+    "best_objective", "best_feasible", "best_parameters"}; an exception
+    it raises stops the run and propagates. ScenarioError for bad
+    settings, before anything runs.
+    """
 
 # --- Reinforcement learning: the engines of snake_rs.gym -------------------
 # snake_rs.gym.SnakeEnv and SnakeVectorEnv (gymnasium) are thin layers over
