@@ -28,6 +28,9 @@
 
 pub mod design;
 mod error;
+mod evaluate;
+mod optimize;
+mod optimize_history;
 pub mod rng;
 mod run;
 mod summary;
@@ -35,6 +38,15 @@ mod sweep;
 
 pub use design::Design;
 pub use error::{Error, ErrorKind};
+pub use evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};
+pub use optimize::{
+    best_scenario_toml, run_optimization, CmaesSettings, Constraint, Evaluation, Generation,
+    History, Judgement, Objective, OptParameter, OptimizeSpec, Relation, Sense,
+    DEFAULT_MAX_EVALUATIONS, DEFAULT_SIGMA0, DEFAULT_TOLERANCE, HISTORY_LEADING, HISTORY_STATUS,
+    MAX_EVALUATIONS, MAX_OPT_POPULATION,
+};
+pub use optimize_history::{spearman, HistoryTable};
+pub use snake_cmaes::Fitness;
 pub use run::{
     metrics_window, run_all, run_case, run_cases, run_chunk, run_scenarios, thread_pool,
     CaseResult, Progress,

@@ -180,7 +180,7 @@ pub fn key_kind(scenario: &Scenario, key: &str) -> Option<KeyKind> {
     }
 }
 
-fn unknown_key(key: &str) -> String {
+pub(crate) fn unknown_key(key: &str) -> String {
     let hint = match snake_core::scenario::nearest_key(key) {
         Some(k) => format!(" (did you mean `{k}`?)"),
         None => format!("; valid keys: {}", snake_core::scenario::KEYS.join(", ")),
