@@ -18,15 +18,14 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 use snake_study::{
-    best_scenario_toml, evaluate_points, run_optimization, ErrorKind, Generation, History,
-    KeyKind, OptimizeSpec, PointKeys, PointResult, Summary, HISTORY_LEADING, HISTORY_STATUS,
-    METRIC_COLUMNS, TRAILING_COLUMNS,
+    best_scenario_toml, evaluate_points, run_optimization, ErrorKind, Generation, History, KeyKind,
+    OptimizeSpec, PointKeys, PointResult, Summary, HISTORY_LEADING, HISTORY_STATUS, METRIC_COLUMNS,
+    TRAILING_COLUMNS,
 };
 
 use crate::scenario::{resolve, PyScenario};
 use crate::sweep::{
-    kinds_for, mapping_items, run_interruptible, study_error, toml_value, ColumnKind,
-    PySweepResult,
+    kinds_for, mapping_items, run_interruptible, study_error, toml_value, ColumnKind, PySweepResult,
 };
 
 /// The keys as a list of strings (their names and types are checked by
@@ -302,10 +301,7 @@ fn spec_from_keywords(
     ] {
         if let Some(v) = value.filter(|v| !v.is_none()) {
             if name == "constraints" && v.is_instance_of::<PyString>() {
-                table.insert(
-                    name.into(),
-                    toml::Value::Array(vec![toml_value(name, v)?]),
-                );
+                table.insert(name.into(), toml::Value::Array(vec![toml_value(name, v)?]));
             } else {
                 table.insert(name.into(), toml_any(name, v)?);
             }
@@ -321,7 +317,9 @@ fn spec_from_keywords(
     }
     table.insert("parameter".into(), parameter_tables(parameters)?);
     let text = toml::to_string(&table).map_err(|e| {
-        PyValueError::new_err(format!("snake_rs.optimize: cannot write the settings as TOML: {e}"))
+        PyValueError::new_err(format!(
+            "snake_rs.optimize: cannot write the settings as TOML: {e}"
+        ))
     })?;
     OptimizeSpec::from_toml_str(&text, "snake_rs.optimize", Path::new("")).map_err(study_error)
 }
@@ -337,11 +335,7 @@ fn generation_dict<'py>(
     d.set_item("evaluations", g.evaluations)?;
     d.set_item("restart", g.restart)?;
     d.set_item("sigma", g.sigma)?;
-    let objectives: Vec<Option<f64>> = g
-        .population
-        .iter()
-        .map(|e| e.judgement.objective)
-        .collect();
+    let objectives: Vec<Option<f64>> = g.population.iter().map(|e| e.judgement.objective).collect();
     d.set_item("objectives", objectives)?;
     match g.best {
         Some(b) => {
@@ -591,9 +585,17 @@ pub fn optimize(
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads = 0: must be at least 1"));
     }
-    let keywords = [base, parameters, maximize, minimize, constraints, set, cmaes]
-        .iter()
-        .any(|k| k.is_some_and(|k| !k.is_none()))
+    let keywords = [
+        base,
+        parameters,
+        maximize,
+        minimize,
+        constraints,
+        set,
+        cmaes,
+    ]
+    .iter()
+    .any(|k| k.is_some_and(|k| !k.is_none()))
         || title.is_some();
     let spec = match (path, keywords) {
         (Some(_), true) => {
