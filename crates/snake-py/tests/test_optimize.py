@@ -373,3 +373,92 @@ def test_pycma_example_runs(repo, tmp_path):
     assert "13.3 cm/s in the paper" in done.stdout
     speed = float(done.stdout.split("best gait speed over 60 s: ")[1].split()[0])
     assert math.isfinite(speed) and speed > 0
+
+
+# ------------------------------------------- GIL, Ctrl-C, API surface
+
+
+def test_evaluate_many_releases_the_gil(short):
+    import threading
+
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            stop.wait(0.001)
+
+    x = np.column_stack([np.linspace(10, 80, 40), np.full(40, 60.0)])
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        table = snake_rs.evaluate_many(short.with_overrides({"simulation.duration": 30.0}), KEYS, x, threads=1)
+    finally:
+        stop.set()
+        t.join()
+    assert len(table) == 40
+    # The other thread ran throughout (with the GIL held it would not tick).
+    assert len(ticks) > 20, len(ticks)
+
+
+def interrupt_after(seconds):
+    import signal
+    import threading
+
+    timer = threading.Timer(seconds, lambda: signal.raise_signal(signal.SIGINT))
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_stops_evaluate_many(short):
+    import time
+
+    x = np.column_stack([np.linspace(10, 80, 400), np.full(400, 60.0)])
+    long = short.with_overrides({"simulation.duration": 600.0})
+    started = time.monotonic()
+    timer = interrupt_after(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            snake_rs.evaluate_many(long, KEYS, x, threads=1)
+    finally:
+        timer.cancel()
+    # 400 runs of 600 s would take minutes; the interrupt stops them at once.
+    assert time.monotonic() - started < 10
+
+
+def test_ctrl_c_stops_optimize(paper_toml):
+    import time
+
+    kw = keyword_form(paper_toml, threads=1)
+    kw["set"] = {"simulation.duration": 600.0}
+    kw["cmaes"] = {"seed": 1, "population": 50, "max_evaluations": 5000}
+    started = time.monotonic()
+    timer = interrupt_after(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            snake_rs.optimize(**kw)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - started < 10
+
+
+def test_optimisation_names_are_public_documented_and_stubbed():
+    import importlib.resources
+    import inspect
+
+    stub = importlib.resources.files("snake_rs").joinpath("__init__.pyi").read_text()
+    missing = []
+    for name in ("evaluate_many", "optimize", "OptimizationResult"):
+        assert name in snake_rs.__all__, name
+        assert f"def {name}(" in stub or f"class {name}:" in stub, name
+        obj = getattr(snake_rs, name)
+        if not (obj.__doc__ or "").strip():
+            missing.append(name)
+        if inspect.isclass(obj):
+            for attr, member in vars(obj).items():
+                if not attr.startswith("_") and not (getattr(member, "__doc__", None) or "").strip():
+                    missing.append(f"{name}.{attr}")
+                if not attr.startswith("_"):
+                    assert f"def {attr}(" in stub, f"{name}.{attr} not in the stubs"
+    assert not missing, missing
