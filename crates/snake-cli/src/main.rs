@@ -18,6 +18,7 @@ use snake_core::{Method, RunError, Scenario, Simulation};
 mod common;
 mod csv_thread;
 mod interrupt;
+mod optimize;
 mod plot;
 mod show;
 mod sweep;
@@ -61,6 +62,9 @@ enum Command {
     /// Run a base scenario over one or two parameters in parallel and
     /// write one summary row per case.
     Sweep(sweep::SweepArgs),
+    /// Search gait or controller parameters by CMA-ES (maximise or
+    /// minimise a metric under constraints) and write every evaluation.
+    Optimize(optimize::OptimizeArgs),
     /// Draw figures (PNG and SVG) of a run or of a sweep summary.
     Plot(plot::PlotArgs),
 }
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
             overrides,
         } => show::command(&scenario, &overrides),
         Command::Sweep(args) => sweep::main(&args),
+        Command::Optimize(args) => optimize::main(&args),
         Command::Plot(args) => plot::main(&args),
     };
     match result {

@@ -298,6 +298,20 @@ pub enum PlotCommand {
         #[arg(long, value_enum, default_value_t = Formats::Both)]
         format: Formats,
     },
+    /// Draw an optimisation history (`snake-cli optimize`'s CSV): the
+    /// convergence and the evaluated points over the two most important
+    /// parameters.
+    Optimize {
+        /// History CSV written by `snake-cli optimize`.
+        history: PathBuf,
+        /// Figure file, `.png` or `.svg` (default: the history's name with
+        /// the extension `.png`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Figure title (default: the parameters' names).
+        #[arg(long)]
+        title: Option<String>,
+    },
 }
 
 /// `snake-cli plot`.
@@ -341,5 +355,10 @@ pub fn main(args: &PlotArgs) -> Result<(), Failure> {
             log_x: *log_x,
             formats: *format,
         }),
+        PlotCommand::Optimize {
+            history,
+            output,
+            title,
+        } => crate::optimize::plot_command(history, output.as_deref(), title.as_deref()),
     }
 }

@@ -25,6 +25,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 use snake_study::{metrics_window, Error, Summary};
 
+mod optimize;
+pub use optimize::optimize_figure;
+
 /// Errors of this crate (the study's: a kind and a message).
 type Failure = Error;
 

@@ -1,0 +1,269 @@
+//! `snake-cli optimize`: the arguments, the files and the progress lines
+//! of a gait optimisation. The engine (the optimisation file, CMA-ES, the
+//! evaluations, the history and the best scenario) is `snake-study`.
+//!
+//! A bad optimisation file fails at once (exit 2) before anything runs;
+//! the history and the best scenario appear only when the optimisation
+//! completed (exit 0); Ctrl-C stops it with exit 130 and writes nothing.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use snake_study::{best_scenario_toml, format_number, Generation, OptimizeSpec};
+
+use crate::common::{Destination, Failure};
+
+/// Arguments of `snake-cli optimize`.
+#[derive(Debug, clap::Args)]
+pub struct OptimizeArgs {
+    /// Optimisation file (TOML): `base` scenario, `[set]`, `[[parameter]]`
+    /// tables (`key`, `min`, `max`, optional `scale = "log"`), `maximize`
+    /// or `minimize`, optional `constraints` and `[cmaes]` settings.
+    pub file: PathBuf,
+    /// History CSV path (one row per evaluation); `-` for standard output.
+    /// Default: the optimisation file's name with the extension `.csv`.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Also write the best scenario as a complete scenario file (TOML)
+    /// that `snake-cli run` reproduces exactly.
+    #[arg(long, value_name = "FILE")]
+    pub best: Option<PathBuf>,
+    /// Worker threads (default: one per core). The result does not depend
+    /// on it.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    pub threads: Option<u64>,
+}
+
+/// Four significant digits for a line a person reads (the CSV holds every
+/// digit).
+fn short(v: f64) -> String {
+    if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
+        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// The progress line of a generation.
+fn generation_line(g: &Generation, keys: &[String]) -> String {
+    let best = match g.best {
+        Some(b) => match b.judgement.objective {
+            Some(o) => {
+                let at: Vec<String> = keys
+                    .iter()
+                    .zip(&b.values)
+                    .map(|(k, v)| format!("{k} = {}", short(*v)))
+                    .collect();
+                format!(
+                    "best {}{} at {}",
+                    short(o),
+                    if b.feasible() { "" } else { " (infeasible)" },
+                    at.join(", ")
+                )
+            }
+            None => "no successful evaluation yet".to_string(),
+        },
+        None => "no evaluation yet".to_string(),
+    };
+    let failed = g
+        .population
+        .iter()
+        .filter(|e| e.judgement.objective.is_none())
+        .count();
+    let infeasible = g
+        .population
+        .iter()
+        .filter(|e| e.judgement.objective.is_some() && !e.feasible())
+        .count();
+    let mut notes = String::new();
+    if infeasible > 0 {
+        notes.push_str(&format!(", {infeasible} infeasible"));
+    }
+    if failed > 0 {
+        notes.push_str(&format!(", {failed} failed"));
+    }
+    format!(
+        "snake-cli: generation {} (run {}, λ = {}{notes}): {} evaluations, {best}, σ = {}",
+        g.generation,
+        g.restart,
+        g.population.len(),
+        g.evaluations,
+        short(g.sigma)
+    )
+}
+
+/// `snake-cli optimize`.
+pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
+    let started = Instant::now();
+    let spec = OptimizeSpec::from_file(&args.file)?;
+    let target = match &args.output {
+        Some(p) => p.clone(),
+        None => {
+            let stem = args.file.file_stem().unwrap_or_else(|| "history".as_ref());
+            PathBuf::from(stem).with_extension("csv")
+        }
+    };
+    if args.best.as_deref() == Some(Path::new("-")) && target == Path::new("-") {
+        return Err(Failure::input(
+            "--best - and -o - would both write to standard output; give one of them a file",
+        ));
+    }
+    // Open both outputs now: a bad path fails before any simulating.
+    let (destination, out) = Destination::open(&target)?;
+    let best_output = match &args.best {
+        Some(p) => match Destination::open(p) {
+            Ok(d) => Some(d),
+            Err(f) => {
+                destination.discard();
+                return Err(f);
+            }
+        },
+        None => None,
+    };
+    let discard_all = |destination: Destination, best: Option<(Destination, Box<dyn Write + Send>)>| {
+        destination.discard();
+        if let Some((d, _)) = best {
+            d.discard();
+        }
+    };
+    let pool = match snake_study::thread_pool(args.threads.map(|n| n as usize)) {
+        Ok(pool) => pool,
+        Err(e) => {
+            discard_all(destination, best_output);
+            return Err(e.into());
+        }
+    };
+    let threads = pool.current_num_threads();
+    let keys = spec.keys();
+    let over: Vec<String> = spec
+        .parameters
+        .iter()
+        .map(|p| {
+            format!(
+                "{} in [{}, {}]{}",
+                p.key,
+                format_number(p.min),
+                format_number(p.max),
+                if p.log { " (log)" } else { "" }
+            )
+        })
+        .collect();
+    let constraints = if spec.constraints.is_empty() {
+        String::new()
+    } else {
+        let c: Vec<String> = spec.constraints.iter().map(|c| c.describe()).collect();
+        format!(" subject to {}", c.join(", "))
+    };
+    eprintln!(
+        "snake-cli: optimize {} (base {}): {}{constraints} over {}; CMA-ES seed {}, budget {} evaluations, on {threads} thread{}",
+        spec.source,
+        spec.base_path.display(),
+        spec.objective.describe(),
+        over.join(", "),
+        spec.cmaes.seed,
+        spec.cmaes.max_evaluations,
+        if threads == 1 { "" } else { "s" }
+    );
+    let mut progress = |g: &Generation| eprintln!("{}", generation_line(g, &keys));
+    let history =
+        match snake_study::run_optimization(&pool, &spec, &mut progress, crate::interrupt::flag())
+        {
+            Ok(h) => h,
+            Err(e) => {
+                discard_all(destination, best_output);
+                let mut f = Failure::from(e);
+                if f.code == crate::interrupt::EXIT_INTERRUPTED {
+                    f.message = "interrupted; no history written".to_string();
+                }
+                return Err(f);
+            }
+        };
+    let best_text = match &best_output {
+        Some(_) => match best_scenario_toml(&spec, &history) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                discard_all(destination, best_output);
+                return Err(e.into());
+            }
+        },
+        None => None,
+    };
+    if let Err(e) = history.write_csv(out) {
+        discard_all(destination, best_output);
+        return Err(Failure::runtime(format!(
+            "{}: writing history: {e}",
+            target.display()
+        )));
+    }
+    if let (Some((best_destination, mut best_out)), Some(text)) = (best_output, best_text) {
+        let written = best_out
+            .write_all(text.as_bytes())
+            .and_then(|_| best_out.flush());
+        drop(best_out);
+        if let Err(e) = written {
+            best_destination.discard();
+            destination.discard();
+            return Err(Failure::runtime(format!("writing the best scenario: {e}")));
+        }
+        destination.commit()?;
+        best_destination.commit()?;
+        if let Some(p) = &args.best {
+            eprintln!("snake-cli: best scenario -> {}", p.display());
+        }
+    } else {
+        destination.commit()?;
+    }
+    let wall = started.elapsed().as_secs_f64();
+    eprintln!(
+        "snake-cli: {} evaluations in {wall:.2} s wall time (stopped: {}) -> {}",
+        history.evaluations.len(),
+        history.termination,
+        target.display()
+    );
+    match history.best_evaluation() {
+        Some(b) if b.judgement.objective.is_some() => {
+            let at: Vec<String> = keys
+                .iter()
+                .zip(&b.values)
+                .map(|(k, v)| format!("{k} = {}", format_number(*v)))
+                .collect();
+            eprintln!(
+                "snake-cli: best ({}): {}{} at {} (evaluation {})",
+                spec.objective.describe(),
+                format_number(b.judgement.objective.unwrap_or_default()),
+                if b.feasible() {
+                    ""
+                } else {
+                    " — INFEASIBLE: no evaluation met every constraint"
+                },
+                at.join(", "),
+                b.evaluation
+            );
+            Ok(())
+        }
+        _ => Err(Failure::runtime(format!(
+            "no evaluation succeeded (see the status and message columns of {})",
+            target.display()
+        ))),
+    }
+}
+
+/// `snake-cli plot optimize`.
+pub fn plot_command(
+    history: &Path,
+    output: Option<&Path>,
+    title: Option<&str>,
+) -> Result<(), Failure> {
+    let table = snake_study::HistoryTable::read_csv(history)?;
+    let target = match output {
+        Some(p) => p.to_path_buf(),
+        None => PathBuf::from(history.file_stem().unwrap_or_else(|| "optimize".as_ref()))
+            .with_extension("png"),
+    };
+    for f in snake_plot::optimize_figure(&table, &target, title)? {
+        eprintln!("snake-cli: wrote {}", f.display());
+    }
+    Ok(())
+}
