@@ -321,7 +321,16 @@ fn spec_from_keywords(
             "snake_rs.optimize: cannot write the settings as TOML: {e}"
         ))
     })?;
-    OptimizeSpec::from_toml_str(&text, "snake_rs.optimize", Path::new("")).map_err(study_error)
+    OptimizeSpec::from_toml_str(&text, "snake_rs.optimize", Path::new("")).map_err(|mut e| {
+        // A TOML error quotes the generated text (line, column, a caret):
+        // the user wrote keywords, so keep only what it says.
+        if e.message.contains("TOML parse error") {
+            if let Some(last) = e.message.lines().rev().find(|l| !l.trim().is_empty()) {
+                e.message = format!("snake_rs.optimize: {}", last.trim());
+            }
+        }
+        study_error(e)
+    })
 }
 
 /// One generation as the progress callback's dict.
@@ -558,8 +567,9 @@ impl PyOptimizationResult {
 /// `progress`, if given, is called after each generation with a dict
 /// {"generation", "evaluations", "restart", "sigma", "objectives" (this
 /// generation's, None for a failed run), "best_objective",
-/// "best_feasible", "best_parameters"}; an exception it raises stops the
-/// optimisation and is raised. Ctrl-C stops it (KeyboardInterrupt).
+/// "best_feasible", "best_parameters"} (from the engine's thread, with the
+/// interpreter lock held); an exception it raises stops the optimisation
+/// and is raised. Ctrl-C stops it (KeyboardInterrupt).
 ///
 /// Raises ScenarioError (a ValueError naming the file or keyword, key and
 /// rule) for bad settings (min ≥ max, unknown metric or key, a text key,

@@ -462,3 +462,13 @@ def test_optimisation_names_are_public_documented_and_stubbed():
                 if not attr.startswith("_"):
                     assert f"def {attr}(" in stub, f"{name}.{attr} not in the stubs"
     assert not missing, missing
+
+
+def test_optimize_keyword_typos_are_named_plainly(paper_toml):
+    kw = keyword_form(paper_toml)
+    kw["cmaes"] = {"popsize": 4}
+    with pytest.raises(snake_rs.ScenarioError) as info:
+        snake_rs.optimize(**kw)
+    message = str(info.value)
+    assert "unknown field `popsize`" in message and "`population`" in message
+    assert "line" not in message  # no reference to text the user did not write
