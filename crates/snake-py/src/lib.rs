@@ -44,7 +44,7 @@ fn column_names(links: usize) -> PyResult<Vec<String>> {
 ///   arrays, with metrics, solver statistics and the CLI's CSV.
 /// * `Simulator(scenario)`: the resumable stepper, with external joint
 ///   torques for Python controllers.
-/// * `evaluate_many(scenario, keys, x) -> SweepResult`: N points of k
+/// * `evaluate_many(scenario, keys, X) -> SweepResult`: N points of k
 ///   numeric keys run in parallel (for optimisers driven from Python);
 ///   `optimize(path or keywords) -> OptimizationResult`: the CMA-ES
 ///   optimisation of `snake-cli optimize`.

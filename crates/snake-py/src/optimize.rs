@@ -49,7 +49,7 @@ fn key_list(keys: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
     Ok(out)
 }
 
-/// `x` as a row-major float64 N × k matrix, checked: two dimensions, k
+/// `X` as a row-major float64 N × k matrix, checked: two dimensions, k
 /// columns, at least one row, every value finite.
 fn points(py: Python<'_>, x: &Bound<'_, PyAny>, keys: &[String]) -> PyResult<Vec<f64>> {
     let np = py.import("numpy")?;
@@ -127,21 +127,21 @@ fn points_table(plan: &PointKeys, results: Vec<PointResult>) -> PySweepResult {
     PySweepResult::new(Summary { header, rows }, kinds)
 }
 
-/// Runs the scenario at each row of `x` (the values of `keys`) and returns
-/// one row of metrics per point, in the order of `x`.
+/// Runs the scenario at each row of `X` (the values of `keys`) and returns
+/// one row of metrics per point, in the order of `X`.
 ///
 /// `scenario` is a `Scenario` or the path of a scenario file;
 /// `overrides` (a mapping {"section.key": value}) is applied to it first.
 /// `keys` are k distinct numeric scenario keys ("gait.amplitude_deg",
-/// …; integer keys take whole numbers); `x` is an N × k array (anything
-/// `numpy.asarray` makes one of): row i sets key j to `x[i, j]`. Each
+/// …; integer keys take whole numbers); `X` is an N × k array (anything
+/// `numpy.asarray` makes one of): row i sets key j to `X[i, j]`. Each
 /// point runs exactly as `snake_rs.run` / `snake-cli run` would run that
 /// scenario (the same metrics window), on `threads` threads (default one
 /// per core) with the interpreter lock released; Ctrl-C stops it
 /// (KeyboardInterrupt). The numbers do not depend on `threads`.
 ///
 /// Returns a `SweepResult` with the columns of a sweep table: `case` (the
-/// row of `x`), one column per key, `status` ("ok" or "failed"), the
+/// row of `X`), one column per key, `status` ("ok" or "failed"), the
 /// metrics (`mean_forward_velocity` in m/s, `cost_of_transport`,
 /// `peak_torque` in N·m, …), the per-joint tracking errors, the window,
 /// solver counts and `message`. A point whose run fails is reported in its
@@ -151,16 +151,17 @@ fn points_table(plan: &PointKeys, results: Vec<PointResult>) -> PySweepResult {
 /// A point whose values make an invalid scenario (a negative amplitude, a
 /// fractional value of an integer key such as `robot.links`) is a failed
 /// row too, with the reason in `message`, so an optimiser may propose any
-/// point. Raises before running anything: TypeError or ValueError for `x`
+/// point. Raises before running anything: TypeError or ValueError for `X`
 /// not an N × k array of finite numbers (naming the row, column and key),
 /// ScenarioError (a ValueError) for an unknown, text or repeated key.
 #[pyfunction]
-#[pyo3(signature = (scenario, keys, x, *, overrides = None, threads = None))]
+#[pyo3(signature = (scenario, keys, X, *, overrides = None, threads = None))]
+#[allow(non_snake_case)] // `X`: the N × k design matrix, named as in scikit-learn
 pub fn evaluate_many(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     keys: &Bound<'_, PyAny>,
-    x: &Bound<'_, PyAny>,
+    X: &Bound<'_, PyAny>,
     overrides: Option<&Bound<'_, PyAny>>,
     threads: Option<usize>,
 ) -> PyResult<PySweepResult> {
@@ -170,7 +171,7 @@ pub fn evaluate_many(
     let base: PyScenario = resolve(py, scenario, overrides)?;
     let keys = key_list(keys)?;
     let plan = PointKeys::new(&base.inner, &keys, "evaluate_many").map_err(study_error)?;
-    let values = points(py, x, &keys)?;
+    let values = points(py, X, &keys)?;
     let pool = snake_study::thread_pool(threads).map_err(study_error)?;
     let cancel = AtomicBool::new(false);
     let results = run_interruptible(

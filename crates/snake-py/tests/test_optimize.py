@@ -91,6 +91,9 @@ def test_evaluate_many_overrides_and_paths(short, paper_toml):
     # Any array-like of numbers, integers included.
     c = snake_rs.evaluate_many(short, KEYS, [[30, 60], [45, 40]])
     assert c.rows == b.rows
+    # The keyword names.
+    d = snake_rs.evaluate_many(scenario=short, keys=KEYS, X=POINTS[:2], threads=1)
+    assert d.rows == b.rows
 
 
 def test_evaluate_many_integer_key(short):
@@ -139,7 +142,7 @@ def test_evaluate_many_reports_an_invalid_point_in_its_row(short):
 def test_evaluate_many_bad_input_raises_before_running(short, keys, x, error, words):
     with pytest.raises(error) as info:
         snake_rs.evaluate_many(short, keys, x)
-    message = str(info.value).replace("x[", "X[")
+    message = str(info.value)
     for w in words:
         assert w in message, (w, message)
 

@@ -6,7 +6,7 @@ simulated by the snake-rs Rust core.
   arrays, with metrics, solver statistics and the CLI's CSV.
 * ``Simulator(scenario)``: the resumable stepper, with external joint
   torques for Python controllers.
-* ``evaluate_many(scenario, keys, x) -> SweepResult``: N points of k numeric
+* ``evaluate_many(scenario, keys, X) -> SweepResult``: N points of k numeric
   keys run in parallel, one row of metrics each (for pycma, ``cmaes`` or
   Optuna driven from Python); ``optimize(path or keywords) ->
   OptimizationResult``: the CMA-ES of ``snake-cli optimize``.

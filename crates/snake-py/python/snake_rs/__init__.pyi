@@ -490,21 +490,21 @@ _Objective = Union[str, Mapping[str, float]]
 def evaluate_many(
     scenario: Union[Scenario, _Path],
     keys: Sequence[str],
-    x: npt.ArrayLike,
+    X: npt.ArrayLike,
     *,
     overrides: Optional[_Overrides] = None,
     threads: Optional[int] = None,
 ) -> SweepResult:
-    """Runs the scenario at each row of ``x`` (N × k, row i sets ``keys[j]``
-    to ``x[i, j]``), in parallel (GIL released, Ctrl-C stops it), and
-    returns one row of metrics per point in the order of ``x``: the columns
-    of a sweep table (``case`` = row of ``x``, the keys, ``status``, the
+    """Runs the scenario at each row of ``X`` (N × k, row i sets ``keys[j]``
+    to ``X[i, j]``), in parallel (GIL released, Ctrl-C stops it), and
+    returns one row of metrics per point in the order of ``X``: the columns
+    of a sweep table (``case`` = row of ``X``, the keys, ``status``, the
     metrics in m/s, W, J, N·m, …, ``message``). A point whose scenario is
     invalid or whose run fails is a "failed" row with masked cells (never
     NaN). The numbers equal ``run(scenario with the point)``'s and do not
     depend on ``threads``.
 
-    Raises ValueError for ``x`` not an N × k array of finite numbers and
+    Raises ValueError for ``X`` not an N × k array of finite numbers and
     ScenarioError (a ValueError) for an unknown, text or repeated key,
     before running anything.
     """
