@@ -1,6 +1,7 @@
 //! The figure of an optimisation history (`snake-cli optimize`'s CSV):
 //! (a) convergence, the best objective so far and the median objective of
-//! each generation against the generation; (b) the evaluated points over
+//! each generation's feasible evaluations against the generation, every
+//! evaluation as a dot (grey feasible, pink infeasible); (b) the evaluated points over
 //! the two most important parameters, coloured by generation, the best
 //! ringed in red.
 //!
@@ -10,6 +11,9 @@
 use std::path::{Path, PathBuf};
 
 use snake_study::{Error, HistoryTable};
+
+/// Infeasible evaluations in the convergence panel.
+const INFEASIBLE: plotters::style::RGBColor = plotters::style::RGBColor(245, 170, 170);
 
 use crate::{
     color, data_range, ensure_font, key_label, save, tick, viridis, Formats, Grid, Line, Panel,
@@ -62,10 +66,18 @@ pub fn optimize_figure(
                 best_line.push((g as f64, b));
             }
         }
-        let mut objs: Vec<f64> = rows.iter().filter_map(|&i| history.objective[i]).collect();
-        for &o in &objs {
-            all.push((g as f64, o, GREY));
+        for &i in &rows {
+            if let Some(o) = history.objective[i] {
+                let c = if history.feasible[i] { GREY } else { INFEASIBLE };
+                all.push((g as f64, o, c));
+            }
         }
+        // The median of the feasible evaluations.
+        let mut objs: Vec<f64> = rows
+            .iter()
+            .filter(|&&i| history.feasible[i])
+            .filter_map(|&i| history.objective[i])
+            .collect();
         objs.sort_by(f64::total_cmp);
         if !objs.is_empty() {
             let m = objs.len();
@@ -87,7 +99,7 @@ pub fn optimize_figure(
         None => "no successful evaluation".into(),
     };
     note.push_str(&format!(
-        "; {} evaluations, {infeasible} infeasible, {failed} failed",
+        "; {} evaluations: grey feasible, pink {infeasible} infeasible; {failed} failed (not shown)",
         history.objective.len()
     ));
     let convergence = Panel {
@@ -96,7 +108,7 @@ pub fn optimize_figure(
         y_desc: "objective".into(),
         lines: vec![
             Line::new("best so far", color(3), best_line).width(3),
-            Line::new("median of the generation", color(0), median_line).markers(),
+            Line::new("median of the feasible ones", color(0), median_line).markers(),
         ],
         dots: all,
         legend: Some(plotters::chart::SeriesLabelPosition::LowerRight),
