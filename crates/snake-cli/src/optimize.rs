@@ -122,7 +122,8 @@ pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
         },
         None => None,
     };
-    let discard_all = |destination: Destination, best: Option<(Destination, Box<dyn Write + Send>)>| {
+    let discard_all = |destination: Destination,
+                       best: Option<(Destination, Box<dyn Write + Send>)>| {
         destination.discard();
         if let Some((d, _)) = best {
             d.discard();
@@ -167,19 +168,22 @@ pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
         if threads == 1 { "" } else { "s" }
     );
     let mut progress = |g: &Generation| eprintln!("{}", generation_line(g, &keys));
-    let history =
-        match snake_study::run_optimization(&pool, &spec, &mut progress, crate::interrupt::flag())
-        {
-            Ok(h) => h,
-            Err(e) => {
-                discard_all(destination, best_output);
-                let mut f = Failure::from(e);
-                if f.code == crate::interrupt::EXIT_INTERRUPTED {
-                    f.message = "interrupted; no history written".to_string();
-                }
-                return Err(f);
+    let history = match snake_study::run_optimization(
+        &pool,
+        &spec,
+        &mut progress,
+        crate::interrupt::flag(),
+    ) {
+        Ok(h) => h,
+        Err(e) => {
+            discard_all(destination, best_output);
+            let mut f = Failure::from(e);
+            if f.code == crate::interrupt::EXIT_INTERRUPTED {
+                f.message = "interrupted; no history written".to_string();
             }
-        };
+            return Err(f);
+        }
+    };
     let best_text = match &best_output {
         Some(_) => match best_scenario_toml(&spec, &history) {
             Ok(t) => Some(t),

@@ -14,13 +14,17 @@ fn write_opt(dir: &Path, name: &str, body: &str) -> PathBuf {
     let path = dir.join(name);
     fs::write(
         &path,
-        format!("base = {:?}\n{body}", base.canonicalize().unwrap().display().to_string()),
+        format!(
+            "base = {:?}\n{body}",
+            base.canonicalize().unwrap().display().to_string()
+        ),
     )
     .unwrap();
     path
 }
 
-const SHORT: &str = "[set]\nsimulation.duration = 8.0\nsimulation.output_interval = 0.1\nmetrics.periods = 2\n";
+const SHORT: &str =
+    "[set]\nsimulation.duration = 8.0\nsimulation.output_interval = 0.1\nmetrics.periods = 2\n";
 
 fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
     let mut r = csv::Reader::from_path(path).unwrap();
@@ -42,8 +46,16 @@ fn col(header: &[String], name: &str) -> usize {
 /// The value after `label` in `snake-cli run`'s summary, e.g. the mean
 /// forward velocity printed with 6 decimals.
 fn printed(text: &str, label: &str) -> f64 {
-    let rest = &text[text.find(label).unwrap_or_else(|| panic!("{label} not in {text}")) + label.len()..];
-    rest.split_whitespace().next().unwrap().trim_end_matches(',').parse().unwrap()
+    let rest = &text[text
+        .find(label)
+        .unwrap_or_else(|| panic!("{label} not in {text}"))
+        + label.len()..];
+    rest.split_whitespace()
+        .next()
+        .unwrap()
+        .trim_end_matches(',')
+        .parse()
+        .unwrap()
 }
 
 #[test]
@@ -60,7 +72,16 @@ fn history_best_file_and_rerun_agree() {
         ),
     );
     let out = snake(
-        &["optimize", "opt.toml", "-o", "h.csv", "--best", "best.toml", "--threads", "2"],
+        &[
+            "optimize",
+            "opt.toml",
+            "-o",
+            "h.csv",
+            "--best",
+            "best.toml",
+            "--threads",
+            "2",
+        ],
         &dir,
     );
     let err = stderr(&out);
@@ -88,12 +109,19 @@ fn history_best_file_and_rerun_agree() {
     let best = rows
         .iter()
         .filter(|r| r[f] == "true")
-        .max_by(|a, b| a[o].parse::<f64>().unwrap().total_cmp(&b[o].parse().unwrap()))
+        .max_by(|a, b| {
+            a[o].parse::<f64>()
+                .unwrap()
+                .total_cmp(&b[o].parse().unwrap())
+        })
         .unwrap();
     let best_text = fs::read_to_string(dir.join("best.toml")).unwrap();
     // The best file holds the best row's values, digit for digit.
     let a = &best[col(&header, "gait.amplitude_deg")];
-    assert!(best_text.contains(&format!("amplitude_deg = {a}")), "{a} not in\n{best_text}");
+    assert!(
+        best_text.contains(&format!("amplitude_deg = {a}")),
+        "{a} not in\n{best_text}"
+    );
 
     // `snake-cli run` on it reproduces the row's metrics (printed to 6
     // decimals) ...
@@ -108,13 +136,20 @@ fn history_best_file_and_rerun_agree() {
     // ... and exactly, as a one-case sweep over the best file (every digit).
     fs::write(
         dir.join("again.toml"),
-        format!("base = \"best.toml\"\n[[parameter]]\nkey = \"gait.amplitude_deg\"\nvalues = [{a}]\n"),
+        format!(
+            "base = \"best.toml\"\n[[parameter]]\nkey = \"gait.amplitude_deg\"\nvalues = [{a}]\n"
+        ),
     )
     .unwrap();
     let sweep = snake(&["sweep", "again.toml", "-o", "again.csv"], &dir);
     assert!(sweep.status.success(), "{}", stderr(&sweep));
     let (sh, sr) = read_csv(&dir.join("again.csv"));
-    for m in ["mean_forward_velocity", "energy", "cost_of_transport", "peak_torque"] {
+    for m in [
+        "mean_forward_velocity",
+        "energy",
+        "cost_of_transport",
+        "peak_torque",
+    ] {
         assert_eq!(sr[0][col(&sh, m)], best[col(&header, m)], "{m}");
     }
 
@@ -142,7 +177,10 @@ fn same_seed_same_bytes_on_one_and_two_threads() {
         ),
     );
     for (threads, name) in [("1", "a.csv"), ("2", "b.csv")] {
-        let out = snake(&["optimize", "opt.toml", "-o", name, "--threads", threads], &dir);
+        let out = snake(
+            &["optimize", "opt.toml", "-o", name, "--threads", threads],
+            &dir,
+        );
         assert!(out.status.success(), "{}", stderr(&out));
     }
     let a = fs::read(dir.join("a.csv")).unwrap();
@@ -190,7 +228,10 @@ fn bad_input_exits_2_naming_the_key_and_writes_nothing() {
     for (i, (body, want)) in cases.iter().enumerate() {
         let name = format!("bad{i}.toml");
         write_opt(&dir, &name, body);
-        let out = snake(&["optimize", &name, "-o", "h.csv", "--best", "b.toml"], &dir);
+        let out = snake(
+            &["optimize", &name, "-o", "h.csv", "--best", "b.toml"],
+            &dir,
+        );
         let err = stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{body}\n{err}");
         assert!(err.contains(want), "{want:?} not in {err}");
@@ -199,7 +240,11 @@ fn bad_input_exits_2_naming_the_key_and_writes_nothing() {
         assert!(!dir.join("h.csv").exists() && !dir.join("b.toml").exists());
     }
     // A bad output path fails before anything runs, too.
-    write_opt(&dir, "ok.toml", &format!("maximize = \"mean_forward_velocity\"\n{SHORT}{p}"));
+    write_opt(
+        &dir,
+        "ok.toml",
+        &format!("maximize = \"mean_forward_velocity\"\n{SHORT}{p}"),
+    );
     let out = snake(&["optimize", "ok.toml", "-o", "no/such/dir/h.csv"], &dir);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
     assert!(!stderr(&out).contains("generation"));
@@ -219,18 +264,38 @@ fn optimize_beats_the_papers_gait() {
          [[parameter]]\nkey = \"gait.phase_shift_deg\"\nmin = 20\nmax = 110\n\
          [cmaes]\nseed = 1\npopulation = 6\nmax_evaluations = 36\n",
     );
-    let out = snake(&["optimize", "opt.toml", "-o", "h.csv", "--best", "best.toml"], &dir);
+    let out = snake(
+        &["optimize", "opt.toml", "-o", "h.csv", "--best", "best.toml"],
+        &dir,
+    );
     assert!(out.status.success(), "{}", stderr(&out));
     let fast = snake(
-        &["run", "best.toml", "-o", "fast.csv", "--set", "simulation.duration=60", "--set", "simulation.output_interval=0.01"],
+        &[
+            "run",
+            "best.toml",
+            "-o",
+            "fast.csv",
+            "--set",
+            "simulation.duration=60",
+            "--set",
+            "simulation.output_interval=0.01",
+        ],
         &dir,
     );
     let paper = snake(
-        &["run", common::repo().join("configs/paper.toml").to_str().unwrap(), "-o", "paper.csv"],
+        &[
+            "run",
+            common::repo().join("configs/paper.toml").to_str().unwrap(),
+            "-o",
+            "paper.csv",
+        ],
         &dir,
     );
     assert!(fast.status.success() && paper.status.success());
-    let (vf, vp) = (printed(&stderr(&fast), "s): "), printed(&stderr(&paper), "s): "));
+    let (vf, vp) = (
+        printed(&stderr(&fast), "s): "),
+        printed(&stderr(&paper), "s): "),
+    );
     assert!((vp - 0.133).abs() < 0.001, "paper gait {vp}");
     assert!(vf > vp * 1.05, "optimised {vf} m/s, paper {vp} m/s");
 }

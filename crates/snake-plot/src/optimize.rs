@@ -68,7 +68,11 @@ pub fn optimize_figure(
         }
         for &i in &rows {
             if let Some(o) = history.objective[i] {
-                let c = if history.feasible[i] { GREY } else { INFEASIBLE };
+                let c = if history.feasible[i] {
+                    GREY
+                } else {
+                    INFEASIBLE
+                };
                 all.push((g as f64, o, c));
             }
         }
@@ -167,9 +171,9 @@ pub fn optimize_figure(
         }
     };
     let grid = Grid {
-        title: title.map(str::to_string).unwrap_or_else(|| {
-            format!("CMA-ES over {}", history.keys.join(", "))
-        }),
+        title: title
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("CMA-ES over {}", history.keys.join(", "))),
         size: (1500, 610),
         rows: 1,
         cols: 2,

@@ -225,7 +225,7 @@ pub fn evaluate_points(
     cancel: &AtomicBool,
 ) -> Result<Vec<PointResult>, Error> {
     let k = keys.keys.len();
-    if points.len() % k != 0 {
+    if !points.len().is_multiple_of(k) {
         return Err(Error::input(format!(
             "{}: {} values do not make whole points of {k} keys ({}): give an N × {k} matrix",
             keys.source,
@@ -274,7 +274,12 @@ pub fn evaluate_points(
 }
 
 /// A point's result from its case result, through the summary row.
-fn point_result(index: usize, values: &[String], joints: usize, result: &CaseResult) -> PointResult {
+fn point_result(
+    index: usize,
+    values: &[String],
+    joints: usize,
+    result: &CaseResult,
+) -> PointResult {
     let row = row_cells(index, values, joints, result);
     // Row layout (see `header_for`): case, values, status, metrics, ….
     let status_col = 1 + values.len();

@@ -46,11 +46,11 @@ pub use optimize::{
     MAX_EVALUATIONS, MAX_OPT_POPULATION,
 };
 pub use optimize_history::{spearman, HistoryTable};
-pub use snake_cmaes::Fitness;
 pub use run::{
     metrics_window, run_all, run_case, run_cases, run_chunk, run_scenarios, thread_pool,
     CaseResult, Progress,
 };
+pub use snake_cmaes::Fitness;
 pub use summary::{
     header, header_for, metric_goal, row, row_cells, scenarios_summary, summary, Best, Goal,
     Summary, METRIC_COLUMNS, TRAILING_COLUMNS,

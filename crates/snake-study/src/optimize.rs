@@ -416,12 +416,18 @@ impl OptimizeSpec {
         let mut parameters = Vec::new();
         for (i, p) in file.parameter.iter().enumerate() {
             let what = format!("[[parameter]] {} (`{}`)", i + 1, p.key);
-            let min = number(&p.min)
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| bad(format!("{what}: `min` = {}: must be a finite number", p.min)))?;
-            let max = number(&p.max)
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| bad(format!("{what}: `max` = {}: must be a finite number", p.max)))?;
+            let min = number(&p.min).filter(|x| x.is_finite()).ok_or_else(|| {
+                bad(format!(
+                    "{what}: `min` = {}: must be a finite number",
+                    p.min
+                ))
+            })?;
+            let max = number(&p.max).filter(|x| x.is_finite()).ok_or_else(|| {
+                bad(format!(
+                    "{what}: `max` = {}: must be a finite number",
+                    p.max
+                ))
+            })?;
             if min >= max {
                 return Err(bad(format!(
                     "{what}: `min` = {} must be below `max` = {}",
@@ -474,19 +480,17 @@ impl OptimizeSpec {
         let c = &file.cmaes;
         let seed = match &c.seed {
             None => 0,
-            Some(v) => integer_in(v, 0, i64::MAX).ok_or_else(|| {
-                bad(format!("[cmaes] `seed` = {v}: must be an integer ≥ 0"))
-            })? as u64,
+            Some(v) => integer_in(v, 0, i64::MAX)
+                .ok_or_else(|| bad(format!("[cmaes] `seed` = {v}: must be an integer ≥ 0")))?
+                as u64,
         };
         let population = match &c.population {
             None => None,
-            Some(v) => Some(
-                integer_in(v, 2, MAX_OPT_POPULATION as i64).ok_or_else(|| {
-                    bad(format!(
-                        "[cmaes] `population` = {v}: must be an integer from 2 to {MAX_OPT_POPULATION}"
-                    ))
-                })? as usize,
-            ),
+            Some(v) => Some(integer_in(v, 2, MAX_OPT_POPULATION as i64).ok_or_else(|| {
+                bad(format!(
+                    "[cmaes] `population` = {v}: must be an integer from 2 to {MAX_OPT_POPULATION}"
+                ))
+            })? as usize),
         };
         let sigma0 = match &c.sigma0 {
             None => DEFAULT_SIGMA0,
@@ -506,11 +510,13 @@ impl OptimizeSpec {
         };
         let tolerance = match &c.tolerance {
             None => DEFAULT_TOLERANCE,
-            Some(v) => number(v).filter(|t| t.is_finite() && *t >= 0.0).ok_or_else(|| {
-                bad(format!(
-                    "[cmaes] `tolerance` = {v}: must be a finite number ≥ 0 (objective units)"
-                ))
-            })?,
+            Some(v) => number(v)
+                .filter(|t| t.is_finite() && *t >= 0.0)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "[cmaes] `tolerance` = {v}: must be a finite number ≥ 0 (objective units)"
+                    ))
+                })?,
         };
         let restarts = match &c.restarts {
             None => 0,
@@ -551,9 +557,7 @@ impl OptimizeSpec {
 
     /// The scenario at parameter values `values` (one per parameter).
     pub fn scenario_at(&self, values: &[f64]) -> Result<Scenario, Error> {
-        self.point_keys()?
-            .scenario(values, 0)
-            .map_err(Error::input)
+        self.point_keys()?.scenario(values, 0).map_err(Error::input)
     }
 
     /// The strategy's options: normalised box [0, 1]ᵏ, start, σ₀, λ,
@@ -741,7 +745,13 @@ pub struct History {
 /// The columns of the history CSV before the metrics.
 pub const HISTORY_LEADING: &[&str] = &["generation", "evaluation", "restart"];
 /// The columns between the parameters and the metrics.
-pub const HISTORY_STATUS: &[&str] = &["status", "feasible", "objective", "best_so_far", "violation"];
+pub const HISTORY_STATUS: &[&str] = &[
+    "status",
+    "feasible",
+    "objective",
+    "best_so_far",
+    "violation",
+];
 
 /// Runs the optimisation on `pool`: CMA-ES asks for a population, the
 /// points are evaluated in parallel ([`evaluate_points`]), judged by the
@@ -856,7 +866,11 @@ impl History {
     /// empty cells where a value is missing, never NaN).
     pub fn row(&self, i: usize) -> Vec<String> {
         let e = &self.evaluations[i];
-        let opt = |v: Option<f64>| v.filter(|x| x.is_finite()).map(format_number).unwrap_or_default();
+        let opt = |v: Option<f64>| {
+            v.filter(|x| x.is_finite())
+                .map(format_number)
+                .unwrap_or_default()
+        };
         let mut row = vec![
             e.generation.to_string(),
             e.evaluation.to_string(),
@@ -925,7 +939,10 @@ pub fn best_scenario_toml(spec: &OptimizeSpec, history: &History) -> Result<Stri
     }
     text.push_str(&format!(
         "#   objective {}{}\n",
-        best.judgement.objective.map(format_number).unwrap_or_default(),
+        best.judgement
+            .objective
+            .map(format_number)
+            .unwrap_or_default(),
         if best.feasible() {
             String::new()
         } else {

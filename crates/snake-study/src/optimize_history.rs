@@ -48,7 +48,10 @@ impl HistoryTable {
         let lead = HISTORY_LEADING.len();
         let status = header.iter().position(|h| h == HISTORY_STATUS[0]);
         let ok_header = header.len() > lead
-            && header[..lead].iter().zip(HISTORY_LEADING).all(|(a, b)| a == b)
+            && header[..lead]
+                .iter()
+                .zip(HISTORY_LEADING)
+                .all(|(a, b)| a == b)
             && status.is_some_and(|s| {
                 s > lead
                     && header.len() >= s + HISTORY_STATUS.len()

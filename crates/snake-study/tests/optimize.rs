@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use snake_study::{
-    best_scenario_toml, run_optimization, thread_pool, ErrorKind, History, OptimizeSpec,
-    PointKeys, PointStatus,
+    best_scenario_toml, run_optimization, thread_pool, ErrorKind, History, OptimizeSpec, PointKeys,
+    PointStatus,
 };
 
 fn configs() -> PathBuf {
@@ -17,13 +17,12 @@ fn configs() -> PathBuf {
 /// An optimisation over the paper robot (base `configs/paper.toml`), runs
 /// of `duration` s with two gait periods of metrics.
 fn spec(body: &str) -> Result<OptimizeSpec, snake_study::Error> {
-    let text = format!(
-        "base = \"paper.toml\"\n{body}\n"
-    );
+    let text = format!("base = \"paper.toml\"\n{body}\n");
     OptimizeSpec::from_toml_str(&text, "test.toml", &configs())
 }
 
-const SHORT: &str = "[set]\nsimulation.duration = 8.0\nsimulation.output_interval = 0.1\nmetrics.periods = 2\n";
+const SHORT: &str =
+    "[set]\nsimulation.duration = 8.0\nsimulation.output_interval = 0.1\nmetrics.periods = 2\n";
 
 fn run(spec: &OptimizeSpec, threads: usize) -> History {
     let pool = thread_pool(Some(threads)).unwrap();
@@ -218,7 +217,7 @@ fn bad_optimisation_files_name_the_key_and_rule() {
     let p = "[[parameter]]\nkey = \"gait.amplitude_deg\"\nmin = 10\nmax = 60\n";
     let cases: Vec<(String, &[&str])> = vec![
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"gait.amplitude_deg\"\nmin = 60\nmax = 10\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"gait.amplitude_deg\"\nmin = 60\nmax = 10\n".to_string(),
             &["[[parameter]] 1", "`min` = 60", "below `max` = 10"],
         ),
         (
@@ -246,15 +245,15 @@ fn bad_optimisation_files_name_the_key_and_rule() {
             &["[cmaes] `population` = 1", "from 2"],
         ),
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"controller.kind\"\nmin = 1\nmax = 2\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"controller.kind\"\nmin = 1\nmax = 2\n".to_string(),
             &["controller.kind", "holds text"],
         ),
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"gait.amplitud\"\nmin = 1\nmax = 2\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"gait.amplitud\"\nmin = 1\nmax = 2\n".to_string(),
             &["unknown scenario key `gait.amplitud`", "gait.amplitude_deg"],
         ),
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"friction.cn\"\nmin = 0\nmax = 2\nscale = \"log\"\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"friction.cn\"\nmin = 0\nmax = 2\nscale = \"log\"\n".to_string(),
             &["[[parameter]] 1 (`friction.cn`)", "needs `min` > 0"],
         ),
         (
@@ -267,7 +266,7 @@ fn bad_optimisation_files_name_the_key_and_rule() {
         ),
         (p.to_string(), &["no objective"]),
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"robot.mass\"\nmin = -1\nmax = 2\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"robot.mass\"\nmin = -1\nmax = 2\n".to_string(),
             &["box corner", "robot.mass"],
         ),
         (
@@ -279,7 +278,7 @@ fn bad_optimisation_files_name_the_key_and_rule() {
             &["[cmaes] `max_evaluations` = 0"],
         ),
         (
-            format!("maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"robot.links\"\nmin = 3.5\nmax = 8\n"),
+            "maximize = \"mean_forward_velocity\"\n[[parameter]]\nkey = \"robot.links\"\nmin = 3.5\nmax = 8\n".to_string(),
             &["robot.links", "whole numbers"],
         ),
     ];
