@@ -18,7 +18,7 @@ shortened scenario (``--duration``, default 20 s); the best gait is then
 run for the paper's full 60 s and compared with the paper's 13.3 cm/s.
 
     pip install cma ./crates/snake-py
-    python examples/optimize_with_pycma.py                 # about a minute
+    python examples/optimize_with_pycma.py                 # a few seconds
     python examples/optimize_with_pycma.py --omega --max-evaluations 120
 
 Run with ``--help`` for the options.
