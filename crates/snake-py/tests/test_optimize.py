@@ -116,10 +116,9 @@ def test_evaluate_many_reports_an_invalid_point_in_its_row(short):
     messages = dict(t.failed)
     assert "robot.links" in messages[1] and "whole" in messages[1]
     assert "robot.mass" in messages[2]
-    df = pytest.importorskip("pandas")
+    pytest.importorskip("pandas")
     frame = t.to_pandas()
     assert frame["mean_forward_velocity"].isna().tolist() == [False, True, True]
-    del df
 
 
 @pytest.mark.parametrize(
