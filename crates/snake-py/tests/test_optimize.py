@@ -474,3 +474,26 @@ def test_optimize_keyword_typos_are_named_plainly(paper_toml):
     message = str(info.value)
     assert "unknown field `popsize`" in message and "`population`" in message
     assert "line" not in message  # no reference to text the user did not write
+
+
+def test_optimize_log_scale_keyword_forms_agree(paper_toml, tmp_path):
+    common = dict(
+        base=paper_toml,
+        maximize="mean_forward_velocity",
+        set={"simulation.duration": 6.0},
+        cmaes={"seed": 3, "population": 4, "max_evaluations": 12},
+    )
+    as_mapping = snake_rs.optimize(
+        parameters={"friction.cn": {"min": 1.0, "max": 30.0, "scale": "log"}}, **common
+    )
+    as_list = snake_rs.optimize(
+        parameters=[{"key": "friction.cn", "min": 1.0, "max": 30.0, "scale": "log"}], **common
+    )
+    assert as_mapping.history.rows == as_list.history.rows
+    cn = as_mapping.history["friction.cn"]
+    assert ((cn >= 1.0) & (cn <= 30.0)).all()
+    # The log scale is really applied: the linear box gives other points.
+    linear = snake_rs.optimize(parameters={"friction.cn": (1.0, 30.0)}, **common)
+    assert not np.array_equal(linear.history["friction.cn"], cn)
+    with pytest.raises(snake_rs.ScenarioError, match="log"):
+        snake_rs.optimize(parameters={"friction.cn": {"min": 0.0, "max": 30.0, "scale": "log"}}, **common)
