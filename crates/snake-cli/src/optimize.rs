@@ -94,10 +94,39 @@ fn generation_line(g: &Generation, keys: &[String]) -> String {
     )
 }
 
+/// A scenario or sweep file given to `optimize` is refused with the
+/// command it is for; other errors pass unchanged.
+fn wrong_file(e: snake_study::Error, path: &Path) -> Failure {
+    if e.kind != snake_study::ErrorKind::Input {
+        return e.into();
+    }
+    let shown = path.display();
+    let table: Option<toml::Table> =
+        snake_core::scenario::read_text_bounded(path, snake_core::scenario::MAX_INPUT_BYTES)
+            .ok()
+            .and_then(|t| toml::from_str(&t).ok());
+    let Some(table) = table else {
+        return e.into();
+    };
+    let objective = table.contains_key("maximize") || table.contains_key("minimize");
+    if crate::common::file_kind(path) == Some(crate::common::FileKind::Scenario) {
+        Failure::input(format!(
+            "{shown}: this is a scenario file, not an optimisation file (one has `base = \"scenario.toml\"`, `maximize` or `minimize` and `[[parameter]]` tables with `min` and `max`); run it with `snake-cli run {shown}`"
+        ))
+    } else if !objective && table.contains_key("parameter") {
+        Failure::input(format!(
+            "{shown}: this looks like a sweep file (no `maximize` or `minimize`); run it with `snake-cli sweep {shown}`, or add an objective to optimise ({})",
+            e.message
+        ))
+    } else {
+        e.into()
+    }
+}
+
 /// `snake-cli optimize`.
 pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
     let started = Instant::now();
-    let spec = OptimizeSpec::from_file(&args.file)?;
+    let spec = OptimizeSpec::from_file(&args.file).map_err(|e| wrong_file(e, &args.file))?;
     let target = match &args.output {
         Some(p) => p.clone(),
         None => {

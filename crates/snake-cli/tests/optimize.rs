@@ -239,6 +239,14 @@ fn bad_input_exits_2_naming_the_key_and_writes_nothing() {
         assert!(!err.contains("generation"), "it ran: {err}");
         assert!(!dir.join("h.csv").exists() && !dir.join("b.toml").exists());
     }
+    // A scenario or a sweep file is refused with the command it is for.
+    let paper = common::repo().join("configs/paper.toml");
+    let sweep = common::repo().join("configs/fig9_cn_sweep.toml");
+    for (file, want) in [(&paper, "snake-cli run"), (&sweep, "snake-cli sweep")] {
+        let out = snake(&["optimize", file.to_str().unwrap(), "-o", "h.csv"], &dir);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(stderr(&out).contains(want), "{}", stderr(&out));
+    }
     // A bad output path fails before anything runs, too.
     write_opt(
         &dir,
@@ -298,4 +306,57 @@ fn optimize_beats_the_papers_gait() {
     );
     assert!((vp - 0.133).abs() < 0.001, "paper gait {vp}");
     assert!(vf > vp * 1.05, "optimised {vf} m/s, paper {vp} m/s");
+}
+
+/// Ctrl-C stops an optimisation with exit 130; neither output is written
+/// and an existing history file is left as it was.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_optimisation_writes_nothing() {
+    use std::process::{Command, Stdio};
+    use std::time::{Duration, Instant};
+    let dir = scratch("opt-interrupt");
+    write_opt(
+        &dir,
+        "opt.toml",
+        "maximize = \"mean_forward_velocity\"\n\
+         [set]\nsimulation.duration = 100000.0\nsimulation.output_interval = 10.0\nsolver.max_steps = 1000000000\n\
+         [[parameter]]\nkey = \"gait.amplitude_deg\"\nmin = 10\nmax = 80\n\
+         [cmaes]\nmax_evaluations = 1000\n",
+    );
+    fs::write(dir.join("h.csv"), "precious\n").unwrap();
+    let listing = || {
+        let mut v: Vec<String> = fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let before = listing();
+    let child = Command::new(env!("CARGO_BIN_EXE_snake-cli"))
+        .args(["optimize", "opt.toml", "-o", "h.csv", "--best", "b.toml"])
+        .current_dir(&dir)
+        .stdin(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Under way once both temporary outputs exist.
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while listing().len() < before.len() + 2 {
+        assert!(Instant::now() < deadline, "the optimisation never started");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted; no history written"), "{err}");
+    assert_eq!(listing(), before, "a temporary file was left");
+    assert_eq!(fs::read_to_string(dir.join("h.csv")).unwrap(), "precious\n");
 }

@@ -11,7 +11,15 @@
 //!   ([`thread_pool`]), results in case order, a cancellation flag and a
 //!   progress callback passed in (no global state);
 //! * [`Summary`]: the table of one row per case, its CSV (the bytes of
-//!   `snake-cli sweep`), failures per case in their rows.
+//!   `snake-cli sweep`), failures per case in their rows;
+//! * [`evaluate_points`]: N points of k numeric keys (an N × k matrix) run
+//!   as sweep cases in parallel, one metrics row per point, in order (for
+//!   external optimisers);
+//! * [`OptimizeSpec`] / [`run_optimization`]: gait optimisation by CMA-ES
+//!   (`snake-cmaes`) over a box of parameters, an objective of metrics and
+//!   constraints on metrics, each population run by [`evaluate_points`];
+//!   the [`History`] of every evaluation and its CSV, the best scenario as
+//!   a TOML file ([`best_scenario_toml`]).
 //!
 //! No physics lives here: every number comes from `snake-core`; front ends
 //! (CLI, Python) hold argument parsing, files and progress display only.
