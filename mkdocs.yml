@@ -67,6 +67,8 @@ nav:
   - Python API:
       - Reference: python.md
       - "Scaling out: Dask and Ray": scaling.md
+      - "Optimisation from Python": optimization-python.md
+      - "Reinforcement learning (Gymnasium)": rl.md
   - JavaScript API:
       - Install and use: javascript.md
       - Reference: javascript-reference.md
