@@ -7,7 +7,8 @@ use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
 use snake_core::output::OutputFile;
-use snake_core::Scenario;
+use snake_core::record::{estimated_csv_bytes, ColumnSelection};
+use snake_core::{Observation, SampleSink, Scenario, SnakeModel};
 
 /// Exit code for a failed simulation or output.
 pub const EXIT_FAILURE: u8 = 1;
@@ -66,6 +67,57 @@ pub fn load_scenario(path: &Path, overrides: &[String]) -> Result<Scenario, Fail
         })?
         .with_overrides_str(overrides, "--set")
         .map_err(Failure::input)
+}
+
+/// The CSV columns `run` writes: those of `--columns LIST`, or all.
+pub fn select_columns(scenario: &Scenario, list: Option<&str>) -> Result<ColumnSelection, Failure> {
+    let links = scenario.robot.links as usize;
+    let guidance = scenario.guidance_columns();
+    match list {
+        None => Ok(ColumnSelection::all(links, guidance)),
+        Some(list) => ColumnSelection::parse(list, links, guidance)
+            .map_err(|e| Failure::input(format!("--columns: {e}"))),
+    }
+}
+
+/// A CSV estimated above this many bytes gets a warning before the run.
+pub const LARGE_CSV_BYTES: u64 = 1_000_000_000;
+
+/// The warning for a run whose CSV of `columns` would exceed
+/// [`LARGE_CSV_BYTES`], with the estimate and what to do about it.
+pub fn large_output_warning(scenario: &Scenario, columns: &ColumnSelection) -> Option<String> {
+    let rows = scenario.output_times().len();
+    let bytes = estimated_csv_bytes(rows, columns.len());
+    (bytes > LARGE_CSV_BYTES).then(|| {
+        format!(
+            "the CSV will be about {:.1} GB ({rows} rows × {} columns, about {} bytes a number); to write less, select columns with --columns (e.g. --columns t,px,py,vt), raise simulation.output_interval (now {} s), or use --summary-only",
+            bytes as f64 / 1e9,
+            columns.len(),
+            snake_core::record::CSV_BYTES_PER_VALUE,
+            scenario.simulation.output_interval,
+        )
+    })
+}
+
+/// A sink that keeps nothing (`run --summary-only`: the metrics are
+/// accumulated by the simulation itself); it does not even build the
+/// observations.
+pub struct Discard;
+
+impl SampleSink for Discard {
+    type Error = io::Error;
+    fn sample(&mut self, _observation: &Observation) -> io::Result<()> {
+        Ok(())
+    }
+    fn sample_state(
+        &mut self,
+        _model: &mut SnakeModel,
+        _t: f64,
+        _state: &[f64],
+        _scratch: &mut Observation,
+    ) -> io::Result<()> {
+        Ok(())
+    }
 }
 
 /// Checks that files can be created in the existing directory `dir` (by

@@ -10,7 +10,7 @@ use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-use snake_core::record::{CsvWriter, GuidanceColumns};
+use snake_core::record::{column_count_with, ColumnSelection, CsvWriter, GuidanceColumns};
 use snake_core::{Observation, SampleSink, SnakeModel};
 
 /// Samples per batch handed to the writer thread.
@@ -30,13 +30,24 @@ pub struct ThreadedCsvSink {
 }
 
 impl ThreadedCsvSink {
-    /// Writes the header at once, then starts the writer thread with a
-    /// copy of `model` (whose parameters must not change during the run).
-    pub fn new(out: Box<dyn Write + Send>, model: &SnakeModel) -> io::Result<ThreadedCsvSink> {
+    /// Writes the header of `columns` (a selection of the model's table)
+    /// at once, then starts the writer thread with a copy of `model`
+    /// (whose parameters must not change during the run).
+    pub fn new(
+        out: Box<dyn Write + Send>,
+        model: &SnakeModel,
+        columns: &ColumnSelection,
+    ) -> io::Result<ThreadedCsvSink> {
         let links = model.links();
+        if columns.table_width() != column_count_with(links, GuidanceColumns::of(model)) {
+            return Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "the column selection is of another table than the model's",
+            ));
+        }
         // t, the active path segment (discrete state), the state.
         let record = 2 + model.layout().dimension();
-        let mut csv = CsvWriter::with_guidance(out, links, GuidanceColumns::of(model))?;
+        let mut csv = CsvWriter::with_columns(out, columns)?;
         let mut model = model.clone();
         let (to_writer, batches) = mpsc::sync_channel::<Vec<f64>>(QUEUE);
         let (give_back, spare) = mpsc::channel::<Vec<f64>>();
@@ -188,6 +199,7 @@ mod tests {
         let mut sink = ThreadedCsvSink::new(
             Box::new(std::fs::File::create(&via_run).unwrap()),
             sim.model(),
+            &ColumnSelection::all(5, GuidanceColumns::None),
         )
         .unwrap();
         let mut sim = sim;
@@ -197,6 +209,7 @@ mod tests {
         let mut sink = ThreadedCsvSink::new(
             Box::new(std::fs::File::create(&via_obs).unwrap()),
             sim.model(),
+            &ColumnSelection::all(5, GuidanceColumns::None),
         )
         .unwrap();
         for o in &observations {

@@ -12,8 +12,9 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{Parser, Subcommand};
+use snake_core::record::ColumnSelection;
 use snake_core::run::{run_prepared, RunOptions};
-use snake_core::{Method, RunError, Scenario, Simulation};
+use snake_core::{Method, RunError, SampleSink, Scenario, Simulation};
 
 mod common;
 mod csv_thread;
@@ -45,6 +46,14 @@ enum Command {
         /// file name with the extension `.csv`, in the current directory.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Write only these CSV columns, in the order given, e.g.
+        /// `t,px,py,vt` or `t,theta_*` (`NAME_*`: every column of a
+        /// per-link or per-joint group).
+        #[arg(long, value_name = "LIST", conflicts_with = "summary_only")]
+        columns: Option<String>,
+        /// Write no CSV: run and print only the summary.
+        #[arg(long, conflicts_with = "output")]
+        summary_only: bool,
         /// Override a scenario key, e.g. `--set friction.cn=5` (repeatable).
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         overrides: Vec<String>,
@@ -72,8 +81,17 @@ fn main() -> ExitCode {
         Command::Run {
             scenario,
             output,
+            columns,
+            summary_only,
             overrides,
-        } => run(&scenario, output.as_deref(), &overrides),
+        } => {
+            let what = if summary_only {
+                Output::SummaryOnly
+            } else {
+                Output::Csv(output, columns)
+            };
+            run(&scenario, what, &overrides)
+        }
         Command::Show {
             scenario,
             overrides,
@@ -90,11 +108,30 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(scenario_path: &Path, output: Option<&Path>, overrides: &[String]) -> Result<(), Failure> {
+/// What `run` writes.
+enum Output {
+    /// The CSV at this path (default: from the scenario's name), with
+    /// these columns (default: all).
+    Csv(Option<PathBuf>, Option<String>),
+    /// No CSV: only the summary (`--summary-only`).
+    SummaryOnly,
+}
+
+fn run(scenario_path: &Path, output: Output, overrides: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
     let scenario = load_scenario(scenario_path, overrides)?;
+    let (output, columns) = match output {
+        Output::SummaryOnly => {
+            let summary = simulate(&scenario, None)?;
+            let wall = started.elapsed().as_secs_f64();
+            eprint!("{}", summary.render(scenario_path, None, wall));
+            return Ok(());
+        }
+        Output::Csv(output, columns) => (output, columns),
+    };
+    let columns = common::select_columns(&scenario, columns.as_deref())?;
     let target = match output {
-        Some(p) => p.to_path_buf(),
+        Some(p) => p,
         None => {
             let stem = scenario_path
                 .file_stem()
@@ -103,12 +140,15 @@ fn run(scenario_path: &Path, output: Option<&Path>, overrides: &[String]) -> Res
         }
     };
     let (destination, out) = Destination::open(&target)?;
-    let result = simulate(&scenario, out);
+    if let Some(warning) = common::large_output_warning(&scenario, &columns) {
+        eprintln!("snake-cli: warning: {warning}");
+    }
+    let result = simulate(&scenario, Some((out, &columns)));
     match result {
         Ok(summary) => {
             destination.commit()?;
             let wall = started.elapsed().as_secs_f64();
-            eprint!("{}", summary.render(scenario_path, &target, wall));
+            eprint!("{}", summary.render(scenario_path, Some(&target), wall));
             Ok(())
         }
         Err(f) => {
@@ -126,13 +166,16 @@ struct Summary {
 }
 
 impl Summary {
-    fn render(&self, scenario_path: &Path, target: &Path, wall: f64) -> String {
+    fn render(&self, scenario_path: &Path, target: Option<&Path>, wall: f64) -> String {
         let s = &self.report.stats;
+        let target = match target {
+            Some(t) => format!("{} ({} rows)", t.display(), self.report.samples),
+            None => "summary only, no CSV written".to_string(),
+        };
         let mut text = format!(
-            "snake-cli: {} -> {} ({} rows)\n  simulated {} s in {:.3} s wall time\n  steps: {} accepted, {} rejected; RHS evaluations: {}\n  final CM: px = {:.6} m, py = {:.6} m\n",
+            "snake-cli: {} -> {}\n  simulated {} s in {:.3} s wall time\n  steps: {} accepted, {} rejected; RHS evaluations: {}\n  final CM: px = {:.6} m, py = {:.6} m\n",
             scenario_path.display(),
-            target.display(),
-            self.report.samples,
+            target,
             match self.report.stopped_at {
                 Some(t) => format!("{t:.3}"),
                 None => self.scenario.simulation.duration.to_string(),
@@ -198,31 +241,54 @@ impl Summary {
     }
 }
 
-fn simulate(scenario: &Scenario, out: Box<dyn Write + Send>) -> Result<Summary, Failure> {
+/// Runs `scenario`, writing the `columns` of its CSV to `out`, or with
+/// `None` writing nothing.
+fn simulate(
+    scenario: &Scenario,
+    out: Option<(Box<dyn Write + Send>, &ColumnSelection)>,
+) -> Result<Summary, Failure> {
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
-    // Rows are formatted on a second thread while the integration goes on.
-    let writer = csv_thread::ThreadedCsvSink::new(out, sim.model())
-        .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
-    let mut sink = interrupt::Interruptible(writer);
-    let report = run_prepared(&mut sim, scenario, &RunOptions::default(), &mut sink).map_err(
-        |e| match e {
-            RunError::Solver(e) => Failure::runtime(format!("simulation failed: {e}")),
-            RunError::Sink(e) if e.kind() == std::io::ErrorKind::Interrupted => Failure {
-                code: interrupt::EXIT_INTERRUPTED,
-                message: "interrupted; no output written".to_string(),
-            },
-            RunError::Sink(e) => Failure::runtime(format!("writing output: {e}")),
-            other => Failure::input(other),
-        },
-    )?;
-    sink.0
-        .finish()
-        .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
+    let report = match out {
+        None => {
+            let mut sink = interrupt::Interruptible(common::Discard);
+            drive(&mut sim, scenario, &mut sink)?
+        }
+        Some((out, columns)) => {
+            // Rows are formatted on a second thread while the integration
+            // goes on.
+            let writer = csv_thread::ThreadedCsvSink::new(out, sim.model(), columns)
+                .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
+            let mut sink = interrupt::Interruptible(writer);
+            let report = drive(&mut sim, scenario, &mut sink)?;
+            sink.0
+                .finish()
+                .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
+            report
+        }
+    };
     let layout = sim.model().layout();
     Ok(Summary {
         scenario: scenario.clone(),
         final_px: sim.state()[layout.px()],
         final_py: sim.state()[layout.py()],
         report,
+    })
+}
+
+/// Runs the prepared simulation into `sink`, with the run's failures as
+/// exit codes.
+fn drive<S: SampleSink<Error = std::io::Error>>(
+    sim: &mut Simulation,
+    scenario: &Scenario,
+    sink: &mut S,
+) -> Result<snake_core::RunReport, Failure> {
+    run_prepared(sim, scenario, &RunOptions::default(), sink).map_err(|e| match e {
+        RunError::Solver(e) => Failure::runtime(format!("simulation failed: {e}")),
+        RunError::Sink(e) if e.kind() == std::io::ErrorKind::Interrupted => Failure {
+            code: interrupt::EXIT_INTERRUPTED,
+            message: "interrupted; no output written".to_string(),
+        },
+        RunError::Sink(e) => Failure::runtime(format!("writing output: {e}")),
+        other => Failure::input(other),
     })
 }

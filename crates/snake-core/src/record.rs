@@ -1,5 +1,7 @@
-//! The trajectory table: column names and a streaming CSV writer with
-//! shortest round-trip number formatting.
+//! The trajectory table: column names, a selection of columns
+//! ([`ColumnSelection`]), a streaming CSV writer with shortest round-trip
+//! number formatting, and the size estimate of a table
+//! ([`estimated_csv_bytes`]).
 
 use std::io::{self, Write};
 
@@ -82,6 +84,239 @@ pub fn column_names(links: usize) -> Vec<String> {
     names
 }
 
+/// The per-link and per-joint column groups, in table order, with whether
+/// each has one column per link (else one per joint).
+const GROUPS: [(&str, bool); 7] = [
+    ("theta", true),
+    ("dtheta", true),
+    ("phi", false),
+    ("phi_ref", false),
+    ("u", false),
+    ("x", true),
+    ("y", true),
+];
+
+/// The columns before the groups.
+const LEADING: [&str; 7] = ["t", "px", "py", "vx", "vy", "vt", "heading"];
+
+/// A choice of the table's columns, in the order they are written: the
+/// whole table ([`ColumnSelection::all`]) or a list such as
+/// `t,px,py,vt` ([`ColumnSelection::parse`]). The values a
+/// [`CsvWriter`] writes for a selected column are the very bytes the full
+/// table has in that column.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ColumnSelection {
+    /// The selected columns' names, in output order.
+    names: Vec<String>,
+    /// Their positions in the full row ([`column_names_with`] order).
+    indices: Vec<usize>,
+    /// Columns of the full table.
+    width: usize,
+}
+
+/// Why a column list was refused; the message names the column and the
+/// valid ones.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ColumnError {
+    /// The list names no column (empty, or an empty item as in `t,,px`).
+    #[error("an empty column name in `{list}`; give names separated by commas, e.g. `t,px,py,vt`")]
+    Empty {
+        /// The list as given.
+        list: String,
+    },
+    /// A name that is not a column of this table.
+    #[error("unknown column `{name}`; the columns are {valid}")]
+    Unknown {
+        /// The name as given.
+        name: String,
+        /// The valid names, with groups as `theta_1 … theta_5` (`theta_*`).
+        valid: String,
+    },
+    /// A column named twice (directly or through a group such as `theta_*`).
+    #[error("column `{name}` is selected twice")]
+    Duplicate {
+        /// The column's name.
+        name: String,
+    },
+}
+
+impl ColumnSelection {
+    /// Every column of the table for `links` links with the guidance
+    /// columns `guidance`, in table order.
+    pub fn all(links: usize, guidance: GuidanceColumns) -> ColumnSelection {
+        let names = column_names_with(links, guidance);
+        ColumnSelection {
+            indices: (0..names.len()).collect(),
+            width: names.len(),
+            names,
+        }
+    }
+
+    /// The columns named in `list`, comma-separated, in the order given
+    /// (spaces around names are ignored). A name is a column of
+    /// [`column_names_with`]`(links, guidance)`, or a group `NAME_*` for
+    /// all the columns `NAME_1, NAME_2, …` of one per-link or per-joint
+    /// group (`theta`, `dtheta`, `phi`, `phi_ref`, `u`, `x`, `y`; `phi_*`
+    /// is the joint angles only, not `phi_ref_*`). A column may be named
+    /// once.
+    pub fn parse(
+        list: &str,
+        links: usize,
+        guidance: GuidanceColumns,
+    ) -> Result<ColumnSelection, ColumnError> {
+        let width = column_count_with(links, guidance);
+        let joints = links.saturating_sub(1);
+        let mut names = Vec::new();
+        let mut indices = Vec::new();
+        let mut taken = vec![false; width];
+        let mut take = |index: usize, names: &mut Vec<String>| -> Result<(), ColumnError> {
+            let name = column_name(index, links, guidance);
+            if std::mem::replace(&mut taken[index], true) {
+                return Err(ColumnError::Duplicate { name });
+            }
+            names.push(name);
+            indices.push(index);
+            Ok(())
+        };
+        for item in list.split(',').map(str::trim) {
+            if item.is_empty() {
+                return Err(ColumnError::Empty {
+                    list: list.to_string(),
+                });
+            }
+            let unknown = || ColumnError::Unknown {
+                name: item.to_string(),
+                valid: describe_columns(links, guidance),
+            };
+            if let Some(i) = LEADING.iter().position(|&c| c == item) {
+                take(i, &mut names)?;
+                continue;
+            }
+            let mut trailing = std::iter::once("power").chain(guidance.names().iter().copied());
+            if let Some(i) = trailing.position(|c| c == item) {
+                take(column_count(links) - 1 + i, &mut names)?;
+                continue;
+            }
+            let (prefix, suffix) = item.rsplit_once('_').ok_or_else(unknown)?;
+            let mut start = LEADING.len();
+            let mut found = None;
+            for (group, per_link) in GROUPS {
+                let count = if per_link { links } else { joints };
+                if group == prefix {
+                    found = Some((start, count));
+                    break;
+                }
+                start += count;
+            }
+            let (start, count) = found.ok_or_else(unknown)?;
+            if suffix == "*" {
+                for k in 0..count {
+                    take(start + k, &mut names)?;
+                }
+                continue;
+            }
+            // Only the name as the table spells it: `theta_1`, not `theta_01`.
+            match suffix.parse::<usize>() {
+                Ok(k) if (1..=count).contains(&k) && suffix == k.to_string() => {
+                    take(start + k - 1, &mut names)?;
+                }
+                _ => return Err(unknown()),
+            }
+        }
+        Ok(ColumnSelection {
+            names,
+            indices,
+            width,
+        })
+    }
+
+    /// The selected columns' names, in output order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The selected columns' positions in the full row, in output order.
+    pub fn indices(&self) -> &[usize] {
+        &self.indices
+    }
+
+    /// Number of selected columns.
+    pub fn len(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Whether no column is selected (never, for a parsed selection).
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// Number of columns of the full table.
+    pub fn table_width(&self) -> usize {
+        self.width
+    }
+
+    /// Whether this is the whole table in table order.
+    pub fn is_all(&self) -> bool {
+        self.indices.len() == self.width && self.indices.iter().enumerate().all(|(i, &c)| i == c)
+    }
+}
+
+/// The name of column `index` of the table (see [`column_names_with`]).
+fn column_name(index: usize, links: usize, guidance: GuidanceColumns) -> String {
+    if index < LEADING.len() {
+        return LEADING[index].to_string();
+    }
+    let joints = links.saturating_sub(1);
+    let mut start = LEADING.len();
+    for (group, per_link) in GROUPS {
+        let count = if per_link { links } else { joints };
+        if index < start + count {
+            return format!("{group}_{}", index - start + 1);
+        }
+        start += count;
+    }
+    match index - start {
+        0 => "power".to_string(),
+        i => guidance.names()[i - 1].to_string(),
+    }
+}
+
+/// The valid column names in words: `` `t`, `px`, …, `theta_1` … `theta_5`
+/// (`theta_*`), … ``.
+fn describe_columns(links: usize, guidance: GuidanceColumns) -> String {
+    let joints = links.saturating_sub(1);
+    let mut parts: Vec<String> = LEADING.iter().map(|c| format!("`{c}`")).collect();
+    for (group, per_link) in GROUPS {
+        let count = if per_link { links } else { joints };
+        parts.push(match count {
+            1 => format!("`{group}_1` (`{group}_*`)"),
+            _ => format!("`{group}_1` … `{group}_{count}` (`{group}_*`)"),
+        });
+    }
+    parts.extend(
+        std::iter::once("power")
+            .chain(guidance.names().iter().copied())
+            .map(|c| format!("`{c}`")),
+    );
+    format!("{} (for {links} links)", parts.join(", "))
+}
+
+/// Bytes a CSV number takes on average, with its separator: the
+/// trajectories' numbers are mostly 17-digit shortest forms such as
+/// `-0.12345678901234567` (19 characters and a comma); 2,000 links over
+/// 60 s wrote 1.66 GB for 6,001 × 14,005 numbers, 19.8 bytes each.
+pub const CSV_BYTES_PER_VALUE: u64 = 20;
+
+/// About how many bytes a table of `rows` rows and `columns` columns takes
+/// as CSV (header included): rows × columns × [`CSV_BYTES_PER_VALUE`]. An
+/// estimate for warnings, not a bound.
+pub fn estimated_csv_bytes(rows: u64, columns: usize) -> u64 {
+    let header = columns as u64 * 12;
+    rows.saturating_mul(columns as u64)
+        .saturating_mul(CSV_BYTES_PER_VALUE)
+        .saturating_add(header)
+}
+
 /// Writes observations as CSV rows. Numbers use the shortest
 /// representation that reads back to the same f64 (zmij, a Schubfach
 /// algorithm; byte-for-byte the same text as Ryū, and faster). A non-finite value
@@ -89,12 +324,18 @@ pub fn column_names(links: usize) -> Vec<String> {
 /// reaches a file silently.
 pub struct CsvWriter<W: Write> {
     out: W,
+    /// The written columns' names.
     names: Vec<String>,
     number: zmij::Buffer,
     /// The row being formatted, long enough for the longest possible row
     /// (every number at its longest, [`MAX_NUMBER_BYTES`], plus a
     /// separator): one write to `out` per row.
     line: Vec<u8>,
+    /// With a selection of columns: their positions in the full row, and
+    /// the full row's values (reused: no allocation per row).
+    selection: Option<(Vec<usize>, Vec<f64>)>,
+    /// Columns of the full row.
+    width: usize,
 }
 
 /// The longest text zmij writes for an f64 (e.g. `-2.2250738585072014e-308`
@@ -110,15 +351,32 @@ impl<W: Write> CsvWriter<W> {
 
     /// Writes the header row for `links` links and the guidance columns
     /// `guidance` ([`GuidanceColumns::of`] the model).
-    pub fn with_guidance(mut out: W, links: usize, guidance: GuidanceColumns) -> io::Result<Self> {
-        let names = column_names_with(links, guidance);
+    pub fn with_guidance(out: W, links: usize, guidance: GuidanceColumns) -> io::Result<Self> {
+        Self::with_columns(out, &ColumnSelection::all(links, guidance))
+    }
+
+    /// Writes the header row of the selected columns; every row then has
+    /// those columns, in the selection's order, each the same text as in
+    /// the full table. The rows given are still full rows (an
+    /// [`Observation`] of the selection's table, or [`write_row`](Self::write_row)
+    /// with every column).
+    pub fn with_columns(mut out: W, columns: &ColumnSelection) -> io::Result<Self> {
+        let names = columns.names().to_vec();
         out.write_all(names.join(",").as_bytes())?;
         out.write_all(b"\n")?;
+        let selection = (!columns.is_all()).then(|| {
+            (
+                columns.indices().to_vec(),
+                Vec::with_capacity(columns.width),
+            )
+        });
         Ok(CsvWriter {
             out,
-            line: vec![0; names.len() * (MAX_NUMBER_BYTES + 1)],
+            line: vec![0; names.len().max(1) * (MAX_NUMBER_BYTES + 1)],
             names,
             number: zmij::Buffer::new(),
+            selection,
+            width: columns.width,
         })
     }
 
@@ -133,59 +391,117 @@ impl<W: Write> CsvWriter<W> {
     /// # Panics
     /// If `values` does not have one value per column.
     pub fn write_row(&mut self, values: &[f64]) -> io::Result<()> {
-        assert_eq!(values.len(), self.names.len(), "one value per column");
-        self.write_values(values.iter().copied())
+        assert_eq!(values.len(), self.width, "one value per column");
+        match self.selection.take() {
+            None => self.write_values(values.iter().copied()),
+            Some(selection) => {
+                let written = self.write_selected(&selection.0, values);
+                self.selection = Some(selection);
+                written
+            }
+        }
     }
 
     fn write_values(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
+        if let Some((indices, mut row)) = self.selection.take() {
+            row.clear();
+            let mut too_long = false;
+            for v in values {
+                if row.len() == self.width {
+                    too_long = true;
+                    break;
+                }
+                row.push(v);
+            }
+            let written = if too_long {
+                Err(self.too_long())
+            } else if row.len() < self.width {
+                Err(self.too_short(row.len()))
+            } else {
+                self.write_selected(&indices, &row)
+            };
+            self.selection = Some((indices, row));
+            return written;
+        }
         let mut end = 0;
         let mut written = 0;
         let mut t = 0.0;
         for (column, v) in values.enumerate() {
             if column >= self.names.len() {
-                return Err(io::Error::new(
-                    io::ErrorKind::InvalidData,
-                    format!(
-                        "a row of more than the table's {} columns (a guidance run needs CsvWriter::with_guidance)",
-                        self.names.len()
-                    ),
-                ));
+                return Err(self.too_long());
             }
             written = column + 1;
             if column == 0 {
                 t = v;
             }
-            if !v.is_finite() {
-                return Err(io::Error::new(
-                    io::ErrorKind::InvalidData,
-                    format!(
-                        "non-finite value {v} in column `{}` at t = {} s",
-                        self.names[column],
-                        Compact(t)
-                    ),
-                ));
-            }
-            if column > 0 {
-                self.line[end] = b',';
-                end += 1;
-            }
-            let text = self.number.format_finite(v).as_bytes();
-            copy_short(&mut self.line[end..end + MAX_NUMBER_BYTES], text);
-            end += text.len();
+            self.put(&mut end, column, v, t)?;
         }
         if written < self.names.len() {
+            return Err(self.too_short(written));
+        }
+        self.end_line(end)
+    }
+
+    /// Writes the columns `indices` of the full row `row`.
+    fn write_selected(&mut self, indices: &[usize], row: &[f64]) -> io::Result<()> {
+        let t = row[0];
+        let mut end = 0;
+        for (column, &i) in indices.iter().enumerate() {
+            self.put(&mut end, column, row[i], t)?;
+        }
+        self.end_line(end)
+    }
+
+    /// Formats `v`, the value of written column `column` at time `t`, at
+    /// `end` of the line (after a separator unless it is the first).
+    #[inline(always)]
+    fn put(&mut self, end: &mut usize, column: usize, v: f64, t: f64) -> io::Result<()> {
+        if !v.is_finite() {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidData,
                 format!(
-                    "a row of {written} values for the table's {} columns",
-                    self.names.len()
+                    "non-finite value {v} in column `{}` at t = {} s",
+                    self.names[column],
+                    Compact(t)
                 ),
             ));
         }
+        if column > 0 {
+            self.line[*end] = b',';
+            *end += 1;
+        }
+        let text = self.number.format_finite(v).as_bytes();
+        copy_short(&mut self.line[*end..*end + MAX_NUMBER_BYTES], text);
+        *end += text.len();
+        Ok(())
+    }
+
+    /// Ends the line at `end` and writes it.
+    fn end_line(&mut self, end: usize) -> io::Result<()> {
         // Each column has room for its number and one separator: the
         // last column's is the newline.
         self.line[end] = b'\n';
         self.out.write_all(&self.line[..=end])
+    }
+
+    fn too_long(&self) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "a row of more than the table's {} columns (a guidance run needs CsvWriter::with_guidance)",
+                self.width
+            ),
+        )
+    }
+
+    fn too_short(&self, written: usize) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "a row of {written} values for the table's {} columns",
+                self.width
+            ),
+        )
     }
 
     /// Flushes and returns the underlying writer.
@@ -271,6 +587,209 @@ impl Observation {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Random finite rows of `columns` values (every magnitude and length).
+    fn random_rows(columns: usize, count: usize, mut state: u64) -> Vec<Vec<f64>> {
+        (0..count)
+            .map(|_| {
+                (0..columns)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        let v = f64::from_bits(state);
+                        if v.is_finite() {
+                            v
+                        } else {
+                            (state >> 11) as f64 / 7.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The fields of a CSV text: one vector of strings per line.
+    fn fields(text: &[u8]) -> Vec<Vec<String>> {
+        std::str::from_utf8(text)
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    }
+
+    /// Every selected column of the written table is, byte for byte, the
+    /// column of that name in the full table, in the order asked for,
+    /// with groups expanded in table order; a full row given as an
+    /// observation's values and as a slice writes the same.
+    #[test]
+    fn a_selection_writes_the_full_tables_columns_byte_for_byte() {
+        for (links, guidance) in [
+            (5, GuidanceColumns::None),
+            (2, GuidanceColumns::None),
+            (4, GuidanceColumns::Path),
+        ] {
+            let width = column_count_with(links, guidance);
+            let rows = random_rows(width, 50, 0x1234_5678_9ABC_DEF1 + links as u64);
+            let mut full = CsvWriter::with_guidance(Vec::new(), links, guidance).unwrap();
+            for row in &rows {
+                full.write_row(row).unwrap();
+            }
+            let full = fields(&full.finish().unwrap());
+            let list = match guidance {
+                GuidanceColumns::Path => "vt, t,theta_*,phi_2,segment,power,u_*,heading_ref",
+                _ => "vt, t,theta_*,phi_1,power,u_*",
+            };
+            let selection = ColumnSelection::parse(list, links, guidance).unwrap();
+            // The names asked for, spelled out independently of the parser.
+            let mut expected: Vec<String> = vec!["vt".into(), "t".into()];
+            expected.extend((1..=links).map(|i| format!("theta_{i}")));
+            match guidance {
+                GuidanceColumns::Path => expected.extend(["phi_2".into(), "segment".into()]),
+                _ => expected.push("phi_1".into()),
+            }
+            expected.push("power".into());
+            expected.extend((1..links).map(|i| format!("u_{i}")));
+            if guidance == GuidanceColumns::Path {
+                expected.push("heading_ref".into());
+            }
+            assert_eq!(selection.names(), expected);
+            let mut by_slice = CsvWriter::with_columns(Vec::new(), &selection).unwrap();
+            let mut by_values = CsvWriter::with_columns(Vec::new(), &selection).unwrap();
+            for row in &rows {
+                by_slice.write_row(row).unwrap();
+                by_values.write_values(row.iter().copied()).unwrap();
+            }
+            let by_slice = by_slice.finish().unwrap();
+            assert_eq!(by_slice, by_values.finish().unwrap());
+            let picked = fields(&by_slice);
+            assert_eq!(picked.len(), full.len());
+            assert_eq!(picked[0], expected);
+            for (name, column) in expected.iter().zip(0..) {
+                let at = full[0].iter().position(|c| c == name).unwrap();
+                for (p, f) in picked.iter().zip(&full).skip(1) {
+                    assert_eq!(p[column], f[at], "column {name}");
+                }
+            }
+        }
+    }
+
+    /// The whole table named column by column in table order is the full
+    /// table itself; `NAME_*` is exactly the columns `NAME_<k>`.
+    #[test]
+    fn groups_and_the_whole_list_match_the_table() {
+        let (links, guidance) = (6, GuidanceColumns::Heading);
+        let names = column_names_with(links, guidance);
+        let everything = ColumnSelection::parse(&names.join(","), links, guidance).unwrap();
+        assert!(everything.is_all());
+        assert_eq!(everything, ColumnSelection::all(links, guidance));
+        for group in ["theta", "dtheta", "phi", "phi_ref", "u", "x", "y"] {
+            let selection = ColumnSelection::parse(&format!("{group}_*"), links, guidance).unwrap();
+            let members: Vec<&String> = names
+                .iter()
+                .filter(|n| {
+                    n.strip_prefix(group)
+                        .and_then(|r| r.strip_prefix('_'))
+                        .is_some_and(|k| k.chars().all(|c| c.is_ascii_digit()))
+                })
+                .collect();
+            assert!(members.len() >= links - 1, "{group}");
+            assert_eq!(selection.names().iter().collect::<Vec<_>>(), members);
+            for (&i, name) in selection.indices().iter().zip(selection.names()) {
+                assert_eq!(&names[i], name);
+            }
+        }
+    }
+
+    #[test]
+    fn bad_column_lists_name_the_column_and_the_valid_ones() {
+        let parse = |list: &str, guidance| ColumnSelection::parse(list, 5, guidance);
+        let none = GuidanceColumns::None;
+        for bad in [
+            "speed", "theta_6", "phi_5", "theta_0", "theta_01", "theta", "foo_*", "T",
+        ] {
+            let e = parse(&format!("t,{bad}"), none).unwrap_err();
+            let text = e.to_string();
+            assert!(
+                text.contains(&format!("unknown column `{bad}`")),
+                "{bad}: {text}"
+            );
+            for valid in [
+                "`vt`",
+                "`theta_1` … `theta_5` (`theta_*`)",
+                "`phi_1` … `phi_4`",
+            ] {
+                assert!(text.contains(valid), "{text}");
+            }
+        }
+        // Guidance columns exist only with guidance.
+        let e = parse("cross_track_error", GuidanceColumns::Heading).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("`phi0`, `heading_ref` (for 5 links)"),
+            "{e}"
+        );
+        assert!(parse("cross_track_error", GuidanceColumns::Path).is_ok());
+        assert!(matches!(
+            parse("t,px,theta_*,theta_2", none),
+            Err(ColumnError::Duplicate { name }) if name == "theta_2"
+        ));
+        assert!(matches!(
+            parse("t,t", none),
+            Err(ColumnError::Duplicate { .. })
+        ));
+        for empty in ["", "t,,px", "t,", " "] {
+            assert!(
+                matches!(parse(empty, none), Err(ColumnError::Empty { .. })),
+                "{empty:?}"
+            );
+        }
+    }
+
+    /// A selected non-finite value is refused with its column's name; an
+    /// unselected one is not written, so not checked.
+    #[test]
+    fn a_selection_refuses_non_finite_values_it_writes() {
+        let links = 3;
+        let selection = ColumnSelection::parse("t,u_2", links, GuidanceColumns::None).unwrap();
+        let mut row = vec![0.5; column_count(links)];
+        let mut csv = CsvWriter::with_columns(Vec::new(), &selection).unwrap();
+        row[1] = f64::NAN; // px, not selected
+        csv.write_row(&row).unwrap();
+        let u2 = column_names(links).iter().position(|c| c == "u_2").unwrap();
+        row[u2] = f64::INFINITY;
+        let e = csv.write_row(&row).unwrap_err();
+        assert!(e.to_string().contains("column `u_2` at t = 0.5 s"), "{e}");
+        assert_eq!(csv.finish().unwrap(), b"t,u_2\n0.5,0.5\n");
+    }
+
+    /// The size estimate is within 10 % of the paper run's real CSV (and
+    /// of a selection of it): the warning before a large output is honest.
+    #[test]
+    fn the_size_estimate_is_close_to_a_real_csv() {
+        let scenario = crate::Scenario::paper();
+        let mut sim = crate::Simulation::from_scenario(&scenario).unwrap();
+        let mut samples = Vec::new();
+        sim.run(&scenario.output_times(), None, &mut samples)
+            .unwrap();
+        assert_eq!(samples.len() as u64, scenario.output_times().len());
+        for list in [None, Some("px,py,theta_*,u_*,x_*,y_*")] {
+            let columns = match list {
+                None => ColumnSelection::all(5, GuidanceColumns::None),
+                Some(l) => ColumnSelection::parse(l, 5, GuidanceColumns::None).unwrap(),
+            };
+            let mut csv = CsvWriter::with_columns(Vec::new(), &columns).unwrap();
+            for o in &samples {
+                csv.write(o).unwrap();
+            }
+            let real = csv.finish().unwrap().len() as f64;
+            let estimate = estimated_csv_bytes(samples.len() as u64, columns.len()) as f64;
+            assert!(
+                (estimate / real - 1.0).abs() < 0.1,
+                "{list:?}: estimate {estimate}, real {real}"
+            );
+        }
+    }
 
     /// The short copy equals a plain copy at every length it can be given.
     #[test]

@@ -131,6 +131,16 @@ impl OutputFile {
             }
             _ => target,
         };
+        // `out/` names a directory, even one that does not exist yet.
+        if target.as_os_str().as_encoded_bytes().ends_with(b"/") {
+            return Err(OutputError::new(
+                format!(
+                    "{}: output path ends with `/`, so it names a directory, not a file",
+                    target.display()
+                ),
+                io::Error::new(io::ErrorKind::IsADirectory, "names a directory"),
+            ));
+        }
         let name = target.file_name().ok_or_else(|| {
             OutputError::new(
                 format!("{}: output path names no file", target.display()),
@@ -154,16 +164,7 @@ impl OutputFile {
                 Err(e) if e.kind() == io::ErrorKind::AlreadyExists && attempt < TEMP_ATTEMPTS => {
                     attempt += 1;
                 }
-                Err(e) => {
-                    return Err(OutputError::new(
-                        format!(
-                            "{}: cannot write output in directory {}: {e}",
-                            target.display(),
-                            dir.display()
-                        ),
-                        e,
-                    ))
-                }
+                Err(e) => return Err(create_error(target, &dir, e)),
             }
         };
         let output = OutputFile {
@@ -216,6 +217,69 @@ impl Drop for OutputFile {
             let _ = fs::remove_file(temp);
         }
     }
+}
+
+/// Why the output file for `target` could not be created in `dir`, in
+/// words that say what is wrong with the path: a missing directory (and
+/// which), a file where a directory should be, no permission, a read-only
+/// file system, or a directory that takes no new files (special file
+/// systems such as /proc answer "No such file or directory" for a
+/// directory that plainly exists).
+fn create_error(target: &Path, dir: &Path, e: io::Error) -> OutputError {
+    let what = format!("{}: cannot create the output file", target.display());
+    let message = match e.kind() {
+        io::ErrorKind::NotFound | io::ErrorKind::NotADirectory => {
+            // The nearest part of the path that exists says which case
+            // this is; `missing` is the part below it.
+            let mut existing = dir;
+            let mut missing = None;
+            let found = loop {
+                let probe = if existing.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    existing
+                };
+                match fs::metadata(probe) {
+                    Ok(m) => break Some(m),
+                    Err(_) => {
+                        missing = Some(existing);
+                        match existing.parent() {
+                            Some(p) => existing = p,
+                            None => break None,
+                        }
+                    }
+                }
+            };
+            match (found, missing) {
+                (Some(m), _) if !m.is_dir() => {
+                    format!("{what}: {} is a file, not a directory", existing.display())
+                }
+                (Some(_), None) => format!(
+                    "{what}: the directory {} exists but does not accept new files (a special file system such as /proc or /sys); choose a directory on a disk",
+                    dir.display()
+                ),
+                (_, Some(m)) if m == dir => {
+                    format!("{what}: the directory {} does not exist", dir.display())
+                }
+                (_, Some(m)) => format!(
+                    "{what}: the directory {} does not exist ({} is missing)",
+                    dir.display(),
+                    m.display()
+                ),
+                (None, None) => format!("{what} in the directory {}: {e}", dir.display()),
+            }
+        }
+        io::ErrorKind::PermissionDenied => format!(
+            "{what}: permission denied: the directory {} is not writable by this user",
+            dir.display()
+        ),
+        io::ErrorKind::ReadOnlyFilesystem => format!(
+            "{what}: the directory {} is on a read-only file system",
+            dir.display()
+        ),
+        _ => format!("{what} in the directory {}: {e}", dir.display()),
+    };
+    OutputError::new(message, e)
 }
 
 /// Moves the finished file `temp` to `target`, atomically: `target` is
@@ -412,6 +476,81 @@ mod tests {
         assert_eq!(e.kind(), io::ErrorKind::NotFound);
         assert!(e.to_string().contains("no/such/out.csv"), "{e}");
         assert!(names(&dir).is_empty());
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    /// Each odd target gets a message that says what is wrong with it, and
+    /// leaves nothing behind.
+    #[test]
+    fn odd_targets_get_a_message_that_fits() {
+        let dir = scratch("odd");
+        let message = |target: &Path| OutputFile::create(target).unwrap_err().to_string();
+        let file = dir.join("plain.txt");
+        fs::write(&file, "x").unwrap();
+        let m = message(&file.join("out.csv"));
+        assert!(m.contains("plain.txt is a file, not a directory"), "{m}");
+        let m = message(&file.join("deeper/out.csv"));
+        assert!(m.contains("plain.txt is a file, not a directory"), "{m}");
+        let m = message(&dir.join("no/such/out.csv"));
+        assert!(
+            m.contains("directory")
+                && m.contains("no/such does not exist")
+                && m.contains("/no is missing"),
+            "{m}"
+        );
+        let m = message(&dir.join("none/out.csv"));
+        assert!(m.ends_with("none does not exist"), "{m}");
+        let m = message(&dir.join("new/"));
+        assert!(m.contains("names a directory"), "{m}");
+        assert!(!dir.join("new").exists());
+        assert_eq!(names(&dir), ["plain.txt"]);
+        let _ = fs::remove_dir_all(dir);
+    }
+
+    /// /proc exists but takes no new files: it must not be called missing.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn special_file_systems_are_not_called_missing() {
+        if !Path::new("/proc/self").exists() {
+            return;
+        }
+        let e = OutputFile::create(Path::new("/proc/x.csv")).unwrap_err();
+        let m = e.to_string();
+        assert!(
+            m.starts_with("/proc/x.csv: cannot create the output file"),
+            "{m}"
+        );
+        assert!(
+            m.contains("/proc exists but does not accept new files"),
+            "{m}"
+        );
+        assert!(!m.contains("does not exist"), "{m}");
+        // /sys refuses with a permission error, even to root.
+        if let Err(e) = OutputFile::create(Path::new("/sys/x.csv")) {
+            let m = e.to_string();
+            assert!(!m.contains("does not exist"), "{m}");
+        }
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_read_only_directory_is_named() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("readonly");
+        let locked = dir.join("locked");
+        fs::create_dir(&locked).unwrap();
+        fs::set_permissions(&locked, fs::Permissions::from_mode(0o555)).unwrap();
+        // Root writes anyway: nothing to check then.
+        let writable = File::create(locked.join("probe")).is_ok();
+        if !writable {
+            let m = OutputFile::create(&locked.join("out.csv"))
+                .unwrap_err()
+                .to_string();
+            assert!(m.contains("permission denied"), "{m}");
+            assert!(m.contains("locked is not writable"), "{m}");
+            assert!(fs::read_dir(&locked).unwrap().next().is_none());
+        }
+        fs::set_permissions(&locked, fs::Permissions::from_mode(0o755)).unwrap();
         let _ = fs::remove_dir_all(dir);
     }
 }
