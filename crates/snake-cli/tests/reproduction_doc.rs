@@ -94,7 +94,10 @@ fn every_command_of_the_reproduction_page_gives_its_numbers() {
         );
         for n in &expected {
             if !out.status.success() || !text.contains(n.as_str()) {
-                failures.push(format!("{}: `{command}` does not give {n}:\n{text}", row[0]));
+                failures.push(format!(
+                    "{}: `{command}` does not give {n}:\n{text}",
+                    row[0]
+                ));
             }
         }
     }

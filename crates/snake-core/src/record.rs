@@ -403,6 +403,9 @@ impl<W: Write> CsvWriter<W> {
     }
 
     fn write_values(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
+        if self.selection.is_none() {
+            return self.write_full(values);
+        }
         if let Some((indices, mut row)) = self.selection.take() {
             row.clear();
             let mut too_long = false;
@@ -423,6 +426,13 @@ impl<W: Write> CsvWriter<W> {
             self.selection = Some((indices, row));
             return written;
         }
+        Ok(())
+    }
+
+    /// Writes a row of every column. (Kept out of line: inlined into the
+    /// caller, its row iterator is no longer inlined, 6 % slower.)
+    #[inline(never)]
+    fn write_full(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
         let mut end = 0;
         let mut written = 0;
         let mut t = 0.0;
@@ -434,7 +444,7 @@ impl<W: Write> CsvWriter<W> {
             if column == 0 {
                 t = v;
             }
-            self.put(&mut end, column, v, t)?;
+            end = self.put(end, column, v, t)?;
         }
         if written < self.names.len() {
             return Err(self.too_short(written));
@@ -447,33 +457,39 @@ impl<W: Write> CsvWriter<W> {
         let t = row[0];
         let mut end = 0;
         for (column, &i) in indices.iter().enumerate() {
-            self.put(&mut end, column, row[i], t)?;
+            end = self.put(end, column, row[i], t)?;
         }
         self.end_line(end)
     }
 
     /// Formats `v`, the value of written column `column` at time `t`, at
-    /// `end` of the line (after a separator unless it is the first).
+    /// `end` of the line (after a separator unless it is the first) and
+    /// returns the new end.
     #[inline(always)]
-    fn put(&mut self, end: &mut usize, column: usize, v: f64, t: f64) -> io::Result<()> {
+    fn put(&mut self, mut end: usize, column: usize, v: f64, t: f64) -> io::Result<usize> {
         if !v.is_finite() {
-            return Err(io::Error::new(
-                io::ErrorKind::InvalidData,
-                format!(
-                    "non-finite value {v} in column `{}` at t = {} s",
-                    self.names[column],
-                    Compact(t)
-                ),
-            ));
+            return Err(self.non_finite(column, v, t));
         }
         if column > 0 {
-            self.line[*end] = b',';
-            *end += 1;
+            self.line[end] = b',';
+            end += 1;
         }
         let text = self.number.format_finite(v).as_bytes();
-        copy_short(&mut self.line[*end..*end + MAX_NUMBER_BYTES], text);
-        *end += text.len();
-        Ok(())
+        copy_short(&mut self.line[end..end + MAX_NUMBER_BYTES], text);
+        Ok(end + text.len())
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn non_finite(&self, column: usize, v: f64, t: f64) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "non-finite value {v} in column `{}` at t = {} s",
+                self.names[column],
+                Compact(t)
+            ),
+        )
     }
 
     /// Ends the line at `end` and writes it.
