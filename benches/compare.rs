@@ -74,7 +74,7 @@ impl SampleSink for Discard {
 /// One full run of `s` with its output grid; (seconds, RHS evaluations, px, py).
 fn full_run(s: &Scenario) -> (f64, u64, f64, f64) {
     let start = cpu_now();
-    let mut sim = Simulation::from_scenario(s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
     let report = sim.run(&s.output_times(), None, &mut Discard(0)).unwrap();
     let secs = cpu_now() - start;
     let y = sim.state();
@@ -171,11 +171,23 @@ fn scaling(path: &str, sizes: Option<&str>) {
     };
     let mut rows = vec!["links,form,ns_per_rhs".to_string()];
     for &n in &sizes {
-        let mut banded = Timer::new(scenario(n, "banded", "pi").build_model(), 0.02);
+        let mut banded = Timer::new(
+            scenario(n, "banded", "pi")
+                .to_valid("bench")
+                .unwrap()
+                .build_model(),
+            0.02,
+        );
         // The dense form above 1000 links costs seconds per call: skip it.
         let mut reduced = (n <= 1000).then(|| {
             let target = if n >= 500 { 0.05 } else { 0.02 };
-            Timer::new(scenario(n, "reduced", "pi").build_model(), target)
+            Timer::new(
+                scenario(n, "reduced", "pi")
+                    .to_valid("bench")
+                    .unwrap()
+                    .build_model(),
+                target,
+            )
         });
         for _ in 0..11 {
             banded.batch();
@@ -213,7 +225,7 @@ fn ode_solvers_comparison() {
         let mut s = scenario(5, "banded", "pi");
         s.solver.rtol = 1e-12;
         s.solver.atol = 1e-14;
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
         sim.advance_to(duration).unwrap();
         (sim.state()[5], sim.state()[6])
     };
@@ -226,13 +238,13 @@ fn ode_solvers_comparison() {
             s.solver.rtol = rtol;
             s.solver.atol = atol;
             let start = cpu_now();
-            let mut sim = Simulation::from_scenario(&s).unwrap();
+            let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
             sim.advance_to(duration).unwrap();
             ours_best = ours_best.min(cpu_now() - start);
             let err = (sim.state()[5] - reference.0).hypot(sim.state()[6] - reference.1);
             ours = (sim.stats().rhs_evaluations, err);
 
-            let model = s.build_model();
+            let model = s.to_valid("bench").unwrap().build_model();
             let start = cpu_now();
             let mut solver = ode_solvers::Dopri5::from_param(
                 Peer(RefCell::new(model)),
@@ -290,8 +302,20 @@ fn long(links: usize, seconds: f64) {
     println!("long_n{links}_{seconds}s_final_py {py:.6e}");
     // The dense form's cost per call at this size, for the estimate.
     if links <= 2000 {
-        let mut reduced = Timer::new(scenario(links, "reduced", "pi").build_model(), 0.2);
-        let mut banded = Timer::new(scenario(links, "banded", "pi").build_model(), 0.05);
+        let mut reduced = Timer::new(
+            scenario(links, "reduced", "pi")
+                .to_valid("bench")
+                .unwrap()
+                .build_model(),
+            0.2,
+        );
+        let mut banded = Timer::new(
+            scenario(links, "banded", "pi")
+                .to_valid("bench")
+                .unwrap()
+                .build_model(),
+            0.05,
+        );
         for _ in 0..3 {
             reduced.batch();
             banded.batch();
@@ -322,7 +346,7 @@ fn trajectory(rtol: f64, atol: f64, path: &str) {
     s.solver.rtol = rtol;
     s.solver.atol = atol;
     s.simulation.output_interval = 0.1;
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
     let mut cm = Cm(Vec::new());
     let report = sim.run(&s.output_times(), None, &mut cm).unwrap();
     let mut text = String::from("t,px,py\n");
@@ -391,11 +415,19 @@ fn inertia_ratio(sizes: Option<&str>) {
         scenario(n, form, "pi")
             .with_override_str("robot.inertia=1.96e-5", "bench") // 0.14² / 1e3
             .unwrap()
+            .to_valid("bench")
+            .unwrap()
             .build_model()
     };
     for &n in &sizes {
         let mut timers = vec![
-            Timer::new(scenario(n, "banded", "pi").build_model(), 0.02),
+            Timer::new(
+                scenario(n, "banded", "pi")
+                    .to_valid("bench")
+                    .unwrap()
+                    .build_model(),
+                0.02,
+            ),
             Timer::new(tiny_j(n, "banded"), 0.02),
         ];
         if n <= 200 {

@@ -31,7 +31,7 @@ fn rhs(c: &mut Criterion) {
     let mut group = c.benchmark_group("rhs");
     for n in [5usize, 20, 100, 1000] {
         for form in ["reduced", "banded"] {
-            let mut model = scenario(n, form).build_model();
+            let mut model = scenario(n, form).to_valid("bench").unwrap().build_model();
             let y = moving_state(model.links());
             let mut dydt = vec![0.0; y.len()];
             group.throughput(Throughput::Elements(n as u64));
@@ -50,7 +50,8 @@ fn step(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
     for form in ["reduced", "banded"] {
         // Well into the gait, so that steps are of their steady size.
-        let mut sim = Simulation::from_scenario(&scenario(5, form)).unwrap();
+        let mut sim =
+            Simulation::from_scenario(&scenario(5, form).to_valid("bench").unwrap()).unwrap();
         sim.advance_to(10.0).unwrap();
         let start = sim.clone();
         group.bench_function(BenchmarkId::new(form, 5), |b| {
@@ -83,7 +84,7 @@ fn paper(c: &mut Criterion) {
         let times = s.output_times();
         group.bench_function(form, |b| {
             b.iter(|| {
-                let mut sim = Simulation::from_scenario(&s).unwrap();
+                let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
                 let mut sink = Discard(0);
                 black_box(sim.run(&times, None, &mut sink).unwrap().stats)
             })
@@ -108,7 +109,7 @@ fn sweep(c: &mut Criterion) {
         cases
             .par_iter()
             .map(|s| {
-                let mut sim = Simulation::from_scenario(s).unwrap();
+                let mut sim = Simulation::from_scenario(&s.to_valid("bench").unwrap()).unwrap();
                 sim.advance_to(s.simulation.duration).unwrap();
                 sim.state()[5]
             })

@@ -74,7 +74,7 @@ struct Run {
 /// Integrates `scenario` over its duration and samples the CM every
 /// `dt` on the dense output.
 fn run(scenario: &Scenario, method: Method, options: SolverOptions, dt: f64) -> Run {
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("bench").unwrap().build_model();
     let y0 = model.rest_state();
     let layout = model.layout();
     let t_end = scenario.simulation.duration;
@@ -150,7 +150,7 @@ fn median(values: &mut [f64]) -> f64 {
 
 /// Nanoseconds per right-hand-side evaluation of the scenario's model.
 fn rhs_ns(scenario: &Scenario) -> f64 {
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("bench").unwrap().build_model();
     let y = moving_state(model.links());
     let mut dydt = vec![0.0; y.len()];
     let calls = 200_000;
@@ -171,7 +171,7 @@ fn rhs_ns(scenario: &Scenario) -> f64 {
 /// Rosenbrock run (the rule switches back below 3.25).
 fn stiffness(scenario: &Scenario) {
     let options = scenario.solver_options();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("bench").unwrap().build_model();
     let y0 = model.rest_state();
     let n = y0.len();
     let t_end = scenario.simulation.duration;
@@ -384,7 +384,11 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     let r = runs[2].as_ref().unwrap().stats;
     let t = median(&mut times[2]);
     let attempts = (r.accepted_steps + r.rejected_steps) as f64;
-    let n = scenario.build_model().dimension() as f64;
+    let n = scenario
+        .to_valid("bench")
+        .unwrap()
+        .build_model()
+        .dimension() as f64;
     // Two columns (px, py) skipped, plus ∂f/∂t.
     let jac_rhs = r.jacobian_evaluations as f64 * (n - 1.0);
     let stage_rhs = r.rhs_evaluations as f64 - jac_rhs;

@@ -112,7 +112,7 @@ fn run(scenario: &Scenario, form: &str) -> (Vec<f64>, snake_core::SolverStats) {
     let s = scenario
         .with_override_str(&format!("solver.dynamics={form}"), "test")
         .unwrap();
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let expected = if form == "banded" {
         Formulation::Banded
     } else {
@@ -176,7 +176,7 @@ fn auto_chooses_the_faster_form_and_banded_builds_no_dense_matrix() {
             .with_override_str(&format!("robot.links={n}"), "t")
     };
     for n in [2usize, 5, 100, 5000] {
-        let model = links(n).unwrap().build_model();
+        let model = links(n).unwrap().to_valid("test").unwrap().build_model();
         // The paper's links (inertia ratio 3.02): banded at every n.
         assert_eq!(model.formulation(), Formulation::Banded, "n = {n}");
         assert_eq!(
@@ -198,6 +198,8 @@ fn auto_chooses_the_faster_form_and_banded_builds_no_dense_matrix() {
             .unwrap()
             .with_override_str("robot.inertia=1.96e-6", "t")
             .unwrap()
+            .to_valid("test")
+            .unwrap()
             .build_model();
         assert_eq!(model.formulation(), expected, "tiny J, n = {n}");
     }
@@ -206,7 +208,7 @@ fn auto_chooses_the_faster_form_and_banded_builds_no_dense_matrix() {
         .unwrap()
         .with_override_str("solver.dynamics=banded", "t")
         .unwrap();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let n = 5000;
     let mut state = vec![0.0; 2 * n + 4];
     for i in 0..n {

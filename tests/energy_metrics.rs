@@ -76,13 +76,18 @@ fn joint_work_equals_kinetic_energy_change_plus_friction_losses() {
         s = s
             .with_override_str(&format!("gait.applied_to={form}"), "test")
             .unwrap();
-        let done = run_scenario(&s, &RunOptions::default(), &mut Discard).unwrap();
+        let done = run_scenario(
+            &s.to_valid("test").unwrap(),
+            &RunOptions::default(),
+            &mut Discard,
+        )
+        .unwrap();
         let m = done.report.metrics.unwrap();
         let w = m.window;
         let work = m.mean_power * (w.end - w.start);
 
         // The same window, integrated independently step by step.
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         let dim = sim.state().len();
         let mut y = vec![0.0; dim];
         let (mut dissipated, mut ke_start) = (0.0, None);
@@ -136,11 +141,15 @@ fn metrics_do_not_depend_on_the_output_interval() {
     for dt in [0.01, 0.37, 20.0] {
         let mut s = base.clone();
         s.simulation.output_interval = dt;
-        let m = run_scenario(&s, &RunOptions::default(), &mut Discard)
-            .unwrap()
-            .report
-            .metrics
-            .unwrap();
+        let m = run_scenario(
+            &s.to_valid("test").unwrap(),
+            &RunOptions::default(),
+            &mut Discard,
+        )
+        .unwrap()
+        .report
+        .metrics
+        .unwrap();
         match &reference {
             None => reference = Some(m),
             Some(r) => {
@@ -182,11 +191,15 @@ fn cost_of_transport_does_not_depend_on_the_unit_of_mass() {
         s.friction.cn *= factor;
         s.controller.kp *= factor;
         s.controller.kd *= factor;
-        run_scenario(&s, &RunOptions::default(), &mut Discard)
-            .unwrap()
-            .report
-            .metrics
-            .unwrap()
+        run_scenario(
+            &s.to_valid("test").unwrap(),
+            &RunOptions::default(),
+            &mut Discard,
+        )
+        .unwrap()
+        .report
+        .metrics
+        .unwrap()
     };
     let (one, scaled) = (metrics(1.0), metrics(7.5));
     let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
@@ -213,11 +226,15 @@ fn cost_of_transport_is_empty_when_the_snake_does_not_move() {
     s.friction.ct = 3.0;
     s.friction.cn = 3.0;
     s.gait.amplitude_deg = 0.0;
-    let m = run_scenario(&s, &RunOptions::default(), &mut Discard)
-        .unwrap()
-        .report
-        .metrics
-        .unwrap();
+    let m = run_scenario(
+        &s.to_valid("test").unwrap(),
+        &RunOptions::default(),
+        &mut Discard,
+    )
+    .unwrap()
+    .report
+    .metrics
+    .unwrap();
     assert_eq!(m.cost_of_transport, None);
     assert_eq!(m.energy, 0.0);
 }
@@ -225,7 +242,7 @@ fn cost_of_transport_is_empty_when_the_snake_does_not_move() {
 #[test]
 fn a_window_outside_the_run_is_an_error() {
     let s = Scenario::paper();
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let late = MetricsWindow {
         start: 50.0,
         end: 65.0,
@@ -278,7 +295,12 @@ fn a_raised_cancel_flag_stops_the_run() {
         cancel: Some(&flag),
         ..RunOptions::default()
     };
-    let e = run_scenario(&Scenario::paper(), &options, &mut Discard).unwrap_err();
+    let e = run_scenario(
+        &Scenario::paper().to_valid("test").unwrap(),
+        &options,
+        &mut Discard,
+    )
+    .unwrap_err();
     assert!(
         matches!(e, RunError::Cancelled { time } if time == 0.0),
         "{e}"

@@ -4,8 +4,8 @@
 //! on `max_step` (which a step-quantised event would fail), and no
 //! allocation per step.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
+
 use std::f64::consts::PI;
 
 use snake_core::integrate::{
@@ -654,32 +654,8 @@ fn a_system_without_events_steps_as_the_bare_stepper() {
 // ---------------------------------------------------------------------------
 // No allocation per step (a counting allocator, per thread).
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::alloc::Counting = common::alloc::Counting;
 
 #[test]
 fn stepping_through_events_does_not_allocate() {
@@ -690,11 +666,11 @@ fn stepping_through_events_does_not_allocate() {
     };
     let mut s = with_events(&ball, &[1.0, 0.0], tight());
     // The counter must be able to see an allocation.
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = common::alloc::allocations();
     drop(std::hint::black_box(vec![0u8; 3]));
-    assert_eq!(ALLOCATIONS.with(Cell::get) - before, 1);
+    assert_eq!(common::alloc::allocations() - before, 1);
 
-    let before = ALLOCATIONS.with(Cell::get);
+    let before = common::alloc::allocations();
     let mut events = 0;
     let mut out = [0.0; 2];
     for _ in 0..2000 {
@@ -703,6 +679,6 @@ fn stepping_through_events_does_not_allocate() {
             s.interpolate(s.t_previous(), &mut out).unwrap();
         }
     }
-    assert_eq!(ALLOCATIONS.with(Cell::get) - before, 0);
+    assert_eq!(common::alloc::allocations() - before, 0);
     assert!(events >= 5, "{events} events");
 }

@@ -16,7 +16,7 @@ fn scenario(overrides: &[&str]) -> Scenario {
 
 /// Every observation of a run of `scenario` on its output grid.
 fn run(scenario: &Scenario) -> Vec<Observation> {
-    let mut sim = Simulation::from_scenario(scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let mut samples = Vec::new();
     sim.run(&scenario.output_times(), None, &mut samples)
         .unwrap();
@@ -25,7 +25,7 @@ fn run(scenario: &Scenario) -> Vec<Observation> {
 
 /// The mean forward velocity over the metrics window (m/s).
 fn mean_speed(scenario: &Scenario) -> f64 {
-    let mut sim = Simulation::from_scenario(scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let report = sim
         .run(
             &scenario.output_times(),
@@ -119,9 +119,9 @@ fn torque_limits_hold_for_every_controller() {
             "controller.max_torque=0.3",
             "simulation.duration=5",
         ]);
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         if kind == "external" {
-            sim.set_external_torques(&[1.0, -2.0, 0.1, -0.29]);
+            sim.set_external_torques(&[1.0, -2.0, 0.1, -0.29]).unwrap();
         }
         let mut samples = Vec::new();
         sim.run(&s.output_times(), None, &mut samples).unwrap();
@@ -209,7 +209,7 @@ fn a_rotated_and_shifted_start_gives_the_rotated_and_shifted_trajectory() {
 #[test]
 fn the_initial_pose_is_straight_along_the_heading() {
     let s = scenario(&["initial.px=1.5", "initial.py=-2", "initial.heading_deg=90"]);
-    let sim = Simulation::from_scenario(&s).unwrap();
+    let sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let model = sim.model();
     let layout = model.layout();
     let y = sim.state();
@@ -351,7 +351,7 @@ fn coulomb_friction_without_coefficients_is_frictionless() {
         "solver.rtol=1e-11",
         "solver.atol=1e-13",
     ]);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let layout = sim.model().layout();
     let mut state = sim.state().to_vec();
     for (i, w) in state[layout.theta_rate()].iter_mut().enumerate() {
@@ -383,8 +383,8 @@ fn coulomb_friction_without_coefficients_is_frictionless() {
 #[test]
 fn external_runs_report_the_gait_reference_and_power_is_joint_power() {
     let s = scenario(&["controller.kind=external", "simulation.duration=2"]);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
-    sim.set_external_torques(&[0.1, -0.2, 0.3, 0.05]);
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
+    sim.set_external_torques(&[0.1, -0.2, 0.3, 0.05]).unwrap();
     let mut samples = Vec::new();
     sim.run(&s.output_times(), None, &mut samples).unwrap();
     let gait = s.serpenoid();

@@ -9,7 +9,7 @@ use snake_core::integrate::Stepper;
 use snake_core::{Scenario, Simulation, SolverOptions};
 
 fn fresh_from(sim: &Simulation, changed: &Scenario) -> Simulation {
-    let model = changed.try_build_model("test").unwrap();
+    let model = changed.to_valid("test").unwrap().build_model();
     let options = SolverOptions {
         initial_step: Some(sim.stepper().next_step_size()),
         ..changed.solver_options()
@@ -27,12 +27,16 @@ fn a_changed_input_is_used_from_the_next_step_on() {
         ("friction.model", "friction.model=viscous_coulomb"),
     ];
     for (what, change) in changes {
-        let mut sim = Simulation::from_scenario(&scenario).unwrap();
+        let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
         sim.advance_to(5.0).unwrap();
         let changed = scenario.with_override_str(change, "test").unwrap();
         let mut fresh = fresh_from(&sim, &changed);
         let mut unchanged = sim.clone();
-        assert!(sim.apply_scenario(&changed).unwrap(), "{what}");
+        assert!(
+            sim.apply_scenario(&changed.to_valid("test").unwrap())
+                .unwrap(),
+            "{what}"
+        );
         let evaluations = sim.stats().rhs_evaluations;
         sim.step().unwrap();
         fresh.step().unwrap();
@@ -63,17 +67,17 @@ fn setting_torques_under_external_control_takes_effect_at_once() {
     let external = Scenario::paper()
         .with_override_str("controller.kind=external", "test")
         .unwrap();
-    let mut sim = Simulation::from_scenario(&external).unwrap();
+    let mut sim = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
     sim.advance_to(1.0).unwrap();
-    let mut fresh_model = external.try_build_model("test").unwrap();
+    let mut fresh_model = external.to_valid("test").unwrap().build_model();
     let u = [0.3, -0.2, 0.1, 0.05];
-    fresh_model.set_external_torques(&u);
+    fresh_model.set_external_torques(&u).unwrap();
     let options = SolverOptions {
         initial_step: Some(sim.stepper().next_step_size()),
         ..external.solver_options()
     };
     let mut fresh = Simulation::new(fresh_model, sim.time(), sim.state(), options).unwrap();
-    sim.set_external_torques(&u);
+    sim.set_external_torques(&u).unwrap();
     sim.step().unwrap();
     fresh.step().unwrap();
     assert_eq!(sim.state(), fresh.state());

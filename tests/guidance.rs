@@ -3,6 +3,8 @@
 //! here from the state, the switches against the path's geometry, and the
 //! closed loop against bands stated per test.
 
+mod common;
+
 use std::f64::consts::PI;
 
 use snake_core::{Method, MetricsWindow, Observation, Scenario, Simulation};
@@ -18,7 +20,7 @@ fn scenario(overrides: &[&str]) -> Scenario {
 
 /// Every observation of a run of `scenario` on its output grid.
 fn run(scenario: &Scenario) -> Vec<Observation> {
-    let mut sim = Simulation::from_scenario(scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let mut samples = Vec::new();
     sim.run(&scenario.output_times(), None, &mut samples)
         .unwrap();
@@ -103,7 +105,7 @@ fn square(extra: &[&str]) -> Scenario {
 #[test]
 fn each_switch_is_located_where_s_reaches_the_segment_length() {
     let s = square(&["simulation.duration=70"]);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let layout = sim.model().layout();
     let mut events = 0;
     while sim.time() < 70.0 {
@@ -133,7 +135,7 @@ fn each_switch_is_located_where_s_reaches_the_segment_length() {
 fn samples_before_a_switch_see_the_old_segment_and_after_it_the_new() {
     let s = square(&["simulation.duration=70", "simulation.output_interval=0.01"]);
     // The switch times, stepping.
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let mut switches = Vec::new();
     while sim.time() < 70.0 {
         let events = sim.stats().events;
@@ -158,7 +160,7 @@ fn samples_before_a_switch_see_the_old_segment_and_after_it_the_new() {
 
 /// The final state of a run of `s` to its end.
 fn final_state(s: &Scenario) -> Vec<f64> {
-    let mut sim = Simulation::from_scenario(s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     sim.advance_to(s.simulation.duration).unwrap();
     sim.state().to_vec()
 }
@@ -182,7 +184,7 @@ fn the_trajectory_does_not_depend_on_the_output_grid_or_the_step_limit() {
         scenario(&o)
     };
     let reference = final_state(&with(&[]));
-    let mut sim = Simulation::from_scenario(&with(&[])).unwrap();
+    let mut sim = Simulation::from_scenario(&with(&[]).to_valid("test").unwrap()).unwrap();
     sim.advance_to(40.0).unwrap();
     // The step limits below bind: the natural steps are longer.
     let mean_step = 40.0 / sim.stats().accepted_steps as f64;
@@ -278,7 +280,7 @@ fn stop_at_end_ends_the_run_at_the_end_of_the_last_segment() {
         "simulation.duration=60",
         "simulation.output_interval=0.1",
     ]);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let window = MetricsWindow {
         start: 1.0,
         end: 60.0,
@@ -309,7 +311,7 @@ fn stop_at_end_ends_the_run_at_the_end_of_the_last_segment() {
     let open = s
         .with_override_str("guidance.stop_at_end=false", "test")
         .unwrap();
-    let mut sim = Simulation::from_scenario(&open).unwrap();
+    let mut sim = Simulation::from_scenario(&open.to_valid("test").unwrap()).unwrap();
     let report = sim
         .run(&open.output_times(), None, &mut Vec::new())
         .unwrap();
@@ -319,7 +321,7 @@ fn stop_at_end_ends_the_run_at_the_end_of_the_last_segment() {
 #[test]
 fn cross_track_metrics_agree_with_the_samples() {
     let s = square(&["simulation.duration=60", "simulation.output_interval=0.005"]);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let window = s.metrics_window().unwrap();
     let mut samples = Vec::new();
     let report = sim
@@ -348,7 +350,7 @@ fn cross_track_metrics_agree_with_the_samples() {
     );
     // None without path following.
     let plain = scenario(&["simulation.duration=10"]);
-    let mut sim = Simulation::from_scenario(&plain).unwrap();
+    let mut sim = Simulation::from_scenario(&plain.to_valid("test").unwrap()).unwrap();
     let r = sim
         .run(
             &plain.output_times(),
@@ -366,7 +368,7 @@ fn the_los_course_config_is_completed() {
     let s = Scenario::from_toml_str(&text, path).unwrap();
     assert!(s.guidance.waypoints.len() >= 5, "at least three corners");
     assert!(s.guidance.stop_at_end);
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let report = sim.run(&s.output_times(), None, &mut Vec::new()).unwrap();
     assert!(report.stopped_at.is_some(), "the course is completed");
     assert_eq!(
@@ -377,51 +379,16 @@ fn the_los_course_config_is_completed() {
 
 mod no_alloc {
     //! No allocation in a right-hand side or a step with guidance on,
-    //! switches included (a per-thread counting allocator, as in
-    //! tests/no_alloc.rs).
-
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
+    //! switches included (the per-thread counting allocator of
+    //! tests/common/alloc.rs).
 
     use snake_core::integrate::OdeSystem;
     use snake_core::Simulation;
 
-    struct Counting;
-
-    thread_local! {
-        static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-    }
-
-    fn bump() {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-    }
-
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-            bump();
-            unsafe { System.alloc(layout) }
-        }
-        unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-            bump();
-            unsafe { System.alloc_zeroed(layout) }
-        }
-        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-            bump();
-            unsafe { System.realloc(ptr, layout, new_size) }
-        }
-        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-            unsafe { System.dealloc(ptr, layout) }
-        }
-    }
-
     #[global_allocator]
-    static GLOBAL: Counting = Counting;
+    static GLOBAL: super::common::alloc::Counting = super::common::alloc::Counting;
 
-    fn allocations_in<R>(f: impl FnOnce() -> R) -> (u64, R) {
-        let before = ALLOCATIONS.with(Cell::get);
-        let r = f();
-        (ALLOCATIONS.with(Cell::get) - before, r)
-    }
+    use super::common::alloc::allocations_in;
 
     #[test]
     fn guided_right_hand_sides_and_steps_do_not_allocate() {
@@ -431,7 +398,7 @@ mod no_alloc {
         for kind in ["heading", "path"] {
             let k = format!("guidance.kind=\"{kind}\"");
             let s = super::square(&[&k, "guidance.heading_deg=45"]);
-            let mut model = s.build_model();
+            let mut model = s.to_valid("test").unwrap().build_model();
             let y = s.initial_state(&model);
             let mut dydt = vec![0.0; y.len()];
             let mut g = vec![0.0; model.event_count()];
@@ -440,7 +407,7 @@ mod no_alloc {
                 model.event_values(0.3, &y, &mut g);
             });
             assert_eq!(count, 0, "{kind}: right-hand side");
-            let mut sim = Simulation::from_scenario(&s).unwrap();
+            let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
             sim.step().unwrap();
             let (count, _) = allocations_in(|| {
                 while sim.time() < 40.0 {
@@ -458,7 +425,7 @@ mod no_alloc {
 #[test]
 fn a_running_simulation_takes_up_guidance_from_a_changed_scenario() {
     let plain = scenario(&["simulation.duration=30"]);
-    let mut sim = Simulation::from_scenario(&plain).unwrap();
+    let mut sim = Simulation::from_scenario(&plain.to_valid("test").unwrap()).unwrap();
     sim.advance_to(5.0).unwrap();
     assert!(sim.model().guidance().is_none());
     let guided = plain
@@ -466,7 +433,9 @@ fn a_running_simulation_takes_up_guidance_from_a_changed_scenario() {
         .unwrap()
         .with_override_str("guidance.heading_deg=90", "test")
         .unwrap();
-    assert!(sim.apply_scenario(&guided).unwrap());
+    assert!(sim
+        .apply_scenario(&guided.to_valid("test").unwrap())
+        .unwrap());
     assert!(sim.model().guidance().is_some() && sim.model().depends_on_position());
     sim.advance_to(30.0).unwrap();
     // The same run as one guided from t = 5 on: it turned north.
@@ -477,11 +446,13 @@ fn a_running_simulation_takes_up_guidance_from_a_changed_scenario() {
     );
     // An unchanged path keeps its active segment.
     let course = square(&["simulation.duration=40"]);
-    let mut sim = Simulation::from_scenario(&course).unwrap();
+    let mut sim = Simulation::from_scenario(&course.to_valid("test").unwrap()).unwrap();
     sim.advance_to(25.0).unwrap();
     let k = sim.model().guidance_segment().unwrap();
     assert!(k >= 1, "a corner was passed");
-    assert!(sim.apply_scenario(&course).unwrap());
+    assert!(sim
+        .apply_scenario(&course.to_valid("test").unwrap())
+        .unwrap());
     assert_eq!(sim.model().guidance_segment(), Some(k));
 }
 
@@ -498,7 +469,7 @@ fn guided_rows_have_their_columns_and_unguided_tables_are_unchanged() {
     ] {
         let k = format!("guidance.kind=\"{kind}\"");
         let s = square(&[&k, "simulation.duration=2", "simulation.output_interval=1"]);
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         let columns = GuidanceColumns::of(sim.model());
         assert_eq!(columns, s.guidance_columns());
         let samples = run(&s);
@@ -545,10 +516,10 @@ fn the_stiff_integrator_follows_the_same_path() {
         "solver.atol=1e-11",
         "simulation.duration=25",
     ]);
-    let model = s.build_model();
+    let model = s.to_valid("test").unwrap().build_model();
     assert!(model.depends_on_position());
     let y0 = s.initial_state(&model);
-    let mut explicit = Simulation::from_scenario(&s).unwrap();
+    let mut explicit = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     explicit.advance_to(25.0).unwrap();
     let mut stiff =
         Simulation::with_method(model, 0.0, &y0, s.solver_options(), Method::Rodas5p).unwrap();

@@ -268,7 +268,7 @@ fn after_a_step_cut_to_land_the_next_starts_from_the_proposal_before_the_cut() {
 /// advanced by `advance_to` every `dt` (None: without landing).
 fn paper_work(dt: Option<f64>) -> (u64, u64, Vec<f64>) {
     let scenario = Scenario::paper();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let state = model.rest_state();
     let mut s = DormandPrince::new(&model, 0.0, &state, scenario.solver_options()).unwrap();
     match dt {

@@ -18,7 +18,13 @@ fn tight() -> SolverOptions {
 
 /// A simulation of `scenario` from `state` with `options`.
 fn sim_from(scenario: &Scenario, state: &[f64], options: SolverOptions) -> Simulation {
-    Simulation::new(scenario.build_model(), 0.0, state, options).unwrap()
+    Simulation::new(
+        scenario.to_valid("test").unwrap().build_model(),
+        0.0,
+        state,
+        options,
+    )
+    .unwrap()
 }
 
 /// Linear momentum Σ m ṙ_i and angular momentum about the origin
@@ -58,7 +64,7 @@ fn without_friction_and_torques_energy_is_conserved_and_the_cm_stays() {
         scenario.friction.cn = 0.0;
         scenario.controller.kp = 0.0;
         scenario.controller.kd = 0.0;
-        let model = scenario.build_model();
+        let model = scenario.to_valid("test").unwrap().build_model();
         let mut state = model.rest_state();
         random_rates(&mut rng, n, &mut state);
         for i in 0..n {
@@ -104,7 +110,7 @@ fn without_friction_joint_torques_conserve_both_momenta() {
         scenario.friction.cn = 0.0;
         scenario.gait.applied_to = form;
         scenario.gait.offset_deg = 10.0;
-        let model = scenario.build_model();
+        let model = scenario.to_valid("test").unwrap().build_model();
         let mut state = model.rest_state();
         random_rates(&mut rng, n, &mut state);
         state[2 * n + 2] = 0.1;
@@ -148,7 +154,7 @@ fn isotropic_friction_keeps_the_cm_exactly_still() {
         scenario.robot.links = n;
         scenario.friction.ct = c;
         scenario.friction.cn = c;
-        let mut sim = Simulation::from_scenario(&scenario).unwrap();
+        let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
         let n = n as usize;
         let mut moved: f64 = 0.0;
         for k in 1..=40 {
@@ -173,10 +179,10 @@ fn joint_constraints_hold_and_velocities_are_the_derivatives_of_positions() {
     let mut scenario = Scenario::paper();
     scenario.gait.applied_to = AppliedTo::Joints;
     scenario.gait.offset_deg = 15.0;
-    let model = scenario.build_model();
+    let model = scenario.to_valid("test").unwrap().build_model();
     let n = model.links();
     let l = scenario.robot.half_length;
-    let mut sim = Simulation::from_scenario(&scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     sim.set_solver_options(tight()).unwrap();
     let dt = 1e-4;
     let (mut x, mut y) = (vec![0.0; n], vec![0.0; n]);
@@ -233,7 +239,7 @@ fn cm_track(scenario: &Scenario, rtol: f64, atol: f64) -> Vec<(f64, f64)> {
     s.solver.rtol = rtol;
     s.solver.atol = atol;
     s.simulation.output_interval = 0.5;
-    let mut sim = Simulation::from_scenario(&s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let mut samples = Vec::new();
     sim.run(&s.output_times(), None, &mut samples).unwrap();
     samples.iter().map(|o| (o.px, o.py)).collect()
@@ -283,7 +289,7 @@ fn mirrored_gait_gives_the_mirrored_trajectory() {
         b.gait.amplitude_deg = -a.gait.amplitude_deg;
         b.gait.offset_deg = -a.gait.offset_deg;
         let run = |s: &Scenario| {
-            let mut sim = Simulation::from_scenario(s).unwrap();
+            let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
             let mut samples = Vec::new();
             sim.run(&s.output_times(), None, &mut samples).unwrap();
             samples
@@ -313,7 +319,7 @@ fn symmetric_gait_goes_straight_and_offset_steers() {
         s.gait.offset_deg = offset;
         s.simulation.output_interval = 2.0 * std::f64::consts::PI / 3.0;
         s.simulation.duration = 30.0 * s.simulation.output_interval;
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         let mut samples = Vec::new();
         sim.run(&s.output_times(), None, &mut samples).unwrap();
         // Heading sampled once per gait period: drift over the last 20 periods.
@@ -344,7 +350,7 @@ fn symmetric_gait_goes_straight_and_offset_steers() {
 #[test]
 fn paper_scenario_moves_forward_along_x() {
     let scenario = Scenario::paper();
-    let mut sim = Simulation::from_scenario(&scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let mut s = scenario;
     s.simulation.output_interval = 1.0;
     let mut samples = Vec::new();

@@ -4,8 +4,7 @@
 //! explicit stepper's built-in stiffness test against a recomputation, the
 //! step-budget message, and no allocation per step.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
 use snake_core::integrate::{
     dopri5_stiffness_estimate, tableau, AutoSwitch, DormandPrince, Integrator, Method, OdeSystem,
@@ -36,7 +35,7 @@ fn the_scenario_key_chooses_the_method() {
     ] {
         let s = with(&paper, &[&format!("solver.method={value}")]);
         assert_eq!(s.method(), method, "{value}");
-        let sim = Simulation::from_scenario(&s).unwrap();
+        let sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         assert_eq!(sim.stepper().inner().method(), method, "{value}");
         // The key survives a round trip through the file format.
         let text = s.to_toml_string();
@@ -72,7 +71,7 @@ fn a_bad_method_names_the_key_the_nearest_name_and_the_allowed_ones() {
 /// The CM track of `scenario` sampled every `dt` up to `t_end` from the
 /// dense output, and the work.
 fn cm_track(scenario: &Scenario, t_end: f64, dt: f64) -> (Vec<(f64, f64)>, SolverStats, f64) {
-    let mut sim = Simulation::from_scenario(scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let layout = sim.model().layout();
     let mut out = vec![0.0; sim.state().len()];
     let samples = (t_end / dt).round() as usize;
@@ -414,32 +413,12 @@ fn the_budget_error_of_dormand_prince_points_at_the_stiff_method() {
 // ---------------------------------------------------------------------------
 // No allocation per step.
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::alloc::Counting = common::alloc::Counting;
 
 #[test]
 fn an_auto_step_does_not_allocate_even_when_it_switches() {
-    let count = || ALLOCATIONS.with(Cell::get);
+    let count = common::alloc::allocations;
     let before = count();
     drop(std::hint::black_box(Vec::<f64>::with_capacity(3)));
     assert_eq!(count() - before, 1, "the counter counts");

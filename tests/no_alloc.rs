@@ -4,50 +4,15 @@
 //! The counter is per thread, so tests running in parallel in this binary
 //! do not disturb each other's counts.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
+mod common;
 
 use snake_core::integrate::OdeSystem;
 use snake_core::{Formulation, Scenario, Simulation};
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-fn bump() {
-    // `try_with`: the allocator may run while the thread's locals are torn down.
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        bump();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        bump();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::alloc::Counting = common::alloc::Counting;
 
-/// Allocations made on this thread while `f` runs.
-fn allocations_in<R>(f: impl FnOnce() -> R) -> (u64, R) {
-    let before = ALLOCATIONS.with(Cell::get);
-    let r = f();
-    (ALLOCATIONS.with(Cell::get) - before, r)
-}
+use common::alloc::allocations_in;
 
 #[test]
 fn the_counter_sees_an_allocation() {
@@ -77,8 +42,13 @@ fn a_right_hand_side_call_does_not_allocate() {
                 "banded-tiny-j" => scenario(links, "banded")
                     .with_override_str("robot.inertia=1.96e-6", "test")
                     .unwrap()
+                    .to_valid("test")
+                    .unwrap()
                     .build_model(),
-                _ => scenario(links, form).build_model(),
+                _ => scenario(links, form)
+                    .to_valid("test")
+                    .unwrap()
+                    .build_model(),
             };
             let expected = if form.starts_with("banded") {
                 Formulation::Banded
@@ -111,7 +81,9 @@ fn a_right_hand_side_call_does_not_allocate() {
 fn an_integrator_step_does_not_allocate() {
     for form in ["reduced", "banded"] {
         for links in [5usize, 50] {
-            let mut sim = Simulation::from_scenario(&scenario(links, form)).unwrap();
+            let mut sim =
+                Simulation::from_scenario(&scenario(links, form).to_valid("test").unwrap())
+                    .unwrap();
             // The first step too (initial derivative and step selection).
             let (count, _) = allocations_in(|| {
                 for _ in 0..200 {
@@ -170,7 +142,7 @@ fn the_book_model_options_do_not_allocate() {
                 let s = scenario(links, form)
                     .with_overrides_str(set, "test")
                     .unwrap();
-                let mut model = s.build_model();
+                let mut model = s.to_valid("test").unwrap().build_model();
                 let n = links;
                 let mut state = vec![0.0; 2 * n + 4];
                 for i in 0..n {
@@ -185,7 +157,7 @@ fn the_book_model_options_do_not_allocate() {
                 });
                 assert_eq!(count, 0, "{set:?}, {form}, n = {links}: RHS allocated");
                 assert!(dydt.iter().all(|v| v.is_finite()));
-                let mut sim = Simulation::from_scenario(&s).unwrap();
+                let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
                 let (count, _) = allocations_in(|| {
                     for _ in 0..100 {
                         sim.step().unwrap();

@@ -269,7 +269,9 @@ fn robot_construction_refuses_bad_parameters() {
     }
     let mut s = Scenario::paper();
     s.robot.links = -3;
-    let e = s.try_build_model("test").unwrap_err().to_string();
+    // Only a validated scenario builds a model or a simulation, and a
+    // negative count is refused by name (it never wraps to a huge n).
+    let e = s.to_valid("test").unwrap_err().to_string();
     assert!(e.contains("robot.links") && e.contains("-3"), "{e}");
-    assert!(snake_core::Simulation::from_scenario(&s).is_err());
+    assert_eq!(s.robot_params().links, 0, "refused, not wrapped");
 }

@@ -6,8 +6,8 @@ use snake_core::{Scenario, Simulation};
 #[test]
 fn bounded_advance_takes_the_same_steps() {
     let scenario = Scenario::paper();
-    let mut whole = Simulation::from_scenario(&scenario).unwrap();
-    let mut pieces = Simulation::from_scenario(&scenario).unwrap();
+    let mut whole = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
+    let mut pieces = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     for k in 1..=20 {
         let t = k as f64 * 0.37;
         whole.advance_to(t).unwrap();
@@ -34,14 +34,16 @@ fn bounded_advance_takes_the_same_steps() {
 fn changed_inputs_take_effect_from_the_current_time() {
     // Raising cn mid-run must change the motion after, not before, the change.
     let scenario = Scenario::paper();
-    let mut a = Simulation::from_scenario(&scenario).unwrap();
-    let mut b = Simulation::from_scenario(&scenario).unwrap();
+    let mut a = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
+    let mut b = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     a.advance_to(5.0).unwrap();
     b.advance_to(5.0).unwrap();
     assert_eq!(a.state(), b.state());
     let mut stronger = scenario.clone();
     stronger.friction.cn = 10.0;
-    assert!(b.apply_scenario(&stronger).unwrap());
+    assert!(b
+        .apply_scenario(&stronger.to_valid("test").unwrap())
+        .unwrap());
     a.advance_to(15.0).unwrap();
     b.advance_to(15.0).unwrap();
     let n = 5;
@@ -54,14 +56,14 @@ fn changed_inputs_take_effect_from_the_current_time() {
     // A robot change cannot be applied live.
     let mut longer = scenario.clone();
     longer.robot.links = 6;
-    assert!(!b.apply_scenario(&longer).unwrap());
+    assert!(!b.apply_scenario(&longer.to_valid("test").unwrap()).unwrap());
 }
 
 /// A running simulation takes the book model's keys from an applied
 /// scenario: friction model, gait kind, controller kind and torque limit.
 #[test]
 fn applied_scenarios_carry_the_book_model_keys() {
-    let mut sim = Simulation::from_scenario(&Scenario::paper()).unwrap();
+    let mut sim = Simulation::from_scenario(&Scenario::paper().to_valid("test").unwrap()).unwrap();
     sim.advance_to(1.0).unwrap();
     let changed = Scenario::paper()
         .with_overrides_str(
@@ -74,7 +76,9 @@ fn applied_scenarios_carry_the_book_model_keys() {
             "test",
         )
         .unwrap();
-    assert!(sim.apply_scenario(&changed).unwrap());
+    assert!(sim
+        .apply_scenario(&changed.to_valid("test").unwrap())
+        .unwrap());
     let model = sim.model();
     assert!(matches!(model.friction(), snake_core::Friction::Coulomb(_)));
     assert_eq!(model.gait().kind, snake_core::GaitKind::EelLike);

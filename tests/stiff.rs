@@ -7,9 +7,6 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use common::{log_log_slope, ExpSin, ForcedOscillator};
 use nalgebra::Complex;
 use snake_core::integrate::rosenbrock_tableau::{A, C, D, GAMMA, M, NODES, STAGES};
@@ -569,8 +566,20 @@ fn tight() -> SolverOptions {
 #[test]
 fn the_snake_at_tight_tolerance_follows_dormand_prince_to_1e_8_m() {
     let scenario = Scenario::paper();
-    let (dp, _) = snake_run!(DormandPrince, scenario.build_model(), tight(), 20.0, 0.05);
-    let (ro, stats) = snake_run!(Rosenbrock, scenario.build_model(), tight(), 20.0, 0.05);
+    let (dp, _) = snake_run!(
+        DormandPrince,
+        scenario.to_valid("test").unwrap().build_model(),
+        tight(),
+        20.0,
+        0.05
+    );
+    let (ro, stats) = snake_run!(
+        Rosenbrock,
+        scenario.to_valid("test").unwrap().build_model(),
+        tight(),
+        20.0,
+        0.05
+    );
     let d = max_distance(&dp, &ro);
     assert!(d < 1e-8, "CM tracks differ by {d:e} m");
     // The CM moved: the comparison is not of two resting snakes.
@@ -584,9 +593,27 @@ fn the_snake_at_rtol_1e_3_is_as_accurate_as_dormand_prince() {
     let scenario = Scenario::paper();
     let loose = scenario.solver_options();
     assert_eq!(loose.rtol, 1e-3);
-    let (reference, _) = snake_run!(DormandPrince, scenario.build_model(), tight(), 60.0, 0.01);
-    let (dp, dp_stats) = snake_run!(DormandPrince, scenario.build_model(), loose, 60.0, 0.01);
-    let (ro, ro_stats) = snake_run!(Rosenbrock, scenario.build_model(), loose, 60.0, 0.01);
+    let (reference, _) = snake_run!(
+        DormandPrince,
+        scenario.to_valid("test").unwrap().build_model(),
+        tight(),
+        60.0,
+        0.01
+    );
+    let (dp, dp_stats) = snake_run!(
+        DormandPrince,
+        scenario.to_valid("test").unwrap().build_model(),
+        loose,
+        60.0,
+        0.01
+    );
+    let (ro, ro_stats) = snake_run!(
+        Rosenbrock,
+        scenario.to_valid("test").unwrap().build_model(),
+        loose,
+        60.0,
+        0.01
+    );
     let dp_err = max_distance(&reference, &dp);
     let ro_err = max_distance(&reference, &ro);
     eprintln!(
@@ -607,13 +634,13 @@ fn skipping_the_cm_position_columns_changes_nothing_but_the_work() {
     // Jacobian columns are exactly zero, so declaring them gives the same
     // steps, bit for bit, with two evaluations fewer per Jacobian.
     let scenario = Scenario::paper();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let layout = model.layout();
     let y0 = model.rest_state();
     let options = scenario.solver_options();
     let mut plain = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
     plain.advance_to(&mut model, 5.0).unwrap();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let mut skip = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
     skip.set_independent_components(&[layout.px(), layout.py()])
         .unwrap();
@@ -626,7 +653,7 @@ fn skipping_the_cm_position_columns_changes_nothing_but_the_work() {
         2 * a.jacobian_evaluations
     );
     // Declaring a component f does depend on is visible: the angles.
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let mut wrong = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
     wrong.set_independent_components(&[0, 1, 2]).unwrap();
     wrong.advance_to(&mut model, 5.0).unwrap();
@@ -763,7 +790,7 @@ fn the_paper_scenario_is_stiff_for_the_auto_threshold_only() {
     // oscillatory modes where h·λ ≈ 2.8–3.0: Hairer's 3.25 never fires,
     // the proposed AUTO_H_LAMBDA does, within the first second.
     let scenario = Scenario::paper();
-    let mut model = scenario.build_model();
+    let mut model = scenario.to_valid("test").unwrap().build_model();
     let y0 = model.rest_state();
     let mut dp = DormandPrince::new(&model, 0.0, &y0, scenario.solver_options()).unwrap();
     let mut hairer = StiffnessDetector::default();
@@ -1066,38 +1093,18 @@ fn events_are_located_on_the_rosenbrock_dense_output() {
 // ---------------------------------------------------------------------------
 // No allocation per step.
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: common::alloc::Counting = common::alloc::Counting;
 
 #[test]
 fn a_rosenbrock_step_does_not_allocate() {
-    let count = || ALLOCATIONS.with(Cell::get);
+    let count = common::alloc::allocations;
     // The counter sees an allocation (so the check below can fail).
     let before = count();
     drop(std::hint::black_box(Vec::<f64>::with_capacity(3)));
     assert_eq!(count() - before, 1);
 
-    let mut model = Scenario::paper().build_model();
+    let mut model = Scenario::paper().to_valid("test").unwrap().build_model();
     let y0 = model.rest_state();
     let mut s = Rosenbrock::new(&model, 0.0, &y0, SolverOptions::default()).unwrap();
     let mut out = vec![0.0; y0.len()];

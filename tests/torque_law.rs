@@ -49,8 +49,8 @@ fn a_pd_law_inside_the_integrator_equals_the_built_in_pd() {
         let external = builtin
             .with_override_str("controller.kind=external", "test")
             .unwrap();
-        let mut a = Simulation::from_scenario(&builtin).unwrap();
-        let mut b = Simulation::from_scenario(&external).unwrap();
+        let mut a = Simulation::from_scenario(&builtin.to_valid("test").unwrap()).unwrap();
+        let mut b = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
         let mut law = PaperPd {
             n: 5,
             kp,
@@ -84,8 +84,8 @@ fn holding_the_laws_torques_between_calls_is_not_the_same() {
     let external = s
         .with_override_str("controller.kind=external", "test")
         .unwrap();
-    let mut continuous = Simulation::from_scenario(&external).unwrap();
-    let mut held = Simulation::from_scenario(&external).unwrap();
+    let mut continuous = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
+    let mut held = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
     let mut law = PaperPd {
         n: 5,
         kp: 500.0,
@@ -99,7 +99,7 @@ fn holding_the_laws_torques_between_calls_is_not_the_same() {
         continuous.advance_to_with(t, &mut law).unwrap();
         let now = held.time();
         law.torques(now, held.state(), &mut u);
-        held.set_external_torques(&u);
+        held.set_external_torques(&u).unwrap();
         if held.advance_to(t).is_err() {
             blew_up = true;
             break;
@@ -118,7 +118,7 @@ fn holding_the_laws_torques_between_calls_is_not_the_same() {
 
 #[test]
 fn a_torque_law_needs_external_control_and_may_abort() {
-    let mut sim = Simulation::from_scenario(&Scenario::paper()).unwrap();
+    let mut sim = Simulation::from_scenario(&Scenario::paper().to_valid("test").unwrap()).unwrap();
     struct Zero;
     impl TorqueLaw for Zero {
         fn torques(&mut self, _: f64, _: &[f64], u: &mut [f64]) -> bool {
@@ -130,7 +130,7 @@ fn a_torque_law_needs_external_control_and_may_abort() {
     let external = Scenario::paper()
         .with_override_str("controller.kind=external", "test")
         .unwrap();
-    let mut sim = Simulation::from_scenario(&external).unwrap();
+    let mut sim = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
     struct Fails;
     impl TorqueLaw for Fails {
         fn torques(&mut self, t: f64, _: &[f64], u: &mut [f64]) -> bool {
@@ -162,12 +162,12 @@ fn a_run_with_a_law_reports_the_laws_torques_and_energy() {
         .unwrap();
     let window = snake_core::run::metrics_window(&builtin, 0.0, None).unwrap();
     let times: Vec<f64> = (0..=80).map(|k| k as f64 * 0.1).collect();
-    let mut a = Simulation::from_scenario(&builtin).unwrap();
+    let mut a = Simulation::from_scenario(&builtin.to_valid("test").unwrap()).unwrap();
     let mut samples_a = Vec::new();
     let ra = a
         .run(times.as_slice(), Some(window), &mut samples_a)
         .unwrap();
-    let mut b = Simulation::from_scenario(&external).unwrap();
+    let mut b = Simulation::from_scenario(&external.to_valid("test").unwrap()).unwrap();
     let mut samples_b: Vec<snake_core::Observation> = Vec::new();
     let mut law = PaperPd {
         n: 5,

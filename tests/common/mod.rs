@@ -1,6 +1,8 @@
 //! Reference problems shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod alloc;
+
 use snake_core::integrate::OdeSystem;
 use snake_core::{Controller, GaitForm, GaitKind, RobotParams, Serpenoid, ViscousFriction};
 

@@ -155,13 +155,13 @@ impl Drop for ThreadedCsvSink {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snake_core::{Scenario, Simulation};
+    use snake_core::{Scenario, Simulation, ValidScenario};
 
-    fn scenario() -> Scenario {
+    fn scenario() -> ValidScenario {
         let mut s = Scenario::paper();
         s.simulation.duration = 3.0;
         s.simulation.output_interval = 0.005; // several batches
-        s
+        s.into_valid("test").unwrap()
     }
 
     fn temp(name: &str) -> std::path::PathBuf {

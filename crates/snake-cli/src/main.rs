@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use clap::{Parser, Subcommand};
 use snake_core::run::{run_prepared, RunOptions};
-use snake_core::{Method, RunError, Scenario, Simulation};
+use snake_core::{Method, RunError, Scenario, Simulation, ValidScenario};
 
 mod common;
 mod csv_thread;
@@ -92,7 +92,9 @@ fn main() -> ExitCode {
 
 fn run(scenario_path: &Path, output: Option<&Path>, overrides: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
-    let scenario = load_scenario(scenario_path, overrides)?;
+    let scenario = load_scenario(scenario_path, overrides)?
+        .into_valid(&scenario_path.display().to_string())
+        .map_err(Failure::input)?;
     let target = match output {
         Some(p) => p.to_path_buf(),
         None => {
@@ -198,7 +200,7 @@ impl Summary {
     }
 }
 
-fn simulate(scenario: &Scenario, out: Box<dyn Write + Send>) -> Result<Summary, Failure> {
+fn simulate(scenario: &ValidScenario, out: Box<dyn Write + Send>) -> Result<Summary, Failure> {
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
     // Rows are formatted on a second thread while the integration goes on.
     let writer = csv_thread::ThreadedCsvSink::new(out, sim.model())
@@ -220,7 +222,7 @@ fn simulate(scenario: &Scenario, out: Box<dyn Write + Send>) -> Result<Summary, 
         .map_err(|e| Failure::runtime(format!("writing output: {e}")))?;
     let layout = sim.model().layout();
     Ok(Summary {
-        scenario: scenario.clone(),
+        scenario: (**scenario).clone(),
         final_px: sim.state()[layout.px()],
         final_py: sim.state()[layout.py()],
         report,

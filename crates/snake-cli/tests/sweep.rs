@@ -88,7 +88,7 @@ fn sweep_row_equals_a_single_run_of_the_same_case() {
         .unwrap()
         .with_override_str("friction.cn=5", "test")
         .unwrap();
-    let mut sim = Simulation::from_scenario(&scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
     let window = MetricsWindow::last_periods(0.0, 10.0, sim.model().gait().period(), None);
     let mut samples = Vec::new();
     let report = sim

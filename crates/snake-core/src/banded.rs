@@ -144,6 +144,10 @@ impl BandedWorkspace {
     ///
     /// `theta`, `rate` (θ, θ̇) and `theta_dd` have n entries, `torques`
     /// (u) n − 1; `cm_velocity` is (ṗx, ṗy).
+    ///
+    /// # Panics
+    /// If a slice does not have that length (a programming error: the
+    /// model sizes them from its robot).
     #[allow(clippy::too_many_arguments)]
     pub fn accelerations(
         &mut self,
@@ -274,6 +278,10 @@ impl BandedWorkspace {
     /// Dᵀu has zero sum, so a = −Σr⁰/Σr¹ (Σr¹ = eᵀMe > 0) and u_k =
     /// Σ_(i≤k) r_i. The same torques as (D M⁻¹ Dᵀ)⁻¹[ū + D M⁻¹(Wθ̇² −
     /// lSK f_Rx + lCK f_Ry − τ_R)] of the reduced form.
+    ///
+    /// # Panics
+    /// If `theta` or `rate` does not have n entries, or
+    /// `joint_accelerations` or `torques` not n − 1.
     #[allow(clippy::too_many_arguments)]
     pub fn feedback_linearizing_torques(
         &mut self,

@@ -260,6 +260,19 @@ impl Scratch {
     }
 }
 
+/// A slice of the wrong length given to the model (e.g. external torques
+/// that are not n − 1 values).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{what}: {found} values given, {expected} expected")]
+pub struct LengthError {
+    /// What the values were for.
+    pub what: &'static str,
+    /// The length the model needs.
+    pub expected: usize,
+    /// The length given.
+    pub found: usize,
+}
+
 /// The snake: robot, ground, gait and joint controller, as an [`OdeSystem`]
 /// on the state of [`StateLayout`].
 #[derive(Debug, Clone)]
@@ -483,12 +496,18 @@ impl SnakeModel {
         &self.external_torques
     }
     /// Sets the torques applied under [`Controller::External`] (N·m),
-    /// held until changed.
-    ///
-    /// # Panics
-    /// If `u.len() != n − 1`.
-    pub fn set_external_torques(&mut self, u: &[f64]) {
+    /// held until changed; an error (and no change) unless `u.len()` is
+    /// n − 1.
+    pub fn set_external_torques(&mut self, u: &[f64]) -> Result<(), LengthError> {
+        if u.len() != self.external_torques.len() {
+            return Err(LengthError {
+                what: "external joint torques",
+                expected: self.external_torques.len(),
+                found: u.len(),
+            });
+        }
         self.external_torques.copy_from_slice(u);
+        Ok(())
     }
 
     /// The straight snake at rest with its CM at the origin, heading along x:

@@ -18,6 +18,7 @@
 //! let mut scenario = Scenario::paper();
 //! scenario.simulation.duration = 6.0;
 //! scenario.simulation.output_interval = 0.5;
+//! let scenario = scenario.into_valid("example").unwrap();
 //! let mut sim = Simulation::from_scenario(&scenario).unwrap();
 //! let window = MetricsWindow::last_periods(0.0, 6.0, sim.model().gait().period(), None);
 //! let mut samples = Vec::new();
@@ -43,7 +44,7 @@ pub mod scenario;
 pub mod simulation;
 
 pub use control::Controller;
-pub use dynamics::{Formulation, Observation, SnakeModel, StateLayout};
+pub use dynamics::{Formulation, LengthError, Observation, SnakeModel, StateLayout};
 pub use friction::{CoulombFriction, Friction, ViscousFriction};
 pub use gait::{GaitForm, GaitKind, Serpenoid};
 pub use integrate::{

@@ -10,6 +10,7 @@
 //! scenario.simulation.duration = 6.0;
 //! scenario.simulation.output_interval = 0.5;
 //! let mut samples = Vec::new();
+//! let scenario = scenario.into_valid("example").unwrap();
 //! let done = run_scenario(&scenario, &RunOptions::default(), &mut samples).unwrap();
 //! assert_eq!(samples.len(), 13);
 //! let metrics = done.report.metrics.unwrap();
@@ -20,7 +21,7 @@
 use std::sync::atomic::AtomicBool;
 
 use crate::metrics::{MetricsWindow, MetricsWindowError};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ValidScenario};
 use crate::simulation::{RunError, RunReport, SampleSink, Simulation};
 
 /// What a scenario run may be asked beyond the scenario itself.
@@ -68,7 +69,7 @@ pub fn metrics_window(
 /// Runs `scenario` from its initial state over its output grid, delivering
 /// every sample to `sink`, with the metrics over [`metrics_window`].
 pub fn run_scenario<S: SampleSink>(
-    scenario: &Scenario,
+    scenario: &ValidScenario,
     options: &RunOptions<'_>,
     sink: &mut S,
 ) -> Result<ScenarioRun, RunError<S::Error>> {
@@ -82,7 +83,7 @@ pub fn run_scenario<S: SampleSink>(
 /// first): the same window, output grid and cancellation.
 pub fn run_prepared<S: SampleSink>(
     simulation: &mut Simulation,
-    scenario: &Scenario,
+    scenario: &ValidScenario,
     options: &RunOptions<'_>,
     sink: &mut S,
 ) -> Result<RunReport, RunError<S::Error>> {

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use crate::dynamics::{Observation, SnakeModel};
+use crate::dynamics::{LengthError, Observation, SnakeModel};
 use crate::integrate::{
     Event, EventAction, EventDirection, Integrator, Method, OdeSystem, SolverError, SolverOptions,
     SolverStats, StepOutcome, Stepper, WithEvents,
@@ -11,7 +11,7 @@ use crate::integrate::{
 use crate::metrics::{
     Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError, STANDARD_GRAVITY,
 };
-use crate::scenario::{OutputTimes, Scenario};
+use crate::scenario::{OutputTimes, ValidScenario};
 
 /// The times at which [`Simulation::run`] delivers samples: increasing,
 /// none before the simulation's current time. [`OutputTimes`] (a
@@ -72,7 +72,12 @@ impl<L: TorqueLaw + ?Sized> OdeSystem for Governed<'_, L> {
             dydt.fill(f64::NAN);
             return;
         }
-        self.model.set_external_torques(self.torques);
+        if self.model.set_external_torques(self.torques).is_err() {
+            // The law's torques have n − 1 values by construction.
+            self.failed = true;
+            dydt.fill(f64::NAN);
+            return;
+        }
         OdeSystem::rhs(self.model, t, y, dydt);
     }
     fn event_count(&self) -> usize {
@@ -139,6 +144,11 @@ pub enum RunError<E> {
     /// step is taken).
     #[error(transparent)]
     Window(#[from] MetricsWindowError),
+    /// The scenario does not validate (for a caller that validates and
+    /// runs in one chain: `scenario.to_valid(name)?` then
+    /// [`crate::run::run_scenario`]).
+    #[error(transparent)]
+    Scenario(#[from] crate::scenario::ScenarioError),
     /// The caller's cancellation flag was raised (e.g. Ctrl-C).
     #[error("cancelled at t = {} s", crate::display::Compact(*.time))]
     Cancelled {
@@ -169,7 +179,8 @@ pub struct RunReport {
 /// ```
 /// use snake_core::{Scenario, Simulation};
 ///
-/// let mut sim = Simulation::from_scenario(&Scenario::paper()).unwrap();
+/// let paper = Scenario::paper().into_valid("paper").unwrap();
+/// let mut sim = Simulation::from_scenario(&paper).unwrap();
 /// sim.advance_to(1.0).unwrap();
 /// assert_eq!(sim.time(), 1.0);
 /// // Change an input and go on.
@@ -230,12 +241,11 @@ impl Simulation {
     }
 
     /// The scenario's model from its start (`[initial]`: straight, at rest)
-    /// at t = 0. A scenario that does not validate is refused with
-    /// [`SolverError::InvalidOptions`] (validate it first for the key).
-    pub fn from_scenario(scenario: &Scenario) -> Result<Self, SolverError> {
-        let model = scenario.try_build_model("scenario").map_err(|_| {
-            SolverError::InvalidOptions("the scenario does not validate (see Scenario::validate)")
-        })?;
+    /// at t = 0. The scenario is validated by type (see
+    /// [`crate::Scenario::into_valid`]); an error is left only for what the
+    /// integrator itself refuses.
+    pub fn from_scenario(scenario: &ValidScenario) -> Result<Self, SolverError> {
+        let model = scenario.build_model();
         let state = scenario.initial_state(&model);
         let mut simulation = Simulation::with_method(
             model,
@@ -320,7 +330,7 @@ impl Simulation {
     /// under a running simulation: if it differs, nothing is applied and
     /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
     /// is needed. `[simulation]` is not used here.
-    pub fn apply_scenario(&mut self, scenario: &Scenario) -> Result<bool, SolverError> {
+    pub fn apply_scenario(&mut self, scenario: &ValidScenario) -> Result<bool, SolverError> {
         if scenario.robot_params() != *self.model.robot().params() {
             return Ok(false);
         }
@@ -352,12 +362,10 @@ impl Simulation {
         self.model.reset_guidance(self.stepper.y());
     }
 
-    /// Sets the joint torques held under external control (N·m).
-    ///
-    /// # Panics
-    /// If `torques.len() != n − 1`.
-    pub fn set_external_torques(&mut self, torques: &[f64]) {
-        self.model_mut().set_external_torques(torques);
+    /// Sets the joint torques held under external control (N·m); an error
+    /// (and no change) unless `torques.len()` is n − 1.
+    pub fn set_external_torques(&mut self, torques: &[f64]) -> Result<(), LengthError> {
+        self.model_mut().set_external_torques(torques)
     }
 
     /// Takes one accepted adaptive step; returns the new time.
@@ -776,6 +784,7 @@ fn apply_law<L: TorqueLaw + ?Sized>(
 ) {
     if let Some(law) = law.as_deref_mut() {
         law.torques(t, state, torques);
-        model.set_external_torques(torques);
+        // n − 1 torques by construction (the simulation's own buffer).
+        let _ = model.set_external_torques(torques);
     }
 }

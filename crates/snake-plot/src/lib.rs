@@ -503,7 +503,8 @@ fn simulate(
     periods: Option<u32>,
     cancel: &AtomicBool,
 ) -> Result<RunData, Failure> {
-    let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
+    let valid = scenario.to_valid("scenario").map_err(Failure::input)?;
+    let mut sim = Simulation::from_scenario(&valid).map_err(Failure::input)?;
     let window = metrics_window(scenario, periods).map_err(Failure::input)?;
     let mut sink = Collect(Vec::new(), cancel);
     let report = sim

@@ -275,7 +275,8 @@ impl EnvSystem {
                 let phi_rate = rate[i] - rate[i + 1];
                 u[i] = *kp * (targets[i] - phi) - *kd * phi_rate;
             }
-            self.model.set_external_torques(u);
+            // n − 1 torques by construction (the scratch buffer).
+            let _ = self.model.set_external_torques(u);
         }
     }
 
@@ -394,7 +395,8 @@ impl EnvCore {
     /// distance until the first `reset`). Errors name what is wrong.
     pub fn new(scenario: &Scenario, config: EnvConfig) -> Result<EnvCore, String> {
         config.validate().map_err(|e| e.to_string())?;
-        let sim = Simulation::from_scenario(scenario).map_err(|e| e.to_string())?;
+        let valid = scenario.to_valid("scenario").map_err(|e| e.to_string())?;
+        let sim = Simulation::from_scenario(&valid).map_err(|e| e.to_string())?;
         let options = *sim.stepper().options();
         let method = sim.stepper().inner().method();
         let start = sim.state().to_vec();
@@ -607,7 +609,7 @@ impl EnvCore {
             Drive::Gait => {}
         }
         self.scratch_u.fill(0.0);
-        self.system.model.set_external_torques(&self.scratch_u);
+        let _ = self.system.model.set_external_torques(&self.scratch_u);
         self.action.fill(0.0);
         // A fresh stepper: the step-size controller's memory is part of the
         // trajectory, so an episode must not inherit the last one's.
@@ -747,7 +749,7 @@ impl EnvCore {
                 for (u, a) in self.scratch_u.iter_mut().zip(&self.action) {
                     *u = a * self.config.max_torque;
                 }
-                self.system.model.set_external_torques(&self.scratch_u);
+                let _ = self.system.model.set_external_torques(&self.scratch_u);
             }
             Drive::Targets { targets, .. } => {
                 for (target, a) in targets.iter_mut().zip(&self.action) {

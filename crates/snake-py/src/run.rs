@@ -16,7 +16,9 @@ use snake_core::record::{column_names_with, CsvWriter, GuidanceColumns};
 use snake_core::run::{run_scenario, RunOptions};
 use snake_core::{Metrics, Observation, RunError, SampleSink, SolverStats};
 
-use crate::errors::{io_error, output_error, scenario_value_error, simulation_error};
+use crate::errors::{
+    io_error, output_error, scenario_error, scenario_value_error, simulation_error,
+};
 use crate::scenario::{resolve, PyScenario};
 
 /// The scalar columns at the start of every row, in CSV order.
@@ -120,9 +122,10 @@ impl SampleSink for TableSink {
 fn simulate(
     scenario: &snake_core::Scenario,
 ) -> Result<(Vec<f64>, snake_core::RunReport, GuidanceColumns), RunError<PyErr>> {
+    let scenario = scenario.to_valid("run")?;
     let times = scenario.output_times();
-    let mut sink = table_sink(times.len(), scenario.robot.links as usize);
-    let done = run_scenario(scenario, &RunOptions::default(), &mut sink)?;
+    let mut sink = table_sink(times.len(), scenario.links());
+    let done = run_scenario(&scenario, &RunOptions::default(), &mut sink)?;
     let guidance = GuidanceColumns::of(done.simulation.model());
     Ok((sink.data, done.report, guidance))
 }
@@ -155,6 +158,7 @@ pub(crate) fn run_error(py: Python<'_>, e: RunError<PyErr>) -> PyErr {
             other => pyo3::exceptions::PyValueError::new_err(other.to_string()),
         },
         RunError::Cancelled { .. } => pyo3::exceptions::PyKeyboardInterrupt::new_err("cancelled"),
+        RunError::Scenario(e) => scenario_error(py, &e),
     }
 }
 
@@ -221,7 +225,8 @@ pub fn run(
             .detach(move || simulate(&core))
             .map_err(|e| run_error(py, e))?,
         Some(f) => {
-            let mut sim = snake_core::Simulation::from_scenario(&core)
+            let valid = core.to_valid("run").map_err(|e| scenario_error(py, &e))?;
+            let mut sim = snake_core::Simulation::from_scenario(&valid)
                 .map_err(|e| simulation_error(py, &e))?;
             let f = crate::simulator::check_torque_fn(&sim, Some(f))?
                 .map(|f| f.into_bound(py))

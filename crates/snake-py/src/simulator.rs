@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 use snake_core::integrate::Stepper;
 use snake_core::{Controller, Simulation, TorqueLaw};
 
-use crate::errors::simulation_error;
+use crate::errors::{scenario_error, simulation_error};
 use crate::run::PySolverStats;
 use crate::scenario::{resolve, PyScenario};
 
@@ -103,8 +103,11 @@ impl PySimulator {
         torque_fn: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let scenario = resolve(py, scenario_or_path, overrides)?;
-        let sim =
-            Simulation::from_scenario(&scenario.inner).map_err(|e| simulation_error(py, &e))?;
+        let valid = scenario
+            .inner
+            .to_valid("scenario")
+            .map_err(|e| scenario_error(py, &e))?;
+        let sim = Simulation::from_scenario(&valid).map_err(|e| simulation_error(py, &e))?;
         let torque_fn = check_torque_fn(&sim, torque_fn)?;
         let joints = sim.model().links() - 1;
         Ok(PySimulator {
@@ -300,8 +303,9 @@ impl PySimulator {
             )));
         }
         let v = Self::vector(u, self.n_links() - 1, "joint torques")?;
-        self.sim.set_external_torques(&v);
-        Ok(())
+        self.sim
+            .set_external_torques(&v)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
     }
 
     /// The torques the joints get at the current state (N·m), a copy of
@@ -442,7 +446,12 @@ impl PySimulator {
     ) -> PyResult<bool> {
         let applied = self
             .sim
-            .apply_scenario(&scenario.inner)
+            .apply_scenario(
+                &scenario
+                    .inner
+                    .to_valid("scenario")
+                    .map_err(|e| scenario_error(py, &e))?,
+            )
             .map_err(|e| simulation_error(py, &e))?;
         if applied {
             self.scenario = scenario.clone();

@@ -95,7 +95,11 @@ pub fn run_case(
             wall: 0.0,
         };
     }
-    let mut sim = match Simulation::from_scenario(scenario) {
+    let started_simulation = match scenario.to_valid("case") {
+        Ok(valid) => Simulation::from_scenario(&valid).map_err(|e| e.to_string()),
+        Err(e) => Err(e.to_string()),
+    };
+    let mut sim = match started_simulation {
         Ok(sim) => sim,
         Err(e) => {
             return CaseResult {

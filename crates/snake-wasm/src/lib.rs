@@ -172,7 +172,8 @@ impl LiveSimulation {
     /// in the browser's [`ranges`].
     pub fn new(scenario: Scenario) -> Result<LiveSimulation, String> {
         ranges::check_scenario(&scenario, "scenario")?;
-        let sim = snake_core::Simulation::from_scenario(&scenario).map_err(|e| e.to_string())?;
+        let valid = scenario.to_valid("scenario").map_err(|e| e.to_string())?;
+        let sim = snake_core::Simulation::from_scenario(&valid).map_err(|e| e.to_string())?;
         let mut sim = sim;
         let v0 = sim.model().forward_velocity(sim.state());
         let t0 = sim.time();
@@ -348,7 +349,7 @@ impl LiveSimulation {
         }
         let applied = self
             .sim
-            .apply_scenario(&scenario)
+            .apply_scenario(&scenario.to_valid(SET_SOURCE).map_err(|e| e.to_string())?)
             .map_err(|e| e.to_string())?;
         self.observation_valid = false;
         if applied {
@@ -946,7 +947,8 @@ mod tests {
         let rows = live.run(None, None).unwrap();
         // The same run through the CLI's writer.
         let scenario = live.scenario().clone();
-        let mut sim = snake_core::Simulation::from_scenario(&scenario).unwrap();
+        let mut sim =
+            snake_core::Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
         let mut samples: Vec<Observation> = Vec::new();
         sim.run(&scenario.output_times(), None, &mut samples)
             .unwrap();
@@ -1170,7 +1172,8 @@ mod tests {
     /// Gauss–Legendre on the continuous extension, independent of the
     /// history's trapezoid rule.
     fn core_mean_last_period(scenario: &Scenario, end: f64) -> f64 {
-        let mut sim = snake_core::Simulation::from_scenario(scenario).unwrap();
+        let mut sim =
+            snake_core::Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
         let period = sim.model().gait().period();
         let window = snake_core::MetricsWindow {
             start: end - period,

@@ -737,6 +737,9 @@ impl Rosenbrock {
     /// rule proposed for switching an `"auto"` run back to the explicit
     /// method (see [`StiffnessDetector`]). Uses `scratch` (two vectors of
     /// the system's dimension) and allocates nothing.
+    ///
+    /// # Panics
+    /// If `scratch.len()` is not twice the dimension.
     pub fn stiffness_ratio(&self, scratch: &mut [f64]) -> f64 {
         let n = self.dim;
         assert_eq!(scratch.len(), 2 * n, "scratch must hold 2 × dimension");

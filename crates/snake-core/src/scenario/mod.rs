@@ -210,7 +210,8 @@ impl Scenario {
     /// The robot's parameters.
     pub fn robot_params(&self) -> RobotParams {
         RobotParams {
-            links: self.robot.links as usize,
+            // Negative counts become 0 (refused), never a wrapped huge n.
+            links: usize::try_from(self.robot.links).unwrap_or(0),
             half_length: self.robot.half_length,
             mass: self.robot.mass,
             inertia: self.robot.inertia,
@@ -272,32 +273,9 @@ impl Scenario {
         }
     }
 
-    /// The model this scenario describes (builds the constant matrices).
-    ///
-    /// # Panics
-    /// If the robot is invalid (fewer than two links, a length, mass or
-    /// inertia not > 0), which [`Scenario::validate`] rejects first; use
-    /// [`Scenario::try_build_model`] for a scenario not known to be valid.
-    pub fn build_model(&self) -> SnakeModel {
-        self.model_with(
-            Robot::new(self.robot_params()).expect("a validated scenario has a valid robot"),
-        )
-    }
-
-    /// The model this scenario describes, after validating the scenario
-    /// (`source_name` appears in the error).
-    pub fn try_build_model(&self, source_name: &str) -> Result<SnakeModel, ScenarioError> {
-        self.validate(source_name)?;
-        let robot = Robot::new(self.robot_params()).map_err(|e| ScenarioError::Invalid {
-            source_name: source_name.into(),
-            key: "robot.links".into(),
-            value: self.robot.links.to_string(),
-            reason: e.to_string(),
-        })?;
-        Ok(self.model_with(robot))
-    }
-
-    fn model_with(&self, robot: Robot) -> SnakeModel {
+    /// The model of this scenario around `robot` (see
+    /// [`ValidScenario::build_model`], the only way to build one).
+    pub(super) fn model_with(&self, robot: Robot) -> SnakeModel {
         let mut model = SnakeModel::with_formulation(
             robot,
             self.friction_model(),

@@ -80,6 +80,16 @@ impl Scenario {
                 ),
             ));
         }
+        if s.method != MethodName::Dopri5 && r.links > MAX_REDUCED_LINKS {
+            return Err(invalid(
+                "solver.method",
+                format!("\"{:?}\"", s.method).to_lowercase(),
+                format!(
+                    "the stiff method is limited to {MAX_REDUCED_LINKS} links (its dense (2n+4)² Jacobian and LU take 2 × 8·(2n+4)² bytes, O(n³) work per step); robot.links = {} needs \"dopri5\"",
+                    r.links
+                ),
+            ));
+        }
         if let Some(h) = s.max_step {
             positive("solver.max_step", h)?;
             let needed = self.simulation.duration / h;
