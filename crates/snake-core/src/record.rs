@@ -62,6 +62,11 @@ pub fn column_names_with(links: usize, guidance: GuidanceColumns) -> Vec<String>
 /// theta_1..theta_n, dtheta_1..dtheta_n, phi_1..phi_{n-1},
 /// phi_ref_1..phi_ref_{n-1}, u_1..u_{n-1}, x_1..x_n, y_1..y_n, power`
 /// (power = Σ u_i φ̇_i, W), without guidance (see [`column_names_with`]).
+///
+/// # Panics
+/// If the 9n + 5 names do not fit in memory: `links` is a robot's link
+/// count (at most [`crate::scenario::MAX_LINKS`] in a scenario); check a
+/// count from a user against that first.
 pub fn column_names(links: usize) -> Vec<String> {
     let mut names: Vec<String> = ["t", "px", "py", "vx", "vy", "vt", "heading"]
         .iter()

@@ -27,9 +27,10 @@ mod vecenv;
 /// phi_ref_1..phi_ref_(n-1), u_1..u_(n-1), x_1..x_n, y_1..y_n`.
 #[pyfunction]
 fn column_names(links: usize) -> PyResult<Vec<String>> {
-    if links < 2 {
+    let max = snake_core::scenario::MAX_LINKS as usize;
+    if !(2..=max).contains(&links) {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
-            "links must be at least 2, got {links}"
+            "links must be an integer from 2 to {max}, got {links}"
         )));
     }
     Ok(snake_core::record::column_names(links))

@@ -270,7 +270,8 @@ def run(
     """
 
 def column_names(links: int) -> list[str]:
-    """The CSV column names for ``links`` links, in order."""
+    """The CSV column names for ``links`` links, in order (ValueError unless
+    2 ≤ links ≤ 10000)."""
 
 @final
 class Simulator:
