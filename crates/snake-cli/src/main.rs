@@ -14,7 +14,7 @@ use std::time::Instant;
 use clap::{Parser, Subcommand};
 use snake_core::record::ColumnSelection;
 use snake_core::run::{run_prepared, RunOptions};
-use snake_core::{Method, RunError, SampleSink, Scenario, Simulation};
+use snake_core::{Method, RunError, SampleSink, Scenario, Simulation, ValidScenario};
 
 mod common;
 mod csv_thread;
@@ -124,7 +124,9 @@ enum Output {
 
 fn run(scenario_path: &Path, output: Output, overrides: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
-    let scenario = load_scenario(scenario_path, overrides)?;
+    let scenario = load_scenario(scenario_path, overrides)?
+        .into_valid(&scenario_path.display().to_string())
+        .map_err(Failure::input)?;
     let (output, columns) = match output {
         Output::SummaryOnly => {
             let summary = simulate(&scenario, None)?;
@@ -249,7 +251,7 @@ impl Summary {
 /// Runs `scenario`, writing the `columns` of its CSV to `out`, or with
 /// `None` writing nothing.
 fn simulate(
-    scenario: &Scenario,
+    scenario: &ValidScenario,
     out: Option<(Box<dyn Write + Send>, &ColumnSelection)>,
 ) -> Result<Summary, Failure> {
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
@@ -273,7 +275,7 @@ fn simulate(
     };
     let layout = sim.model().layout();
     Ok(Summary {
-        scenario: scenario.clone(),
+        scenario: (**scenario).clone(),
         final_px: sim.state()[layout.px()],
         final_py: sim.state()[layout.py()],
         report,
@@ -284,7 +286,7 @@ fn simulate(
 /// exit codes.
 fn drive<S: SampleSink<Error = std::io::Error>>(
     sim: &mut Simulation,
-    scenario: &Scenario,
+    scenario: &ValidScenario,
     sink: &mut S,
 ) -> Result<snake_core::RunReport, Failure> {
     run_prepared(sim, scenario, &RunOptions::default(), sink).map_err(|e| match e {
