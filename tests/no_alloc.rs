@@ -190,7 +190,7 @@ fn the_book_model_options_do_not_allocate() {
                     for _ in 0..100 {
                         sim.step().unwrap();
                     }
-                    sim.observe().power
+                    sim.observe().power + sim.observe().absolute_power
                 });
                 assert_eq!(count, 0, "{set:?}, {form}, n = {links}: a step allocated");
             }

@@ -142,8 +142,13 @@ pub struct Observation {
     pub x: Vec<f64>,
     /// Link CM y coordinates (m), n.
     pub y: Vec<f64>,
-    /// Joint power Σ u_i φ̇_i (W): the mechanical power the actuators put in.
+    /// Joint power Σ u_i φ̇_i (W): the mechanical power the actuators put in
+    /// (net: a joint doing negative work cancels one doing positive work).
     pub power: f64,
+    /// Absolute joint power Σ |u_i φ̇_i| (W), with φ̇_i = θ̇_i − θ̇_{i+1}:
+    /// what actuators that cannot recover energy spend (the integrand of
+    /// the metrics' `mean_absolute_power` and cost of transport).
+    pub absolute_power: f64,
     /// The guidance's outputs (joint offset φ0, heading reference,
     /// cross-track error, active segment) when guidance is on, `None`
     /// without guidance.
@@ -172,6 +177,7 @@ impl Observation {
             x: vec![0.0; links],
             y: vec![0.0; links],
             power: 0.0,
+            absolute_power: 0.0,
             guidance: None,
             guidance_path: false,
         }
@@ -737,13 +743,15 @@ impl SnakeModel {
         out.phi.copy_from_slice(&self.scratch.phi);
         out.phi_ref.copy_from_slice(&self.scratch.phi_ref);
         out.torques.copy_from_slice(&self.scratch.torques);
-        out.power = self
-            .scratch
-            .torques
-            .iter()
-            .zip(&self.scratch.phi_rate)
-            .map(|(u, w)| u * w)
-            .sum();
+        let joint_powers = || {
+            self.scratch
+                .torques
+                .iter()
+                .zip(&self.scratch.phi_rate)
+                .map(|(u, w)| u * w)
+        };
+        out.power = joint_powers().sum();
+        out.absolute_power = joint_powers().map(f64::abs).sum();
         self.link_positions(state, &mut out.x, &mut out.y);
         out.guidance = self.guidance_output;
         out.guidance_path = self.guidance.as_ref().is_some_and(Guidance::is_path);
