@@ -53,5 +53,5 @@ pub use integrate::{
 pub use io::output;
 pub use metrics::{Metrics, MetricsWindow, MetricsWindowError};
 pub use robot::{Robot, RobotError, RobotParams};
-pub use scenario::{Scenario, ScenarioError, ValidScenario};
+pub use scenario::{Scenario, ScenarioError, ScenarioWarning, ValidScenario};
 pub use simulation::{RunError, RunReport, SampleSink, Simulation, TimeGrid, TorqueLaw};

@@ -138,7 +138,7 @@ impl GuidanceSection {
         })
     }
 
-    fn kind_name(&self) -> &'static str {
+    pub(super) fn kind_name(&self) -> &'static str {
         match self.kind {
             GuidanceKind::None => "none",
             GuidanceKind::Heading => "heading",

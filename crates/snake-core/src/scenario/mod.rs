@@ -21,9 +21,10 @@
 //! that join sections; `overrides.rs` holds `section.key=value` overrides
 //! and the error text (nearest keys and names); `file.rs` bounded file
 //! reading; `output_times.rs` the output grid; `valid.rs` the validated
-//! type. A new section is one new file, plus its field in [`Scenario`],
-//! its keys in [`KEYS`] and its name in the section list (a test checks
-//! that `KEYS` matches what a scenario serialises).
+//! type; `warnings.rs` the settings that do nothing
+//! ([`Scenario::warnings`]). A new section is one new file, plus its field
+//! in [`Scenario`], its keys in [`KEYS`] and its name in the section list
+//! (a test checks that `KEYS` matches what a scenario serialises).
 
 mod controller;
 mod file;
@@ -39,6 +40,7 @@ mod simulation;
 mod solver;
 mod valid;
 mod validate;
+mod warnings;
 
 pub use controller::{ControllerKind, ControllerSection};
 pub use file::{read_bounded, read_text_bounded, MAX_INPUT_BYTES};
@@ -56,6 +58,7 @@ pub use solver::{DynamicsName, MethodName, SolverSection, StepControllerName};
 pub use valid::ValidScenario;
 pub use validate::allowed_values;
 use validate::Check;
+pub use warnings::ScenarioWarning;
 
 use std::path::Path;
 
