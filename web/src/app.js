@@ -7,7 +7,7 @@
 // `snake-cli run --set`, within the ranges of `Simulation.ranges()`.
 
 import init, { Simulation } from './pkg/snake_wasm.js';
-import { COLORS, Camera, drawView, drawVelocityPlot, drawPathPlot } from './render.js';
+import { COLORS, Camera, drawView, drawVelocityPlot, drawPathPlot, drawErrorPlot } from './render.js';
 import { compactCount, formatDuration, formatLength, formatNumber, formatVelocity } from './format.js';
 
 /** Real time the simulation may take per frame before it falls behind (ms). */
@@ -36,6 +36,9 @@ const app = {
   failed: null,
   camera: new Camera(),
   hist: { t: [], vt: [], mean: [] },
+  /** Cross-track error at the solver's steps while following a path: t (s),
+   * e (m); NaN entries break the line. */
+  ehist: { t: [], e: [] },
   trail: { x: [], y: [] },
   snake: null,
   /** The last view transform (for the tests): { s, w, h, cx, cy }. */
@@ -101,6 +104,7 @@ function record() {
   if (hist.t.length > 6000 && hist.t[2000] < now - PLOT_SPAN - 1) {
     for (const k of ['t', 'vt', 'mean']) hist[k].splice(0, 2000);
   }
+  recordCrossTrack(now);
   const s = app.snake;
   const trail = app.trail;
   const m = trail.x.length;
@@ -117,8 +121,34 @@ function record() {
   }
 }
 
+/** Appends the solver-step samples of the cross-track error; a gap without
+ * path following leaves a break (NaN) in the line. */
+function recordCrossTrack(now) {
+  const eh = app.ehist;
+  const samples = app.sim.takeCrossTrackSamples();
+  if (samples.length === 0) {
+    if (!app.sim.guidance() || app.guideKind !== 'path') eh.broken = true;
+  }
+  for (let i = 0; i + 1 < samples.length; i += 2) {
+    const last = eh.t.length - 1;
+    if (last >= 0 && samples[i] <= eh.t[last]) continue;
+    if (!Number.isFinite(samples[i + 1])) continue;
+    if (eh.broken && last >= 0) {
+      eh.t.push(samples[i]);
+      eh.e.push(NaN);
+    }
+    eh.broken = false;
+    eh.t.push(samples[i]);
+    eh.e.push(samples[i + 1]);
+  }
+  if (eh.t.length > 6000 && eh.t[2000] < now - PLOT_SPAN - 1) {
+    for (const k of ['t', 'e']) eh[k].splice(0, 2000);
+  }
+}
+
 function clearHistory() {
   app.hist = { t: [], vt: [], mean: [] };
+  app.ehist = { t: [], e: [], broken: false };
   app.trail = { x: [], y: [] };
   readSnake();
   record();
@@ -323,6 +353,10 @@ function frame(now) {
   app.view = drawView($('view'), app.camera, app.snake, app.trail, path);
   drawVelocityPlot($('plot-v'), app.hist, app.snake.t, PLOT_SPAN);
   drawPathPlot($('plot-path'), app.trail, app.snake, path);
+  const following = app.guideKind === 'path';
+  $('fig-e').hidden = !following;
+  if (following) app.errorRange = drawErrorPlot($('plot-e'), app.ehist, app.snake.t, PLOT_SPAN);
+  if (app.guideKind === 'heading') updateDial();
   app.cost.drawEma += (performance.now() - t0 - app.cost.drawEma) * 0.05;
   updateReadouts();
   updateStatus(now);
@@ -386,6 +420,7 @@ function apply(ctl, value) {
       app.restarts++;
       clearHistory();
     }
+    updateWarnings();
     return true;
   } catch (e) {
     // The core's message without its source prefix ("sim.set: ").
@@ -409,6 +444,48 @@ function syncField(ctl) {
 
 function syncControls() {
   for (const ctl of document.querySelectorAll('.ctl[data-key]')) syncField(ctl);
+  updateWarnings();
+}
+
+/** Where a note about a key goes when the key has no field of its own:
+ * the path tools (shown only while following a path). */
+const NOTE_HOMES = { 'guidance.waypoints': 'guide-path' };
+
+/** "Note: <the core's message>." */
+const noteText = (m) => `Note: ${m}${/[.!?]$/.test(m) ? '' : '.'}`;
+
+/** Shows the core's notes on the scenario in force (`sim.warnings()`:
+ * settings that do nothing, e.g. γ with the link form): each beside the
+ * field of its key (so it shows and hides with it), the others in the box
+ * under the buttons; rewritten only when they change. */
+function updateWarnings() {
+  const list = app.sim.warnings();
+  const text = JSON.stringify(list);
+  if (app.warningsText === text) return;
+  app.warningsText = text;
+  app.warnings = list;
+  const byHome = new Map();
+  const general = [];
+  for (const w of list) {
+    const ctl = document.querySelector(`.ctl[data-key="${w.key}"]`);
+    const home = ctl ? ctl.querySelector('.warn') : NOTE_HOMES[w.key] && $(NOTE_HOMES[w.key]).querySelector('.warn');
+    if (home) byHome.set(home, [...(byHome.get(home) || []), w.message]);
+    else general.push(w.message);
+  }
+  for (const el of document.querySelectorAll('.warn')) {
+    const messages = byHome.get(el) || [];
+    el.textContent = messages.map(noteText).join(' ');
+    el.hidden = messages.length === 0;
+  }
+  const box = $('warnings');
+  box.replaceChildren(
+    ...general.map((m) => {
+      const p = document.createElement('p');
+      p.textContent = noteText(m);
+      return p;
+    }),
+  );
+  box.hidden = general.length === 0;
 }
 
 /** Adds to every field its range (min/max, tooltip) and a message slot tied
@@ -421,7 +498,13 @@ function prepareFields() {
     msg.id = `msg-${input.id}`;
     msg.hidden = true;
     ctl.append(msg);
-    const described = [input.getAttribute('aria-describedby'), msg.id].filter(Boolean).join(' ');
+    // A slot for the core's note about this key (see updateWarnings).
+    const warn = document.createElement('p');
+    warn.className = 'warn';
+    warn.id = `warn-${input.id}`;
+    warn.hidden = true;
+    ctl.append(warn);
+    const described = [input.getAttribute('aria-describedby'), msg.id, warn.id].filter(Boolean).join(' ');
     input.setAttribute('aria-describedby', described);
     const r = app.ranges[ctl.dataset.key];
     if (r && input.type === 'number') {
@@ -574,7 +657,10 @@ function applyGuidance() {
   } catch (e) {
     fieldMessage(ctl, e.message.replace(/^sim\.set: /, ''));
   }
+  updateWarnings();
   $('guide-heading').hidden = kind !== 'heading';
+  $('dial-wrap').hidden = kind !== 'heading';
+  if (kind === 'heading') updateDial();
   $('guide-path').hidden = kind !== 'path';
   $('legend-path').hidden = kind !== 'path';
   $('view').parentElement.classList.toggle('placing', kind === 'path');
@@ -598,7 +684,85 @@ function bindGuidance() {
     app.path = { x: [], y: [] };
     applyGuidance();
   });
+  bindDial();
   applyGuidance();
+}
+
+// ------------------------------------------------------------ heading dial
+
+/** An angle in degrees wrapped to (−180, 180]. */
+function wrapDeg(a) {
+  const w = a - 360 * Math.floor((a + 180) / 360);
+  return w === -180 ? 180 : w;
+}
+
+/** Points the dial's arrows at the heading reference (the core's θ̄_ref when
+ * heading guidance runs, else the field's value) and the mean heading θ̄,
+ * and keeps its slider semantics in step (written only on change). */
+function updateDial() {
+  const g = app.sim.guidance();
+  const ref = g ? g.headingRefDeg : Number(app.sim.get('guidance.heading_deg'));
+  const refDeg = wrapDeg(ref);
+  const nowDeg = wrapDeg((app.sim.heading() * 180) / Math.PI);
+  const dial = $('dial');
+  // SVG y points down: a counter-clockwise angle is a negative rotation.
+  const rot = (el, deg) => {
+    const v = `rotate(${(-deg).toFixed(2)})`;
+    if (el.getAttribute('transform') !== v) el.setAttribute('transform', v);
+  };
+  rot($('dial-ref'), refDeg);
+  rot($('dial-now'), nowDeg);
+  dial.dataset.refDeg = String(refDeg);
+  dial.dataset.headingDeg = String(nowDeg);
+  const value = Number(app.sim.get('guidance.heading_deg'));
+  const valueText = `${formatNumber(value, 0)}°`;
+  if (dial.getAttribute('aria-valuenow') !== String(value)) dial.setAttribute('aria-valuenow', String(value));
+  if (dial.getAttribute('aria-valuetext') !== valueText) dial.setAttribute('aria-valuetext', valueText);
+  put('dial-ref-out', `${formatNumber(refDeg, 0)}°`);
+  put('dial-now-out', `${formatNumber(nowDeg, 0)}°`);
+}
+
+/** Sets the heading reference from the dial (°, wrapped to (−180, 180]),
+ * through the same path as the field, and keeps the field in sync. */
+function setHeadingFromDial(deg) {
+  const ctl = $('guide-heading');
+  const v = wrapDeg(Math.round(deg));
+  if (apply(ctl, v)) syncField(ctl);
+  updateDial();
+}
+
+function bindDial() {
+  const dial = $('dial');
+  const angleAt = (e) => {
+    const r = dial.getBoundingClientRect();
+    const dx = e.clientX - (r.left + r.width / 2);
+    const dy = e.clientY - (r.top + r.height / 2);
+    return (Math.atan2(-dy, dx) * 180) / Math.PI;
+  };
+  let dragging = false;
+  dial.addEventListener('pointerdown', (e) => {
+    dragging = true;
+    dial.setPointerCapture(e.pointerId);
+    dial.focus();
+    setHeadingFromDial(angleAt(e));
+    e.preventDefault();
+  });
+  dial.addEventListener('pointermove', (e) => {
+    if (dragging) setHeadingFromDial(angleAt(e));
+  });
+  const end = () => {
+    dragging = false;
+  };
+  dial.addEventListener('pointerup', end);
+  dial.addEventListener('pointercancel', end);
+  dial.addEventListener('keydown', (e) => {
+    const value = Number(app.sim.get('guidance.heading_deg'));
+    const step = { ArrowRight: 1, ArrowUp: 1, ArrowLeft: -1, ArrowDown: -1, PageUp: 15, PageDown: -15 }[e.key];
+    if (step !== undefined) setHeadingFromDial(value + step);
+    else if (e.key === 'Home') setHeadingFromDial(0);
+    else return;
+    e.preventDefault();
+  });
 }
 
 /** Tabs of the control groups (shown on narrow screens only). */

@@ -536,3 +536,73 @@ export function drawPathPlot(canvas, trail, snake, path) {
   ctx.arc(X(snake.px), Y(snake.py), 3.5, 0, 2 * Math.PI);
   ctx.fill();
 }
+
+/** Cross-track error e (m) against time over the last `span` seconds, from
+ * `hist` = { t, e } (s, m; a non-finite e breaks the line: guidance was
+ * off, or a new path was started). Returns the y range drawn (m). */
+export function drawErrorPlot(canvas, hist, now, span) {
+  const { ctx, w, h } = fitCanvas(canvas);
+  ctx.clearRect(0, 0, w, h);
+  const t1 = Math.max(now, span);
+  const t0 = t1 - span;
+  let lo = 0;
+  let hi = hist.t.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (hist.t[mid] < t0) lo = mid + 1;
+    else hi = mid;
+  }
+  const from = Math.max(0, lo - 1);
+  // Zero is always in view: the line the error should settle on.
+  let ymin = 0;
+  let ymax = 0;
+  for (let i = from; i < hist.t.length; i++) {
+    const e = hist.e[i];
+    if (!Number.isFinite(e)) continue;
+    if (e < ymin) ymin = e;
+    if (e > ymax) ymax = e;
+  }
+  const pad = Math.max(0.005, (ymax - ymin) * 0.08);
+  ymin -= pad;
+  ymax += pad;
+  const { X, Y, left, top, pw, ph } = axes(ctx, w, h, [t0, t1], [ymin, ymax], { xTicks: 10, yTicks: 4 });
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, pw, ph);
+  ctx.clip();
+  ctx.strokeStyle = COLORS.muted;
+  ctx.setLineDash([4, 4]);
+  ctx.beginPath();
+  ctx.moveTo(left, Math.round(Y(0)) + 0.5);
+  ctx.lineTo(left + pw, Math.round(Y(0)) + 0.5);
+  ctx.stroke();
+  ctx.setLineDash([]);
+  ctx.lineWidth = 1.8;
+  ctx.strokeStyle = COLORS.path;
+  ctx.beginPath();
+  let started = false;
+  for (let i = from; i < hist.t.length; i++) {
+    const e = hist.e[i];
+    if (!Number.isFinite(e) || !Number.isFinite(hist.t[i])) {
+      started = false;
+      continue;
+    }
+    const x = X(hist.t[i]);
+    const y = Y(e);
+    if (started) ctx.lineTo(x, y);
+    else ctx.moveTo(x, y);
+    started = true;
+  }
+  ctx.stroke();
+  ctx.restore();
+  // Axis names with units, inside the frame's corners.
+  ctx.font = '11px system-ui, "DejaVu Sans", sans-serif';
+  ctx.fillStyle = COLORS.muted;
+  ctx.textBaseline = 'top';
+  ctx.textAlign = 'left';
+  ctx.fillText('e (m)', left + 5, top + 4);
+  ctx.textBaseline = 'bottom';
+  ctx.textAlign = 'right';
+  ctx.fillText('t (s)', left + pw - 5, top + ph - 3);
+  return [ymin, ymax];
+}

@@ -491,6 +491,50 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
   await slide('#speed', 0);
   await page.waitForTimeout(300);
   await page.screenshot({ path: join(out, 'page-guidance.png') });
+
+  // The live cross-track-error plot: shown with path following, fed from
+  // the solver's steps, finite, starting at the CM's distance from the
+  // first segment (computed here from the clicks: e = −(px − x0) sin ψ +
+  // (py − y0) cos ψ with the CM at the origin), drawn in the path colour.
+  const plot = await page.evaluate(() => {
+    const app = window.snakeApp;
+    const canvas = document.getElementById('plot-e');
+    const copy = document.createElement('canvas');
+    copy.width = canvas.width;
+    copy.height = canvas.height;
+    const cctx = copy.getContext('2d', { willReadFrequently: true });
+    cctx.drawImage(canvas, 0, 0);
+    const img = cctx.getImageData(0, 0, canvas.width, canvas.height).data;
+    let pathPixels = 0;
+    for (let i = 0; i < img.length; i += 4) {
+      if (Math.abs(img[i] - 214) < 30 && Math.abs(img[i + 1] - 140) < 30 && Math.abs(img[i + 2] - 245) < 30) pathPixels++;
+    }
+    return {
+      visible: !document.getElementById('fig-e').hidden && canvas.getBoundingClientRect().height > 100,
+      caption: document.querySelector('#fig-e figcaption').textContent,
+      t: app.ehist.t.slice(),
+      e: app.ehist.e.slice(),
+      range: app.errorRange,
+      pathPixels,
+      now: app.sim.time(),
+    };
+  });
+  const [w0, w1] = world;
+  const psi = Math.atan2(w1.y - w0.y, w1.x - w0.x);
+  const eStart = w0.x * Math.sin(psi) - w0.y * Math.cos(psi);
+  t.diagnostic(`cross-track plot: ${plot.t.length} samples over ${plot.t[0]?.toFixed(2)}–${plot.t[plot.t.length - 1]?.toFixed(2)} s, first e = ${plot.e[0]?.toFixed(4)} m (from the clicks: ${eStart.toFixed(4)} m), y range ${plot.range.map((v) => v.toFixed(3))} m, ${plot.pathPixels} path-coloured pixels`);
+  assert.ok(plot.visible, 'the cross-track plot is shown with path following');
+  assert.match(plot.caption, /cross-track error e \(m\) against time t \(s\)/);
+  assert.ok(plot.t.length > 200, `${plot.t.length} samples`);
+  assert.ok(plot.e.every(Number.isFinite), 'no NaN: one run of path following, no break');
+  assert.ok(plot.t.every((v, i) => i === 0 || v > plot.t[i - 1]), 'times increase');
+  assert.ok(plot.t[plot.t.length - 1] > plot.now - 0.5, 'live up to now');
+  assert.ok(Math.abs(plot.e[0] - eStart) < 0.02, `first sample e = ${plot.e[0]} m, expected ${eStart} m`);
+  assert.ok(plot.range.every(Number.isFinite) && plot.range[0] <= Math.min(...plot.e) && plot.range[1] >= Math.max(...plot.e));
+  // The error shrinks: the last second's |e| well under the start's.
+  const lastSecond = plot.e.filter((_, i) => plot.t[i] > plot.now - 1);
+  assert.ok(Math.max(...lastSecond.map(Math.abs)) < 0.5 * Math.abs(eStart), `|e| in the last second: ${Math.max(...lastSecond.map(Math.abs))} m`);
+  assert.ok(plot.pathPixels > 200, 'the curve is drawn');
   const after = await page.evaluate(() => ({
     e: Number(document.getElementById('ro-guide').dataset.crossTrack),
     segment: window.snakeApp.sim.guidance().segment,
@@ -527,6 +571,7 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
   // Clear: no path drawn, no guidance.
   await page.click('#path-clear');
   assert.equal(await page.evaluate(() => window.snakeApp.sim.get('guidance.kind')), 'none');
+  assert.equal(await page.evaluate(() => window.snakeApp.sim.takeCrossTrackSamples().length), 0);
   // (the readouts follow at the next frame)
   await page.waitForFunction(() => document.getElementById('ro-guide').textContent === 'no path', null, { timeout: 5000 });
   await page.selectOption('#guide-kind', 'heading');
@@ -535,8 +580,145 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
   assert.equal(await page.evaluate(() => window.snakeApp.sim.get('guidance.kind')), 'heading');
   assert.equal(await page.evaluate(() => window.snakeApp.sim.get('guidance.heading_deg')), 90);
   await page.waitForFunction(() => /90\.0°/.test(document.getElementById('ro-guide').textContent), null, { timeout: 5000 });
+  assert.equal(await page.isVisible('#fig-e'), false, 'no cross-track plot for heading control');
   await page.click('#defaults');
   assert.equal(await page.$eval('#guide-kind', (el) => el.value), 'none');
+});
+
+/** The heading dial's state: the arrows' angles (from their SVG
+ * transforms), its slider attributes, the field and the simulation. */
+const dialState = () =>
+  page.evaluate(() => {
+    const angle = (id) => {
+      const m = /rotate\(([-\d.]+)\)/.exec(document.getElementById(id).getAttribute('transform') || '');
+      return m ? -Number(m[1]) : NaN;
+    };
+    const dial = document.getElementById('dial');
+    return {
+      ref: angle('dial-ref'),
+      now: angle('dial-now'),
+      valuenow: Number(dial.getAttribute('aria-valuenow')),
+      valuetext: dial.getAttribute('aria-valuetext'),
+      field: document.getElementById('heading-n').value,
+      slider: document.getElementById('heading').value,
+      sim: window.snakeApp.sim.get('guidance.heading_deg'),
+      heading: window.snakeApp.sim.heading(),
+      visible: !document.getElementById('dial-wrap').hidden,
+    };
+  });
+
+test('heading dial: shows the reference and θ̄, set by click, drag and keys, in sync with the field', async (t) => {
+  await page.click('#defaults');
+  assert.equal(await page.isVisible('#dial'), false, 'no dial without heading guidance');
+  await page.selectOption('#guide-kind', 'heading');
+  await page.click('#play'); // pause
+  await page.$eval('#dial', (el) => el.scrollIntoView({ block: 'center' }));
+  let d = await dialState();
+  assert.ok(d.visible && (await page.isVisible('#dial')));
+  assert.equal(d.sim, 0);
+  assert.ok(Math.abs(d.ref) < 1e-9, `reference arrow at ${d.ref}°`);
+  // A click above the centre: 90° (counter-clockwise from +x, the view's y up).
+  const box = await page.$eval('#dial', (el) => el.getBoundingClientRect().toJSON());
+  const cx = box.left + box.width / 2;
+  const cy = box.top + box.height / 2;
+  await page.mouse.click(cx, cy - 30);
+  d = await dialState();
+  assert.equal(d.sim, 90, 'a click at the top sets 90°');
+  assert.equal(d.field, '90');
+  assert.equal(d.slider, '90');
+  assert.equal(d.valuenow, 90);
+  assert.equal(d.valuetext, '90°');
+  assert.ok(Math.abs(d.ref - 90) < 1e-9, `reference arrow at ${d.ref}°`);
+  assert.equal(await page.evaluate(() => document.activeElement.id), 'dial', 'the dial has focus');
+  // Drag round to the lower left: −135°.
+  await page.mouse.move(cx + 30, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx, cy + 30, { steps: 4 });
+  await page.mouse.move(cx - 30, cy + 30, { steps: 4 });
+  await page.mouse.up();
+  d = await dialState();
+  assert.equal(d.sim, -135, `dragged to ${d.sim}°`);
+  assert.equal(d.field, '-135');
+  // Keys: ±1°, ±15°, Home, and the wrap at ±180°.
+  await page.keyboard.press('ArrowRight');
+  assert.equal((await dialState()).sim, -134);
+  await page.keyboard.press('ArrowDown');
+  await page.keyboard.press('ArrowDown');
+  assert.equal((await dialState()).sim, -136);
+  await page.keyboard.press('PageDown');
+  await page.keyboard.press('PageDown');
+  await page.keyboard.press('PageDown');
+  d = await dialState();
+  assert.equal(d.sim, 179, 'wraps from −181° to 179°');
+  assert.equal(d.field, '179');
+  await page.keyboard.press('ArrowUp');
+  await page.keyboard.press('ArrowUp');
+  assert.equal((await dialState()).sim, -179);
+  await page.keyboard.press('Home');
+  assert.equal((await dialState()).sim, 0);
+  // The field drives the dial.
+  await page.fill('#heading-n', '60');
+  await page.press('#heading-n', 'Enter');
+  await page.waitForTimeout(100);
+  d = await dialState();
+  assert.equal(d.sim, 60);
+  assert.ok(Math.abs(d.ref - 60) < 1e-9 && d.valuenow === 60, JSON.stringify(d));
+  // Run: the snake turns to the reference, and the θ̄ arrow shows the
+  // simulation's heading (wrapped to ±180°).
+  await page.click('#play');
+  await slide('#speed', Math.log10(5));
+  await waitSimTime(30, 40000);
+  await slide('#speed', 0);
+  await page.click('#play'); // pause, so that the arrow and θ̄ are of one time
+  await page.waitForTimeout(200);
+  d = await dialState();
+  const wrapped = (((d.heading * 180) / Math.PI + 180) % 360 + 360) % 360 - 180;
+  t.diagnostic(`dial: reference ${d.ref}°, θ̄ arrow ${d.now.toFixed(2)}°, sim θ̄ ${wrapped.toFixed(2)}°`);
+  assert.ok(Math.abs(d.now - wrapped) < 0.01, `θ̄ arrow ${d.now}° vs θ̄ ${wrapped}°`);
+  assert.ok(Math.abs(d.now - 60) < 20, `after 30 s the snake heads near 60° (${d.now}°)`);
+  await page.click('#play');
+  await page.waitForTimeout(300);
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await page.screenshot({ path: join(out, 'page-heading.png') });
+  await page.screenshot({ path: join(out, 'page-heading-full.png'), fullPage: true });
+  await page.click('#defaults');
+  assert.equal(await page.isVisible('#dial'), false);
+});
+
+test('the link-form γ note comes from the core, beside γ, and follows the settings', async () => {
+  await page.click('#defaults');
+  const note = () =>
+    page.evaluate(() => {
+      const el = document.getElementById('warn-gamma-n');
+      return { hidden: el.hidden, text: el.textContent, described: document.getElementById('gamma-n').getAttribute('aria-describedby') };
+    });
+  assert.equal(await page.$eval('#form', (el) => el.value), 'links');
+  let n = await note();
+  assert.equal(n.hidden, true);
+  assert.equal(n.text, '');
+  assert.match(n.described, /warn-gamma-n/, 'the note is tied to the γ field');
+  await page.fill('#gamma-n', '10');
+  await page.press('#gamma-n', 'Enter');
+  n = await note();
+  const core = await page.evaluate(() => window.snakeApp.sim.warnings());
+  assert.deepEqual(core.map((w) => w.key), ['gait.offset_deg']);
+  assert.equal(n.hidden, false);
+  assert.ok(n.text.includes(core[0].message), `the core's words on the page: ${n.text}`);
+  assert.ok(await page.isVisible('#warn-gamma-n'));
+  assert.equal(await page.isVisible('#warnings'), false, 'nothing in the general box');
+  // The joint form: γ steers, no note.
+  await page.selectOption('#form', 'joints');
+  assert.equal((await note()).hidden, true);
+  await page.selectOption('#form', 'links');
+  assert.equal((await note()).hidden, false);
+  // γ back to 0 (slider): no note.
+  await slide('#gamma', 0);
+  assert.equal((await note()).hidden, true);
+  await slide('#gamma', -4);
+  assert.equal((await note()).hidden, false);
+  await page.screenshot({ path: join(out, 'page-note.png') });
+  await page.click('#defaults');
+  assert.equal((await note()).hidden, true);
 });
 
 test('the method selector changes the method readout; energy readouts after a period', async () => {

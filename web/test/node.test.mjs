@@ -321,3 +321,70 @@ test('guidance, waypoints and energy through the live API', () => {
   assert.ok(Math.abs(sim.stats().stiffTime - 0.1) < 1e-12);
   sim.free();
 });
+
+test('cross-track samples: at the steps, the signed distance from the active segment, only while following a path', () => {
+  const sim = Simulation.paper();
+  sim.set('gait.applied_to', 'joints');
+  sim.setPlotInterval(0);
+  assert.equal(sim.takeCrossTrackSamples().length, 0, 'none without guidance');
+  // A straight path along y = 0.5 from x = −1 (the CM starts at the origin).
+  const [x0, y0, x1, y1] = [-1, 0.5, 4, 0.5];
+  sim.setWaypoints(Float64Array.from([x0, x1]), Float64Array.from([y0, y1]));
+  sim.set('guidance.kind', 'path');
+  sim.advanceTo(0.5);
+  sim.takeCrossTrackSamples();
+  sim.advanceTo(2);
+  const s = sim.takeCrossTrackSamples();
+  assert.ok(s instanceof Float64Array && s.length % 2 === 0 && s.length > 40, `${s.length}`);
+  for (let i = 0; i < s.length; i += 2) {
+    assert.ok(Number.isFinite(s[i]) && Number.isFinite(s[i + 1]), `sample ${i / 2}: ${s[i]}, ${s[i + 1]}`);
+    if (i > 0) assert.ok(s[i] > s[i - 2], 'times increase');
+  }
+  assert.ok(s[0] > 0.5 && s[s.length - 2] === 2, `from ${s[0]} to ${s[s.length - 2]} s`);
+  // The last sample is the state now: e = −(px − x0) sin ψ + (py − y0) cos ψ,
+  // computed here from the CM and the path (ψ = 0: e = py − 0.5, < 0: the
+  // CM is right of the path).
+  const [px, py] = sim.centerOfMass();
+  const psi = Math.atan2(y1 - y0, x1 - x0);
+  const e = -(px - x0) * Math.sin(psi) + (py - y0) * Math.cos(psi);
+  assert.ok(Math.abs(s[s.length - 1] - e) < 1e-12, `${s[s.length - 1]} vs ${e}`);
+  assert.ok(e < -0.3, `${e}`);
+  assert.equal(s[s.length - 1], sim.guidance().crossTrackError);
+  // Decimated by the plot interval.
+  sim.setPlotInterval(0.1);
+  sim.advanceTo(4);
+  const d = sim.takeCrossTrackSamples();
+  const times = d.filter((_, i) => i % 2 === 0);
+  assert.ok(times.length >= 18 && times.length <= 21, `${times.length} samples in 2 s`);
+  assert.ok(times.every((t, i) => i === 0 || t - times[i - 1] >= 0.1 - 1e-12));
+  // Heading control: no samples; path following again starts anew, now.
+  sim.set('guidance.kind', 'heading');
+  sim.advanceTo(4.5);
+  assert.equal(sim.takeCrossTrackSamples().length, 0);
+  sim.set('guidance.kind', 'path');
+  sim.advanceTo(5);
+  const again = sim.takeCrossTrackSamples();
+  assert.ok(again.length >= 2 && again[0] > 4.5 && again[0] < 4.6, `restarts at ${again[0]} s`);
+  sim.free();
+});
+
+test('warnings(): the core notes γ with the link form, and nothing otherwise', () => {
+  const sim = Simulation.paper();
+  assert.equal(sim.get('gait.applied_to'), 'links');
+  assert.deepEqual(sim.warnings(), [], 'the paper: nothing to say');
+  sim.set('gait.offset_deg', 10);
+  const w = sim.warnings();
+  assert.equal(w.length, 1, JSON.stringify(w));
+  assert.deepEqual(Object.keys(w[0]), ['key', 'message']);
+  assert.equal(w[0].key, 'gait.offset_deg');
+  assert.match(w[0].message, /gait\.offset_deg/);
+  assert.match(w[0].message, /links/);
+  // With the joint form γ steers: no note.
+  sim.set('gait.applied_to', 'joints');
+  assert.deepEqual(sim.warnings(), []);
+  // From a file too.
+  const fromFile = Simulation.fromToml('[gait]\noffset_deg = -5\napplied_to = "links"\n', 'g.toml');
+  assert.deepEqual(fromFile.warnings().map((x) => x.key), ['gait.offset_deg']);
+  sim.free();
+  fromFile.free();
+});

@@ -131,6 +131,10 @@ pub struct LiveSimulation {
     /// displacement over the last period.
     cm_vx: VelocityHistory,
     cm_vy: VelocityHistory,
+    /// Cross-track error e (m) at every accepted step while the guidance
+    /// follows a path (restarted when path following starts), for the
+    /// page's e(t) plot; `None` otherwise.
+    cross_track: Option<VelocityHistory>,
     plot_interval: f64,
     failure: Option<Failure>,
 }
@@ -158,13 +162,19 @@ fn scalar_history(t: f64, v: f64) -> VelocityHistory {
 }
 
 /// Net and absolute joint power of an observation (W): Σ u_i φ̇_i and
-/// Σ |u_i φ̇_i| with φ̇_i = θ̇_i − θ̇_{i+1} (the terms of the core's metrics).
+/// Σ |u_i φ̇_i|, both computed by the core ([`Observation::power`],
+/// [`Observation::absolute_power`]).
 fn joint_powers(obs: &Observation) -> (f64, f64) {
-    let mut abs = 0.0;
-    for (i, u) in obs.torques.iter().enumerate() {
-        abs += (u * (obs.theta_rate[i] - obs.theta_rate[i + 1])).abs();
-    }
-    (obs.power, abs)
+    (obs.power, obs.absolute_power)
+}
+
+/// The cross-track error (m) of an observation while the guidance follows
+/// a path.
+fn path_error(obs: &Observation) -> Option<f64> {
+    obs.guidance
+        .filter(|_| obs.guidance_path)
+        .map(|g| g.cross_track_error)
+        .filter(|e| e.is_finite())
 }
 
 impl LiveSimulation {
@@ -179,6 +189,7 @@ impl LiveSimulation {
         let obs = sim.observe();
         let (p0, a0) = joint_powers(obs);
         let (vx0, vy0) = (obs.vx, obs.vy);
+        let cross_track = path_error(obs).map(|e| VelocityHistory::new(t0, e));
         Ok(LiveSimulation {
             observation: Observation::new(scenario.robot.links as usize),
             history: VelocityHistory::new(t0, v0),
@@ -186,6 +197,7 @@ impl LiveSimulation {
             abs_power: scalar_history(t0, a0),
             cm_vx: scalar_history(t0, vx0),
             cm_vy: scalar_history(t0, vy0),
+            cross_track,
             scenario,
             sim,
             observation_valid: false,
@@ -208,7 +220,48 @@ impl LiveSimulation {
         self.abs_power.push(t, a, period);
         self.cm_vx.push(t, vx, period);
         self.cm_vy.push(t, vy, period);
+        match (path_error(obs), self.cross_track.as_mut()) {
+            (Some(e), Some(history)) => history.push(t, e, f64::INFINITY),
+            (Some(e), None) => {
+                let mut history = VelocityHistory::new(t, e);
+                history.set_plot_interval(self.plot_interval);
+                self.cross_track = Some(history);
+            }
+            (None, _) => self.cross_track = None,
+        }
         self.observation_valid = false;
+    }
+
+    /// Cross-track-error samples for a plot since the last call while the
+    /// guidance follows a path: `[t, e, t, e, …]` (s, m), at the accepted
+    /// solver steps, at most one per [`set_plot_interval`](Self::set_plot_interval)
+    /// of simulated time; empty without path following. A new run of path
+    /// following (guidance switched to `"path"`, a restart) starts with a
+    /// sample at its first step.
+    pub fn take_cross_track_samples(&mut self) -> Vec<f64> {
+        let Some(history) = self.cross_track.as_mut() else {
+            return Vec::new();
+        };
+        history
+            .take_plot_samples()
+            .chunks_exact(3)
+            .flat_map(|c| [c[0], c[1]])
+            .collect()
+    }
+
+    /// What in the scenario in force does nothing (e.g. γ ≠ 0 with the link
+    /// form, where it cancels), from the core's
+    /// [`Scenario::warnings`](snake_core::Scenario::warnings): for each,
+    /// the key (`section.key`) and the message (which names the key).
+    pub fn warnings(&self) -> Vec<(String, String)> {
+        self.scenario
+            .warnings()
+            .into_iter()
+            .map(|w| {
+                let message = w.to_string();
+                (w.key, message)
+            })
+            .collect()
     }
 
     /// Mean power and cost of transport over the last gait period 2π/ω
@@ -301,6 +354,9 @@ impl LiveSimulation {
     pub fn set_plot_interval(&mut self, dt: f64) {
         self.plot_interval = dt;
         self.history.set_plot_interval(dt);
+        if let Some(history) = self.cross_track.as_mut() {
+            history.set_plot_interval(dt);
+        }
     }
 
     /// Parses and validates a TOML scenario (missing keys take the paper's
@@ -497,6 +553,7 @@ impl LiveSimulation {
         let v = self.sim.model().forward_velocity(self.sim.state());
         self.history = VelocityHistory::new(self.time(), v);
         self.history.set_plot_interval(self.plot_interval);
+        self.cross_track = None;
         Ok(sink.rows)
     }
 }
@@ -809,8 +866,40 @@ impl Simulation {
         self.inner.take_velocity_samples()
     }
 
+    /// The cross-track error at the solver's steps since the last call,
+    /// while the guidance follows a path: a Float64Array `[t, e, t, e, …]`
+    /// (s, m; e signed, positive left of the active segment's direction),
+    /// at most one sample per `setPlotInterval(dt)` of simulated time;
+    /// empty without path following.
+    #[wasm_bindgen(js_name = takeCrossTrackSamples)]
+    pub fn take_cross_track_samples(&mut self) -> Vec<f64> {
+        self.inner.take_cross_track_samples()
+    }
+
+    /// What in the scenario in force does nothing, from the core's rules:
+    /// an array of `{ key, message }` (`key` as in `set`, `message` in
+    /// words, naming the key), e.g. `gait.offset_deg` ≠ 0 with
+    /// `gait.applied_to = "links"` (γ cancels there: the run is identical
+    /// to γ = 0); empty when there is nothing to say.
+    pub fn warnings(&self) -> JsValue {
+        let items: Vec<String> = self
+            .inner
+            .warnings()
+            .iter()
+            .map(|(key, message)| {
+                format!(
+                    "{{\"key\":{},\"message\":{}}}",
+                    json_string(key),
+                    json_string(message)
+                )
+            })
+            .collect();
+        json_parse(&format!("[{}]", items.join(",")))
+    }
+
     /// Least simulated time between two samples of
-    /// `takeVelocitySamples()` (s); kept across restarts.
+    /// `takeVelocitySamples()` and `takeCrossTrackSamples()` (s); kept
+    /// across restarts.
     #[wasm_bindgen(js_name = setPlotInterval)]
     pub fn set_plot_interval(&mut self, dt: f64) {
         self.inner.set_plot_interval(dt);
@@ -1260,6 +1349,58 @@ mod tests {
         }
         let obs = frames.observation();
         assert!((obs.px - last[1]).abs() < 1e-3, "{} vs {}", obs.px, last[1]);
+    }
+
+    #[test]
+    fn cross_track_samples_are_the_distance_from_the_path_at_the_steps() {
+        let mut live = short_paper();
+        live.set("gait.applied_to", &SetValue::Text("joints".into()))
+            .unwrap();
+        live.set_plot_interval(0.0);
+        live.advance_to(0.2).unwrap();
+        assert!(live.take_cross_track_samples().is_empty());
+        // A path along y = −0.4 heading +x: e = py + 0.4 (ψ = 0).
+        live.set_waypoints(&[-1.0, 5.0], &[-0.4, -0.4]).unwrap();
+        live.set("guidance.kind", &SetValue::Text("path".into()))
+            .unwrap();
+        live.advance_to(1.0).unwrap();
+        let s = live.take_cross_track_samples();
+        assert!(s.len() >= 20 && s.len() % 2 == 0, "{}", s.len());
+        assert!(
+            s[0] > 0.2 && s[s.len() - 2] == 1.0,
+            "{} {}",
+            s[0],
+            s[s.len() - 2]
+        );
+        assert!(s.chunks(2).all(|c| c[1].is_finite()));
+        let py = live.observation().py;
+        let e = s[s.len() - 1];
+        assert!((e - (py + 0.4)).abs() < 1e-12, "{e} vs {}", py + 0.4);
+        // Off: none; on again: a new series from the first step after.
+        live.set("guidance.kind", &SetValue::Text("heading".into()))
+            .unwrap();
+        live.advance_to(1.5).unwrap();
+        assert!(live.take_cross_track_samples().is_empty());
+        live.set("guidance.kind", &SetValue::Text("path".into()))
+            .unwrap();
+        live.advance_to(1.6).unwrap();
+        let again = live.take_cross_track_samples();
+        assert!(again[0] > 1.5 && again[0] < 1.6, "{again:?}");
+    }
+
+    #[test]
+    fn warnings_are_the_cores() {
+        let mut live = short_paper();
+        assert!(live.warnings().is_empty());
+        live.set("gait.offset_deg", &SetValue::Number(10.0))
+            .unwrap();
+        let w = live.warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].0, "gait.offset_deg");
+        assert_eq!(w[0].1, live.scenario().warnings()[0].message);
+        live.set("gait.applied_to", &SetValue::Text("joints".into()))
+            .unwrap();
+        assert!(live.warnings().is_empty());
     }
 
     #[test]
