@@ -1365,7 +1365,7 @@ mod tests {
             .unwrap();
         live.advance_to(1.0).unwrap();
         let s = live.take_cross_track_samples();
-        assert!(s.len() >= 20 && s.len() % 2 == 0, "{}", s.len());
+        assert!(s.len() >= 20 && s.len().is_multiple_of(2), "{}", s.len());
         assert!(
             s[0] > 0.2 && s[s.len() - 2] == 1.0,
             "{} {}",
