@@ -447,9 +447,11 @@ function syncControls() {
   updateWarnings();
 }
 
-/** Where a note about a key goes when the key has no field of its own:
- * the path tools (shown only while following a path). */
-const NOTE_HOMES = { 'guidance.waypoints': 'guide-path' };
+/** Keys the page keeps for itself: the placed waypoints stay in the
+ * scenario while fewer than two make no path (guidance then "none"), which
+ * the guidance readout already says ("no path"); a note on them would be
+ * about the page's bookkeeping, not about a setting of the user's. */
+const PAGE_KEPT = new Set(['guidance.waypoints']);
 
 /** "Note: <the core's message>." */
 const noteText = (m) => `Note: ${m}${/[.!?]$/.test(m) ? '' : '.'}`;
@@ -467,8 +469,9 @@ function updateWarnings() {
   const byHome = new Map();
   const general = [];
   for (const w of list) {
+    if (PAGE_KEPT.has(w.key)) continue;
     const ctl = document.querySelector(`.ctl[data-key="${w.key}"]`);
-    const home = ctl ? ctl.querySelector('.warn') : NOTE_HOMES[w.key] && $(NOTE_HOMES[w.key]).querySelector('.warn');
+    const home = ctl && ctl.querySelector('.warn');
     if (home) byHome.set(home, [...(byHome.get(home) || []), w.message]);
     else general.push(w.message);
   }
