@@ -28,7 +28,10 @@
 //!   rate;
 //! - the ranges of the parameters it exposes ([`ranges`]), enforced here
 //!   for every front end of this build;
-//! - why a simulation stopped ([`Failure`]).
+//! - why a simulation stopped ([`Failure`]);
+//! - the cross-track error at every accepted step while following a path
+//!   (for the page's e(t) plot), and the core's warnings about settings
+//!   that do nothing (`Scenario::warnings`).
 
 pub mod history;
 pub mod ranges;
