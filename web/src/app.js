@@ -8,7 +8,7 @@
 
 import init, { Simulation } from './pkg/snake_wasm.js';
 import { COLORS, Camera, drawView, drawVelocityPlot, drawPathPlot, drawErrorPlot } from './render.js';
-import { compactCount, formatDuration, formatLength, formatNumber, formatVelocity } from './format.js';
+import { compactCount, formatDuration, formatLength, formatNumber, formatVelocity, wrapDeg } from './format.js';
 
 /** Real time the simulation may take per frame before it falls behind (ms). */
 const FRAME_BUDGET_MS = 8;
@@ -692,12 +692,6 @@ function bindGuidance() {
 }
 
 // ------------------------------------------------------------ heading dial
-
-/** An angle in degrees wrapped to (−180, 180]. */
-function wrapDeg(a) {
-  const w = a - 360 * Math.floor((a + 180) / 360);
-  return w === -180 ? 180 : w;
-}
 
 /** Points the dial's arrows at the heading reference (the core's θ̄_ref when
  * heading guidance runs, else the field's value) and the mean heading θ̄,

@@ -70,3 +70,9 @@ export function formatTick(v, step) {
   const text = (Math.abs(v) < step * 1e-6 ? 0 : v).toFixed(d);
   return text.startsWith('-') ? `−${text.slice(1)}` : text;
 }
+
+/** An angle in degrees wrapped to (−180, 180] (the heading dial's range). */
+export function wrapDeg(a) {
+  const w = a - 360 * Math.floor((a + 180) / 360);
+  return w === -180 ? 180 : w;
+}

@@ -925,6 +925,55 @@ test('phone (390×844): compact header, readouts that fit, controls under the vi
     await p.screenshot({ path });
     await p.screenshot({ path: join(out, 'page-phone-full.png'), fullPage: true });
     t.diagnostic(`screenshot: ${path}`);
+
+    // Guidance on the phone: three taps make a path, the snake follows it
+    // with the cross-track plot below; then a heading with the dial.
+    const speed = (v) =>
+      p.$eval(
+        '#speed',
+        (el, v) => {
+          el.value = String(v);
+          el.dispatchEvent(new Event('input', { bubbles: true }));
+        },
+        v,
+      );
+    await p.click('#defaults');
+    await p.click('#play'); // pause while placing
+    await p.tap('#tab-guide');
+    await p.selectOption('#guide-kind', 'path');
+    const vr = await p.$eval('#view', (el) => el.getBoundingClientRect().toJSON());
+    for (const [fx, fy] of [
+      [0.6, 0.3],
+      [0.92, 0.3],
+      [0.92, 0.9],
+    ]) {
+      await p.tap('#view', { position: { x: fx * vr.width, y: fy * vr.height } });
+    }
+    assert.equal(await p.evaluate(() => window.snakeApp.sim.waypoints().length), 6, 'three taps, three waypoints');
+    await p.click('#play');
+    await speed(Math.log10(5));
+    await p.waitForFunction(() => window.snakeApp.sim.time() > 22, null, { timeout: 30000, polling: 100 });
+    await speed(0);
+    await p.click('#play');
+    await p.waitForTimeout(300);
+    const fig = await p.$eval('#fig-e', (el) => (el.hidden ? null : el.getBoundingClientRect().toJSON()));
+    assert.ok(fig && fig.width > 300 && fig.right <= 390, `cross-track plot on the phone: ${JSON.stringify(fig)}`);
+    await p.screenshot({ path: join(out, 'page-phone-path.png') });
+    await p.screenshot({ path: join(out, 'page-phone-path-full.png'), fullPage: true });
+    await p.selectOption('#guide-kind', 'heading');
+    await p.fill('#heading-n', '120');
+    await p.press('#heading-n', 'Enter');
+    await p.click('#play');
+    await speed(Math.log10(5));
+    const t1 = await p.evaluate(() => window.snakeApp.sim.time());
+    await p.waitForFunction((t1) => window.snakeApp.sim.time() > t1 + 15, t1, { timeout: 30000, polling: 100 });
+    await speed(0);
+    await p.click('#play');
+    await p.waitForTimeout(300);
+    const dial = await p.$eval('#dial', (el) => el.getBoundingClientRect().toJSON());
+    assert.ok(dial.width >= 100 && dial.left >= 0 && dial.right <= 390, `dial on the phone: ${JSON.stringify(dial)}`);
+    await p.screenshot({ path: join(out, 'page-phone-heading.png') });
+    await p.screenshot({ path: join(out, 'page-phone-heading-full.png'), fullPage: true });
     assert.deepEqual(errors, []);
   } finally {
     await phone.close();

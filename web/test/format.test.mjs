@@ -3,7 +3,7 @@
 
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
-import { compactCount, formatDuration, formatLength, formatTick, formatVelocity, stepDecimals } from '../src/format.js';
+import { compactCount, formatDuration, formatLength, formatTick, formatVelocity, stepDecimals, wrapDeg } from '../src/format.js';
 
 test('counts stay within five characters plus a unit', () => {
   const cases = [[0, '0'], [987, '987'], [9999, '9999'], [10000, '10.0 k'], [12345, '12.3 k'], [999499, '999 k']];
@@ -52,4 +52,17 @@ test('durations, velocities and lengths', () => {
   assert.deepEqual(formatLength(-1e-5), ['0.0', 'cm'], 'no "-0.0"');
   assert.deepEqual(formatVelocity(-1e-7), ['0.00', 'cm/s']);
   assert.deepEqual(formatLength(-0.25), ['-25.0', 'cm']);
+});
+
+test('dial angles wrap to (−180°, 180°]', () => {
+  const cases = [[0, 0], [90, 90], [180, 180], [-180, 180], [181, -179], [-181, 179], [359, -1], [540, 180], [-190, 170], [725, 5], [-0.5, -0.5]];
+  for (const [a, w] of cases) assert.equal(wrapDeg(a), w, `${a}°`);
+  // Same direction: the cosine and sine agree, for any input.
+  for (let k = 0; k < 500; k++) {
+    const a = -2000 + 8 * k + 0.37;
+    const w = wrapDeg(a);
+    assert.ok(w > -180 && w <= 180, `${a} → ${w}`);
+    const r = (x) => (x * Math.PI) / 180;
+    assert.ok(Math.abs(Math.cos(r(a)) - Math.cos(r(w))) < 1e-9 && Math.abs(Math.sin(r(a)) - Math.sin(r(w))) < 1e-9, `${a} → ${w}`);
+  }
 });
