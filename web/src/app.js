@@ -693,13 +693,13 @@ function bindGuidance() {
 
 // ------------------------------------------------------------ heading dial
 
-/** Points the dial's arrows at the heading reference (the core's θ̄_ref when
- * heading guidance runs, else the field's value) and the mean heading θ̄,
- * and keeps its slider semantics in step (written only on change). */
+/** Points the dial's arrows at the heading reference θ̄_ref (the value of
+ * `guidance.heading_deg` in force, the core's reference in heading mode)
+ * and the mean heading θ̄ now, and keeps its slider semantics in step
+ * (written only on change). */
 function updateDial() {
-  const g = app.sim.guidance();
-  const ref = g ? g.headingRefDeg : Number(app.sim.get('guidance.heading_deg'));
-  const refDeg = wrapDeg(ref);
+  const value = Number(app.sim.get('guidance.heading_deg'));
+  const refDeg = wrapDeg(value);
   const nowDeg = wrapDeg((app.sim.heading() * 180) / Math.PI);
   const dial = $('dial');
   // SVG y points down: a counter-clockwise angle is a negative rotation.
@@ -711,7 +711,6 @@ function updateDial() {
   rot($('dial-now'), nowDeg);
   dial.dataset.refDeg = String(refDeg);
   dial.dataset.headingDeg = String(nowDeg);
-  const value = Number(app.sim.get('guidance.heading_deg'));
   const valueText = `${formatNumber(value, 0)}°`;
   if (dial.getAttribute('aria-valuenow') !== String(value)) dial.setAttribute('aria-valuenow', String(value));
   if (dial.getAttribute('aria-valuetext') !== valueText) dial.setAttribute('aria-valuetext', valueText);
