@@ -445,10 +445,19 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
 
   // Drawn: the path colour along the second segment (dashed: some pixels)
   // and on the third waypoint's ring.
+  // (The waypoints are where they were clicked in the world; the camera,
+  // still gliding onto the snake, may have moved a pixel or two since, so
+  // the drawn points are placed with the transform of the frame drawn last.)
   await page.waitForTimeout(200);
-  const hits = await page.evaluate(([a, b, c]) => {
+  const hits = await page.evaluate(() => {
     const canvas = document.getElementById('view');
     const r = canvas.getBoundingClientRect();
+    const v = window.snakeApp.view;
+    const wp = window.snakeApp.sim.waypoints();
+    const [a, b, c] = [0, 1, 2].map((i) => ({
+      x: r.left + v.w / 2 + (wp[2 * i] - v.cx) * v.s,
+      y: r.top + v.h / 2 - (wp[2 * i + 1] - v.cy) * v.s,
+    }));
     const k = canvas.width / r.width;
     // One readback of the whole view.
     // (on a copy, so that the page's canvas is not read back again).
@@ -464,7 +473,11 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
       return Math.abs(d[0] - 214) < 40 && Math.abs(d[1] - 140) < 40 && Math.abs(d[2] - 245) < 40;
     };
     let segment = 0;
-    for (let f = 0.1; f < 0.9; f += 0.01) if (isPath(b.x + f * (c.x - b.x), b.y + f * (c.y - b.y))) segment++;
+    // A 2 px line covers at least one whole pixel, not always the one the
+    // point rounds to (the others are blended with the ground): a hit is
+    // a path-coloured pixel within one pixel of the point.
+    const near = (x, y) => [-1, 0, 1].some((dx) => [-1, 0, 1].some((dy) => isPath(x + dx / k, y + dy / k)));
+    for (let f = 0.1; f < 0.9; f += 0.01) if (near(b.x + f * (c.x - b.x), b.y + f * (c.y - b.y))) segment++;
     let ring = 0;
     for (let q = 0; q < 64; q++) {
       const an = (q / 64) * 2 * Math.PI;
@@ -473,7 +486,7 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
     // The ground well away from the path.
     const ground = isPath(a.x - 40, a.y - 40);
     return { segment, ring, ground };
-  }, screen);
+  });
   t.diagnostic(`path pixels: ${hits.segment} of 80 along segment 2, ${hits.ring} of 64 on the last ring`);
   assert.ok(hits.segment >= 20, 'the second segment is drawn');
   assert.ok(hits.ring >= 16, 'the last waypoint is drawn');
