@@ -504,6 +504,7 @@ test('path guidance: three clicks make a path that is drawn and that the snake s
   await slide('#speed', 0);
   await page.waitForTimeout(300);
   await page.screenshot({ path: join(out, 'page-guidance.png') });
+  await page.screenshot({ path: join(out, 'page-guidance-full.png'), fullPage: true });
 
   // The live cross-track-error plot: shown with path following, fed from
   // the solver's steps, finite, starting at the CM's distance from the
