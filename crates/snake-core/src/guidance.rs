@@ -335,8 +335,10 @@ impl Guidance {
 
     /// The CM reached the end of the active segment at (px, py): move to
     /// the next one (and past any it is already beyond). Returns `true` if
-    /// the run should stop (the end of the last segment with
-    /// [`stop_at_end`](Self::stop_at_end)).
+    /// the run should stop (with [`stop_at_end`](Self::stop_at_end)): the
+    /// end of the last segment, or a switch that lands on the last segment
+    /// with the CM already at or past its end (its event function would
+    /// start at or above zero and never cross).
     pub fn handle_event(&mut self, px: f64, py: f64) -> bool {
         let GuidanceLaw::Path { segments, .. } = &self.law else {
             return false;
@@ -344,10 +346,31 @@ impl Guidance {
         if self.segment + 1 < segments.len() {
             self.segment += 1;
             self.skip_passed(px, py);
-            false
+            self.stops_at(px, py)
         } else {
             self.stop_at_end
         }
+    }
+
+    /// Whether the CM at (px, py) is at or past the end of the path: the
+    /// active segment is the last one and s ≥ L there. Always `false` for
+    /// heading control.
+    pub fn at_end(&self, px: f64, py: f64) -> bool {
+        match &self.law {
+            GuidanceLaw::Heading { .. } => false,
+            GuidanceLaw::Path { segments, .. } => {
+                let seg = &segments[self.segment];
+                self.segment + 1 == segments.len() && seg.along_and_cross(px, py).0 >= seg.length
+            }
+        }
+    }
+
+    /// Whether a run ends with the CM at (px, py): it is
+    /// [`at_end`](Self::at_end) and the run stops at the end
+    /// ([`stop_at_end`](Self::stop_at_end)). A run that starts so ends
+    /// where it begins (the scenario refuses such a start).
+    pub fn stops_at(&self, px: f64, py: f64) -> bool {
+        self.stop_at_end && self.at_end(px, py)
     }
 }
 
@@ -445,6 +468,42 @@ mod tests {
         assert_eq!(open.event_value(-50.0, 2.0), -1.0);
         assert!(!open.handle_event(-50.0, 2.0));
         assert_eq!(open.segment(), 2);
+    }
+
+    /// A start past the end of the path, and a switch that lands past
+    /// it: the end is reached (and the run stops) only with stop_at_end.
+    #[test]
+    fn the_end_of_the_path_is_seen_at_a_start_or_a_switch_past_it() {
+        let pts = [[0.0, 0.0], [2.0, 0.0], [2.0, 1.0]];
+        let mut g = Guidance::path(&pts, 1.0, 1.0, 0.5, true).unwrap();
+        // Before the end of the last segment, on it, and past it.
+        g.reset(2.5, 0.5);
+        assert_eq!(g.segment(), 1);
+        assert!(!g.at_end(2.5, 0.5) && !g.stops_at(2.5, 0.5));
+        g.reset(2.5, 1.0);
+        assert_eq!(g.segment(), 1);
+        assert!(g.at_end(2.5, 1.0) && g.stops_at(2.5, 1.0));
+        g.reset(1.0, 3.0);
+        assert!(g.stops_at(1.0, 3.0));
+        // On the first segment, however far along the x axis.
+        g.reset(1.0, -5.0);
+        assert_eq!(g.segment(), 0);
+        assert!(!g.at_end(1.0, -5.0));
+        // The end of segment 0 reached 1.5 m left of it: the last segment
+        // (1 m long) is already passed by 0.5 m, so the run stops there.
+        g.reset(0.0, 0.0);
+        assert!(g.handle_event(2.0, 1.5));
+        assert_eq!(g.segment(), 1);
+        // Reached 0.5 m left of it: the last segment is still ahead.
+        g.reset(0.0, 0.0);
+        assert!(!g.handle_event(2.0, 0.5));
+        // Without stop_at_end the end is seen but never stops the run.
+        let mut open = Guidance::path(&pts, 1.0, 1.0, 0.5, false).unwrap();
+        open.reset(2.5, 1.0);
+        assert!(open.at_end(2.5, 1.0) && !open.stops_at(2.5, 1.0));
+        assert!(!open.handle_event(2.5, 1.0));
+        let heading = Guidance::heading(0.0, 1.0, 0.5).unwrap();
+        assert!(!heading.at_end(1e9, 0.0));
     }
 
     #[test]

@@ -621,12 +621,24 @@ impl Simulation {
         let mut next = 0u64;
         let mut samples = 0u64;
         let mut stopped_at = None;
+        if self
+            .model
+            .guidance()
+            .is_some_and(|g| g.stops_at(start.0, start.1))
+        {
+            // Already at or past the end of the path with stop_at_end (the
+            // end event could never fire): the run ends where it begins,
+            // with its one sample there.
+            self.deliver_sample(t_start, None, &mut law, sink)?;
+            samples += 1;
+            stopped_at = Some(t_start);
+        }
         // The active path segment before the last step and, if the step
         // was cut at an event, the event's time: points of the cut step
         // before it are observed with the segment the step was taken with.
         let mut cut: Option<SegmentCut> = None;
 
-        loop {
+        while stopped_at.is_none() {
             // Deliver every sample inside the last step.
             while next < times.count() {
                 let t = times.at(next);

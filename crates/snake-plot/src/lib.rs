@@ -22,6 +22,9 @@ use snake_core::output::OutputFile;
 use snake_core::scenario::read_bounded;
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use snake_core::guidance::GuidanceOutput;
+use snake_core::record::GuidanceColumns;
+use snake_core::scenario::GuidanceKind;
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 use snake_study::{metrics_window, Error, Summary};
 
@@ -476,6 +479,9 @@ struct RunData {
     scenario: Scenario,
     obs: Vec<Observation>,
     metrics: Option<Metrics>,
+    /// When an event ended the run early (`guidance.stop_at_end`), its
+    /// time (s); unknown (`None`) for a run read from a CSV.
+    stopped_at: Option<f64>,
 }
 
 /// Keeps every sample in memory; stops the run once `cancel` is set.
@@ -517,6 +523,7 @@ fn simulate(
         scenario: scenario.clone(),
         obs: sink.0,
         metrics: report.metrics,
+        stopped_at: report.stopped_at,
     })
 }
 
@@ -549,7 +556,13 @@ pub struct RunFigures<'a> {
 
 /// Simulates `scenario` and writes the paper's Figs. 6, 7 and 8 and body
 /// snapshots into `out_dir` (created if missing): `fig6_references`,
-/// `fig7_cm_motion`, `fig8_tracking`, `body_snapshots`. Returns the files
+/// `fig7_cm_motion`, `fig8_tracking`, `body_snapshots`. With guidance on
+/// (`[guidance]`), the path and its waypoints are drawn under the CM trail
+/// (Fig. 7 (d) and the snapshots), Fig. 7 gains a row, (e) the cross-track
+/// error e(t) (m; path following) or the heading θ̄ and θ̄_ref (heading
+/// control) and (f) the heading or the joint offset φ0, and a fifth figure,
+/// `guidance`, shows the course to scale beside e(t), θ̄ with θ̄_ref and
+/// φ0. Without guidance the figures are as before. Returns the files
 /// written and the run's metrics. A set `cancel` stops the simulation
 /// (an `Interrupted` error; nothing is written).
 pub fn run_figures(
@@ -585,7 +598,11 @@ pub fn run_figures_from_csv(
 ) -> Result<Vec<PathBuf>, Failure> {
     ensure_font()?;
     check_run_options(scenario, opts)?;
-    let obs = read_trajectory(csv, scenario.robot.links as usize)?;
+    let obs = read_trajectory(
+        csv,
+        scenario.robot.links as usize,
+        scenario.guidance_columns(),
+    )?;
     std::fs::create_dir_all(out_dir).map_err(|e| {
         Failure::input(format!(
             "{}: cannot create the output directory: {e}",
@@ -596,13 +613,19 @@ pub fn run_figures_from_csv(
         scenario: scenario.clone(),
         obs,
         metrics: None,
+        stopped_at: None,
     };
     draw_run(&data, out_dir, opts)
 }
 
-/// Reads a trajectory CSV (the columns of [`snake_core::record::column_names`]
-/// for `links` links) into observations.
-fn read_trajectory(path: &Path, links: usize) -> Result<Vec<Observation>, Failure> {
+/// Reads a trajectory CSV (the columns of
+/// [`snake_core::record::column_names_with`] for `links` links and the
+/// scenario's guidance columns) into observations.
+fn read_trajectory(
+    path: &Path,
+    links: usize,
+    guidance: GuidanceColumns,
+) -> Result<Vec<Observation>, Failure> {
     use std::io::BufRead;
     let name = path.display();
     let file = std::fs::File::open(path)
@@ -622,12 +645,30 @@ fn read_trajectory(path: &Path, links: usize) -> Result<Vec<Observation>, Failur
         }
     };
     let header: Vec<&str> = header.trim_end().split(',').collect();
-    let expected = snake_core::record::column_names(links);
+    let expected = snake_core::record::column_names_with(links, guidance);
     if header != expected {
         let in_file = header.iter().filter(|h| h.starts_with("theta_")).count();
+        let file_guidance = if header.contains(&"cross_track_error") {
+            GuidanceColumns::Path
+        } else if header.contains(&"heading_ref") {
+            GuidanceColumns::Heading
+        } else {
+            GuidanceColumns::None
+        };
+        let kind_name = |g: GuidanceColumns| match g {
+            GuidanceColumns::None => "\"none\"",
+            GuidanceColumns::Heading => "\"heading\"",
+            GuidanceColumns::Path => "\"path\"",
+        };
         let why = if header.first() == Some(&"t") && in_file > 0 && in_file != links {
             format!(
                 "it holds a {in_file}-link run and the scenario has robot.links = {links}; give the scenario the CSV came from"
+            )
+        } else if header.first() == Some(&"t") && file_guidance != guidance {
+            format!(
+                "its columns are those of a run with guidance.kind = {} and the scenario has guidance.kind = {}; give the scenario the CSV came from (with the same --set)",
+                kind_name(file_guidance),
+                kind_name(guidance)
             )
         } else if header.first() == Some(&"case") {
             "it is a sweep summary; draw it with `snake-cli plot sweep`".to_string()
@@ -691,7 +732,23 @@ fn read_trajectory(path: &Path, links: usize) -> Result<Vec<Observation>, Failur
         o.vy = values[4];
         o.forward_velocity = values[5];
         o.heading = values[6];
-        o.power = values[values.len() - 1];
+        o.power = take(1)[0];
+        if guidance != GuidanceColumns::None {
+            let g = take(guidance.names().len());
+            let segment = g.get(3).copied().unwrap_or(0.0);
+            if !(segment >= 0.0 && segment.fract() == 0.0 && segment < u32::MAX as f64) {
+                return Err(Failure::input(format!(
+                    "{name}: line {line_no}, column `segment`: `{segment}` is not a segment number (an integer ≥ 0)"
+                )));
+            }
+            o.guidance = Some(GuidanceOutput {
+                offset: g[0],
+                heading_ref: g[1],
+                cross_track_error: g.get(2).copied().unwrap_or(0.0),
+                segment: segment as usize,
+            });
+            o.guidance_path = guidance == GuidanceColumns::Path;
+        }
         obs.push(o);
     }
     if obs.len() < 2 {
@@ -753,6 +810,9 @@ fn draw_run(data: &RunData, out_dir: &Path, opts: &RunFigures) -> Result<Vec<Pat
         opts.formats,
         &mut written,
     )?;
+    if let Some(fig) = guidance_figure(data) {
+        save(&fig, out_dir, "guidance", opts.formats, &mut written)?;
+    }
     Ok(written)
 }
 
@@ -909,7 +969,7 @@ fn fig7(d: &RunData) -> Grid {
         legend: Some(SeriesLabelPosition::UpperLeft),
         ..Panel::default()
     };
-    let path = Panel {
+    let mut path = Panel {
         title: "(d) CM path in the plane (axes not to scale)".into(),
         x_desc: "px (m)".into(),
         y_desc: "py (m)".into(),
@@ -934,15 +994,38 @@ fn fig7(d: &RunData) -> Grid {
         legend: None,
         ..Panel::default()
     };
+    let mut panels = vec![velocity, forward, position];
+    if d.scenario.guidance.kind != GuidanceKind::None {
+        // A run that ended at the end of its path ends between samples.
+        path.labels[1].2 = format!("t = {} s  ", tick(o[o.len() - 1].t));
+    }
+    if let Some(points) = waypoints(&d.scenario) {
+        path.title = "(d) CM path over the guidance path (yellow; axes not to scale)".into();
+        let (lo, hi) = data_range(
+            o.iter()
+                .map(|x| x.py)
+                .chain(points.iter().map(|p| p[1])),
+        );
+        put_path_under(&mut path, points, Some(0.05 * (hi - lo)));
+    }
+    panels.push(path);
+    // With guidance, a third row: what the guidance law sees.
+    let extra = match d.scenario.guidance.kind {
+        GuidanceKind::None => vec![],
+        GuidanceKind::Path => vec![cross_track_panel(d, 'e'), heading_panel(d, 'f')],
+        GuidanceKind::Heading => vec![heading_panel(d, 'e'), offset_panel(d, 'f')],
+    };
+    let rows = 2 + usize::from(!extra.is_empty());
+    panels.extend(extra);
     Grid {
         title: format!(
             "Fig. 7: motion of the centre of mass ({})",
             scenario_note(&d.scenario)
         ),
-        size: (1500, 1000),
-        rows: 2,
+        size: (1500, 500 * rows as u32),
+        rows,
         cols: 2,
-        panels: vec![velocity, forward, position, path],
+        panels,
     }
 }
 
@@ -1102,6 +1185,20 @@ fn snapshots(d: &RunData, count: usize) -> Grid {
         dots.push((head.0, head.1, c));
         dots.push((s.px, s.py, BLACK));
     }
+    let mut note = format!(
+        "coloured dot: head (front end of link {n}); black dot: CM; grey line: CM path"
+    );
+    if let Some(points) = waypoints(&d.scenario) {
+        let mut under = Panel {
+            lines,
+            dots,
+            ..Panel::default()
+        };
+        put_path_under(&mut under, points, None);
+        lines = under.lines;
+        dots = under.dots;
+        note.push_str("; yellow: the guidance path and its waypoints");
+    }
     let xs: Vec<f64> = lines
         .iter()
         .flat_map(|li| li.points.iter().map(|p| p.0))
@@ -1129,14 +1226,287 @@ fn snapshots(d: &RunData, count: usize) -> Grid {
             lines,
             dots,
             labels,
-            note: Some(format!(
-                "coloured dot: head (front end of link {n}); black dot: CM; grey line: CM path"
-            )),
+            note: Some(note),
             equal_aspect: true,
             legend: None,
             ..Panel::default()
         }],
     }
+}
+
+// ---------------------------------------------------------------- guidance
+
+/// The colour of a guidance path, drawn wide under the CM trail (in no
+/// other element of the run figures).
+const PATH: RGBColor = RGBColor(247, 201, 72);
+/// The colour of the path's waypoints.
+const WAYPOINT: RGBColor = RGBColor(150, 110, 0);
+/// Width (px) of the path's line.
+const PATH_WIDTH: u32 = 7;
+
+/// The guidance path's waypoints (m), when the scenario follows a path.
+fn waypoints(s: &Scenario) -> Option<&[[f64; 2]]> {
+    (s.guidance.kind == GuidanceKind::Path).then_some(s.guidance.waypoints.as_slice())
+}
+
+/// Puts the path (a wide line) under the panel's lines and its waypoints
+/// (dots) under its dots; with `names`, labels P0, P1, … that far (m)
+/// above their waypoints (clear of a start or end label at the same point).
+fn put_path_under(panel: &mut Panel, points: &[[f64; 2]], names: Option<f64>) {
+    let line = Line::unlabelled(PATH, points.iter().map(|p| (p[0], p[1])).collect())
+        .width(PATH_WIDTH);
+    panel.lines.insert(0, line);
+    let dots = points.iter().map(|p| (p[0], p[1], WAYPOINT));
+    panel.dots.splice(0..0, dots);
+    if let Some(above) = names {
+        let labels = points
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (p[0], p[1] + above, format!(" P{k}"), false));
+        panel.labels.splice(0..0, labels);
+    }
+}
+
+/// The guidance outputs of the samples that have them: (t, outputs).
+fn guidance_series(d: &RunData) -> Vec<(f64, GuidanceOutput)> {
+    d.obs
+        .iter()
+        .filter_map(|o| o.guidance.map(|g| (o.t, g)))
+        .collect()
+}
+
+/// θ̄_ref moved by whole turns to the branch nearest θ̄ (rad): the
+/// controller acts on wrap(θ̄ − θ̄_ref), so this is the reference it
+/// steers θ̄ towards.
+fn reference_near(heading: f64, heading_ref: f64) -> f64 {
+    use std::f64::consts::TAU;
+    heading_ref + TAU * ((heading - heading_ref) / TAU).round()
+}
+
+/// The cross-track error e(t) (m), one line per segment (e jumps at a
+/// switch, where the next segment takes over), switches dashed.
+fn cross_track_panel(d: &RunData, letter: char) -> Panel {
+    let series = guidance_series(d);
+    let mut lines = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let mut switches = Vec::new();
+    let mut segment = series.first().map_or(0, |s| s.1.segment);
+    for &(t, g) in &series {
+        if g.segment != segment {
+            lines.push(Line::unlabelled(color(0), std::mem::take(&mut current)));
+            switches.push((t, g.segment));
+            segment = g.segment;
+        }
+        current.push((t, g.cross_track_error));
+    }
+    lines.push(Line::unlabelled(color(0), current));
+    let (lo, hi) = data_range(series.iter().map(|s| s.1.cross_track_error));
+    let mut labels = Vec::new();
+    for &(t, k) in &switches {
+        lines.push(Line::unlabelled(GREY, vec![(t, lo), (t, hi)]).dashed().width(1));
+        labels.push((t, hi - 0.12 * (hi - lo), format!(" P{k}"), false));
+    }
+    let note = match &d.metrics {
+        Some(m) => match (m.cross_track_error_rms, m.cross_track_error_final) {
+            (Some(rms), Some(last)) => Some(format!(
+                "RMS over {:.1}-{:.1} s: {} m; at the end: {} m; dashed: a segment switch (P_k reached)",
+                m.window.start,
+                m.window.end,
+                tick(rms),
+                tick(last)
+            )),
+            _ => None,
+        },
+        None => None,
+    }
+    .or_else(|| (!switches.is_empty()).then(|| "dashed: a segment switch (P_k reached)".into()));
+    Panel {
+        title: format!("({letter}) cross-track error e (> 0: left of the path)"),
+        x_desc: "time t (s)".into(),
+        y_desc: "e (m)".into(),
+        lines,
+        labels,
+        note,
+        room_right: 0.1,
+        ..Panel::default()
+    }
+}
+
+/// The heading θ̄ and its reference θ̄_ref (°) over time.
+fn heading_panel(d: &RunData, letter: char) -> Panel {
+    let heading: Vec<(f64, f64)> = d
+        .obs
+        .iter()
+        .filter(|o| o.guidance.is_some())
+        .map(|o| (o.t, deg(o.heading)))
+        .collect();
+    let reference = d
+        .obs
+        .iter()
+        .filter_map(|o| {
+            o.guidance
+                .map(|g| (o.t, deg(reference_near(o.heading, g.heading_ref))))
+        })
+        .collect();
+    Panel {
+        title: format!("({letter}) heading θh = (1/n) Σ θi and its reference θh,ref"),
+        x_desc: "time t (s)".into(),
+        y_desc: "heading (°)".into(),
+        lines: vec![
+            Line::new("θh,ref", color(1), reference).dashed().width(3),
+            Line::new("θh", color(0), heading),
+        ],
+        legend: Some(SeriesLabelPosition::UpperRight),
+        room_right: 0.1,
+        ..Panel::default()
+    }
+}
+
+/// The joint offset φ0 (°) the heading controller commands, with its
+/// limits ±φ0,max.
+fn offset_panel(d: &RunData, letter: char) -> Panel {
+    let series = guidance_series(d);
+    let max = d.scenario.guidance.max_offset_deg;
+    let (t0, t1) = match (series.first(), series.last()) {
+        (Some(a), Some(b)) => (a.0, b.0),
+        _ => (0.0, 1.0),
+    };
+    Panel {
+        title: format!("({letter}) joint offset φ0 = clamp(kθ wrap(θh − θh,ref), ±φ0,max)"),
+        x_desc: "time t (s)".into(),
+        y_desc: "φ0 (°)".into(),
+        lines: vec![
+            Line::new("φ0", color(2), series.iter().map(|s| (s.0, deg(s.1.offset))).collect()),
+            Line::new("±φ0,max", GREY, vec![(t0, max), (t1, max)])
+                .dashed()
+                .width(1),
+            Line::unlabelled(GREY, vec![(t0, -max), (t1, -max)])
+                .dashed()
+                .width(1),
+        ],
+        legend: Some(SeriesLabelPosition::UpperRight),
+        room_right: 0.1,
+        ..Panel::default()
+    }
+}
+
+/// The guidance figure: the plane to scale on top, time panels below.
+struct GuidanceFigure {
+    title: String,
+    width: u32,
+    plane_height: u32,
+    plane: Panel,
+    below: Vec<Panel>,
+}
+
+/// Height (px) of one time panel of the guidance figure.
+const GUIDANCE_ROW: u32 = 330;
+
+impl Figure for GuidanceFigure {
+    fn size(&self) -> (u32, u32) {
+        (
+            self.width,
+            50 + self.plane_height + GUIDANCE_ROW * self.below.len() as u32,
+        )
+    }
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError> {
+        let body = root.titled(&self.title, (FONT, title_size(root, &self.title, 26)))?;
+        let (top, bottom) = body.split_vertically(self.plane_height);
+        draw_panel(&top, &self.plane)?;
+        for (area, panel) in bottom
+            .split_evenly((self.below.len(), 1))
+            .iter()
+            .zip(&self.below)
+        {
+            draw_panel(area, panel)?;
+        }
+        Ok(())
+    }
+}
+
+/// The guidance figure of a guided run (`None` without guidance): (a) the
+/// CM trail over the path and its waypoints, to scale; then e(t) (path
+/// following), θ̄ with θ̄_ref, and φ0.
+fn guidance_figure(d: &RunData) -> Option<GuidanceFigure> {
+    let g = &d.scenario.guidance;
+    let o = &d.obs;
+    let (first, last) = (o.first()?, o.last()?);
+    let law = match g.kind {
+        GuidanceKind::None => return None,
+        GuidanceKind::Heading => format!(
+            "heading control to θh,ref = {}°, kθ = {}, φ0,max = {}°",
+            tick(g.heading_deg),
+            tick(g.heading_gain),
+            tick(g.max_offset_deg)
+        ),
+        GuidanceKind::Path => format!(
+            "LOS path following, {} waypoints, Δ = {} m, kθ = {}, φ0,max = {}°{}",
+            g.waypoints.len(),
+            tick(g.lookahead.unwrap_or(d.scenario.robot_length())),
+            tick(g.heading_gain),
+            tick(g.max_offset_deg),
+            if g.stop_at_end {
+                ", stop at the end"
+            } else {
+                ""
+            }
+        ),
+    };
+    let end = match d.stopped_at {
+        Some(t) => format!("t = {} s: end of the path  ", tick(t)),
+        None => format!("t = {} s  ", tick(last.t)),
+    };
+    let mut plane = Panel {
+        title: String::new(),
+        x_desc: "x (m)".into(),
+        y_desc: "y (m)".into(),
+        lines: vec![Line::unlabelled(color(4), o.iter().map(|x| (x.px, x.py)).collect())],
+        dots: vec![(first.px, first.py, BLACK), (last.px, last.py, color(3))],
+        labels: vec![
+            (first.px, first.py, "  start".into(), false),
+            (last.px, last.py, end, true),
+        ],
+        equal_aspect: true,
+        ..Panel::default()
+    };
+    let mut below = Vec::new();
+    if let Some(points) = waypoints(&d.scenario) {
+        plane.title = "(a) the CM over the path, to scale".into();
+        plane.note = Some(
+            "yellow: the path, its waypoints P0, P1, … in order; purple: the CM; black dot: start; red dot: end"
+                .into(),
+        );
+        put_path_under(&mut plane, points, Some(0.0));
+        below.push(cross_track_panel(d, 'b'));
+        below.push(heading_panel(d, 'c'));
+        below.push(offset_panel(d, 'd'));
+    } else {
+        plane.title = "(a) the CM in the plane, to scale".into();
+        plane.note = Some("purple: the CM; black dot: start; red dot: end".into());
+        below.push(heading_panel(d, 'b'));
+        below.push(offset_panel(d, 'c'));
+    }
+    // Size the plane so that it is drawn to scale without wasted rows.
+    let width = 1500u32;
+    let (x0, x1) = data_range(plane.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)));
+    let (y0, y1) = data_range(plane.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)));
+    let plot_w = f64::from(width - 124);
+    let plot_h = (plot_w * (y1 - y0) / (x1 - x0).max(1e-9)).clamp(260.0, 900.0);
+    if let Some(points) = waypoints(&d.scenario) {
+        // Waypoint labels 22 px above their points.
+        let per_px = ((x1 - x0) / plot_w).max((y1 - y0) / plot_h);
+        let labels = plane.labels.iter_mut().take(points.len());
+        for (label, p) in labels.zip(points) {
+            label.1 = p[1] + 22.0 * per_px;
+        }
+    }
+    Some(GuidanceFigure {
+        title: format!("Guidance: {law} ({})", scenario_note(&d.scenario)),
+        width,
+        plane_height: plot_h as u32 + 118,
+        plane,
+        below,
+    })
 }
 
 // ---------------------------------------------------------------- sweeps
@@ -1544,6 +1914,7 @@ mod tests {
             scenario,
             obs: vec![body(0.0, 0.0, 0.0), body(1.0, 0.0, std::f64::consts::PI)],
             metrics: None,
+            stopped_at: None,
         };
         let grid = snapshots(&data, 2);
         let labels = &grid.panels[0].labels;

@@ -79,6 +79,7 @@ impl GuidanceSection {
         &self,
         check: &Check,
         gait: &GaitSection,
+        initial: &InitialSection,
         robot_length: f64,
     ) -> Result<(), ScenarioError> {
         check.finite("guidance.heading_deg", self.heading_deg)?;
@@ -104,7 +105,7 @@ impl GuidanceSection {
                 "guidance needs gait.applied_to = \"joints\": it steers through the joint offset γ, which cancels in the link form (\"links\")".into(),
             ));
         }
-        self.build(robot_length).map(|_| ()).map_err(|e| {
+        let law = self.build(robot_length).map_err(|e| {
             let waypoints = || format!("{:?}", self.waypoints);
             match e {
                 GuidanceError::TooFewWaypoints(n) => check.invalid(
@@ -135,7 +136,47 @@ impl GuidanceSection {
                     check.invalid(&key, fmt_f64(value), rule.into())
                 }
             }
-        })
+        })?;
+        self.check_start(check, law, initial)
+    }
+
+    /// With `stop_at_end`, a start at or past the end of the path would
+    /// end the run where it begins (the end event's function starts at or
+    /// above zero and never crosses): refused, naming the start and the
+    /// end, before any simulating.
+    fn check_start(
+        &self,
+        check: &Check,
+        law: Option<Guidance>,
+        initial: &InitialSection,
+    ) -> Result<(), ScenarioError> {
+        let Some(mut law) = law else { return Ok(()) };
+        let (px, py) = (initial.px, initial.py);
+        law.reset(px, py);
+        if !law.stops_at(px, py) {
+            return Ok(());
+        }
+        let beyond = law
+            .active_segment()
+            .map_or(0.0, |seg| seg.along_and_cross(px, py).0 - seg.length);
+        let last = self.waypoints[self.waypoints.len() - 1];
+        Err(check.invalid(
+            "guidance.stop_at_end",
+            "true".into(),
+            format!(
+                "the start (initial.px, initial.py) = ({}, {}) is already {} the end of the path ({} the last waypoint [{}, {}] along the last segment), so the run would end before it begins; start before the end (initial.px, initial.py), extend guidance.waypoints, or set guidance.stop_at_end = false",
+                fmt_f64(px),
+                fmt_f64(py),
+                if beyond > 0.0 { "past" } else { "at" },
+                if beyond > 0.0 {
+                    format!("{beyond:.3} m beyond")
+                } else {
+                    "level with".to_string()
+                },
+                fmt_f64(last[0]),
+                fmt_f64(last[1]),
+            ),
+        ))
     }
 
     fn kind_name(&self) -> &'static str {

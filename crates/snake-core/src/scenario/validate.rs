@@ -59,7 +59,7 @@ impl Scenario {
         self.controller.validate(&check)?;
         self.initial.validate(&check)?;
         self.guidance
-            .validate(&check, &self.gait, self.robot_length())?;
+            .validate(&check, &self.gait, &self.initial, self.robot_length())?;
         let r = &self.robot;
         let s = &self.solver;
         if !(s.rtol.is_finite() && (MIN_RTOL..=1.0).contains(&s.rtol)) {
