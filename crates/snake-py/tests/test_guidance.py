@@ -60,3 +60,44 @@ def test_guidance_keys_are_checked():
             {**COURSE, "guidance.waypoints": [[0.0, 0.0], [0.0, 0.0]]})
     with pytest.raises(snake_rs.ScenarioError):
         snake_rs.Scenario.paper().with_overrides({**COURSE, "guidance.waypoints": [[0.0, 0.0]]})
+
+
+def test_a_start_past_the_end_of_the_path_is_refused_before_simulating(cli, paper_toml, tmp_path):
+    # With stop_at_end the end event could never fire (s − L starts above
+    # zero): the scenario is refused, naming the key and the start, as the
+    # CLI refuses it (exit 2, no CSV).
+    past = {**COURSE, "guidance.waypoints": [[0.0, 0.0], [1.0, 0.0]], "initial.px": 2.0}
+    with pytest.raises(snake_rs.ScenarioError, match=r"stop_at_end.*already past the end"):
+        snake_rs.Scenario.paper().with_overrides(past)
+    with pytest.raises(snake_rs.ScenarioError, match="already past the end"):
+        snake_rs.run(paper_toml, past)
+    out = tmp_path / "never.csv"
+    done = subprocess.run(
+        [str(cli), "run", str(paper_toml), "-o", str(out),
+         "--set=gait.applied_to=joints", "--set=guidance.kind=path",
+         "--set=guidance.waypoints=[[0,0],[1,0]]", "--set=guidance.stop_at_end=true",
+         "--set=initial.px=2"],
+        capture_output=True, text=True)
+    assert done.returncode == 2, done.stderr
+    assert "guidance.stop_at_end" in done.stderr and "already past the end" in done.stderr
+    assert not out.exists()
+    # Without stop_at_end the last segment extends beyond its end: a run.
+    r = snake_rs.run(paper_toml, {**past, "guidance.stop_at_end": False,
+                                  "simulation.duration": 2.0})
+    assert r.stopped_at is None and r["segment"][0] == 0.0
+
+
+def test_a_start_past_an_intermediate_segment_starts_on_the_next():
+    # (2.5, 0.5) is past the end of [0,0]→[2,0] (s = 2.5 ≥ 2) and 0.5 m
+    # along [2,0]→[2,3]: the run starts on segment 1, e measured there
+    # (−(px − 2)·1 = −0.5 m, right of a path heading north).
+    pts = [[0.0, 0.0], [2.0, 0.0], [2.0, 3.0], [0.0, 3.0]]
+    s = snake_rs.Scenario.paper().with_overrides(
+        {**COURSE, "guidance.waypoints": pts, "initial.px": 2.5, "initial.py": 0.5,
+         "simulation.duration": 1.0})
+    sim = snake_rs.Simulator(s)
+    assert sim.segment == 1
+    assert abs(sim.cross_track_error - (-0.5)) < 1e-12
+    r = snake_rs.run(s)
+    assert r["segment"][0] == 1.0
+    assert abs(r["cross_track_error"][0] + 0.5) < 1e-12
