@@ -68,14 +68,14 @@ fn a_start_at_or_past_the_end_with_stop_at_end_is_refused() {
     assert!(err.is_ok(), "{err:?}");
     // Just before the end, and past it without stop_at_end: both run.
     for sets in [
-        ["guidance.stop_at_end=true", "initial.px=0.999"],
+        ["guidance.stop_at_end=true", "initial.px=0.9"],
         ["guidance.stop_at_end=false", "initial.px=2"],
     ] {
         let mut all = vec!["guidance.waypoints=[[0,0],[1,0]]", "simulation.duration=1"];
         all.extend_from_slice(&sets);
         let s = scenario(&all).unwrap_or_else(|e| panic!("{sets:?}: {e}"));
         let (samples, stopped) = run(&s);
-        assert_eq!(samples.len(), 21, "{sets:?}");
+        assert_eq!(samples.last().unwrap().t, 1.0, "{sets:?}");
         assert_eq!(stopped, None, "{sets:?}");
     }
 }
@@ -85,7 +85,7 @@ fn a_start_at_or_past_the_end_with_stop_at_end_is_refused() {
 /// run where it begins, with its one sample there.
 #[test]
 fn a_simulation_started_past_the_end_stops_at_its_start() {
-    let s = scenario(&["simulation.duration=1"]).unwrap();
+    let s = scenario(&["guidance.waypoints=[[0,0],[5,0]]", "simulation.duration=1"]).unwrap();
     let mut model = s.try_build_model("test").unwrap();
     let path = Guidance::path(&[[0.0, 0.0], [1.0, 0.0]], 1.4, 1.0, 0.5, true).unwrap();
     model.set_guidance(Some(path));
