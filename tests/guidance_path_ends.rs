@@ -124,7 +124,10 @@ fn a_switch_that_lands_past_the_end_stops_the_run_at_the_switch() {
     let (s0, _, l0) = along_cross([0.0, 0.0], [1.0, 0.0], last.px, last.py);
     assert!((s0 - l0).abs() < 1e-9, "s − L = {}", s0 - l0);
     let (s1, _, l1) = along_cross([1.0, 0.0], [1.0, 0.05], last.px, last.py);
-    assert!(s1 > l1 + 0.1, "s1 = {s1}: the end of the path was not passed");
+    assert!(
+        s1 > l1 + 0.1,
+        "s1 = {s1}: the end of the path was not passed"
+    );
     let g = last.guidance.unwrap();
     assert_eq!(g.segment, 1);
     // Before the switch every sample is on the first segment.
@@ -134,7 +137,9 @@ fn a_switch_that_lands_past_the_end_stops_the_run_at_the_switch() {
     // A last segment 5 m long: the switch only switches.
     let (samples, stopped) = run(&sets("[1,5]", "true"));
     assert!(stopped.is_none_or(|t| t > t_stop + 1.0), "{stopped:?}");
-    assert!(samples.iter().any(|o| o.t > t_stop + 1.0 && o.guidance.unwrap().segment == 1));
+    assert!(samples
+        .iter()
+        .any(|o| o.t > t_stop + 1.0 && o.guidance.unwrap().segment == 1));
     // Without stop_at_end the short last segment extends beyond its end.
     let (_, stopped) = run(&sets("[1,0.05]", "false"));
     assert_eq!(stopped, None);
@@ -165,7 +170,10 @@ fn a_start_past_intermediate_segments_begins_on_the_next_one_ahead() {
         let g = samples[0].guidance.unwrap();
         assert_eq!(g.segment, k, "start ({px}, {py})");
         let (_, e, _) = along_cross(pts[k], pts[k + 1], px, py);
-        assert!((g.cross_track_error - e).abs() < 1e-12, "({px}, {py}): {g:?}");
+        assert!(
+            (g.cross_track_error - e).abs() < 1e-12,
+            "({px}, {py}): {g:?}"
+        );
         let psi = (pts[k + 1][1] - pts[k][1]).atan2(pts[k + 1][0] - pts[k][0]);
         assert!(
             (g.heading_ref - (psi - (e / delta).atan())).abs() < 1e-12,

@@ -37,7 +37,10 @@ fn a_guided_run_draws_the_path_and_the_guidance_panels() {
     let dir = scratch("guided-plot");
     fs::write(dir.join("g.toml"), GUIDED).unwrap();
     fs::write(dir.join("p.toml"), PLAIN).unwrap();
-    let o = snake(&["plot", "run", "g.toml", "-o", "g", "--format", "both"], &dir);
+    let o = snake(
+        &["plot", "run", "g.toml", "-o", "g", "--format", "both"],
+        &dir,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stderr(&o).contains("guidance.png"), "{}", stderr(&o));
     let fig7 = svg(&dir.join("g"), "fig7_cm_motion.svg");
@@ -47,13 +50,22 @@ fn a_guided_run_draws_the_path_and_the_guidance_panels() {
     let snaps = svg(&dir.join("g"), "body_snapshots.svg");
     assert!(snaps.contains(PATH_HEX), "the snapshots have no path");
     let guidance = svg(&dir.join("g"), "guidance.svg");
-    for text in [PATH_HEX, "CROSS-TRACK ERROR", "TO SCALE", "JOINT OFFSET", "P2"] {
+    for text in [
+        PATH_HEX,
+        "CROSS-TRACK ERROR",
+        "TO SCALE",
+        "JOINT OFFSET",
+        "P2",
+    ] {
         assert!(guidance.contains(text), "guidance.svg has no `{text}`");
     }
     assert!(dir.join("g/guidance.png").is_file());
 
     // Unguided: no path, no extra panel, no guidance figure.
-    let o = snake(&["plot", "run", "p.toml", "-o", "p", "--format", "svg"], &dir);
+    let o = snake(
+        &["plot", "run", "p.toml", "-o", "p", "--format", "svg"],
+        &dir,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let fig7 = svg(&dir.join("p"), "fig7_cm_motion.svg");
     assert!(!fig7.contains(PATH_HEX));
@@ -72,11 +84,22 @@ fn a_guided_trajectory_csv_draws_the_same_figures() {
     fs::write(dir.join("p.toml"), PLAIN).unwrap();
     let o = snake(&["run", "g.toml", "-o", "traj.csv"], &dir);
     assert!(o.status.success(), "{}", stderr(&o));
-    let sim = snake(&["plot", "run", "g.toml", "-o", "sim", "--format", "svg"], &dir);
+    let sim = snake(
+        &["plot", "run", "g.toml", "-o", "sim", "--format", "svg"],
+        &dir,
+    );
     assert!(sim.status.success(), "{}", stderr(&sim));
     let csv = snake(
         &[
-            "plot", "run", "traj.csv", "--scenario", "g.toml", "-o", "csv", "--format", "svg",
+            "plot",
+            "run",
+            "traj.csv",
+            "--scenario",
+            "g.toml",
+            "-o",
+            "csv",
+            "--format",
+            "svg",
         ],
         &dir,
     );
@@ -122,8 +145,14 @@ fn a_start_past_the_end_of_the_path_is_refused() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("guidance.stop_at_end"), "{err}");
-    assert!(err.contains("(2.5, 0) is already past the end of the path"), "{err}");
-    assert!(err.contains("1.500 m beyond the last waypoint [1, 0]"), "{err}");
+    assert!(
+        err.contains("(2.5, 0) is already past the end of the path"),
+        "{err}"
+    );
+    assert!(
+        err.contains("1.500 m beyond the last waypoint [1, 0]"),
+        "{err}"
+    );
     assert!(!dir.join("out.csv").exists());
     // plot run says the same, and draws nothing.
     let mut args = vec!["plot", "run", paper, "-o", "figs"];

@@ -483,8 +483,14 @@ mod tests {
         g.reset(2.5, 1.0);
         assert_eq!(g.segment(), 1);
         assert!(g.at_end(2.5, 1.0) && g.stops_at(2.5, 1.0));
+        g.reset(3.0, 2.0);
+        assert_eq!(g.segment(), 1);
+        assert!(g.stops_at(3.0, 2.0));
+        // Level with the last waypoint but short of segment 0's end: the
+        // start is on segment 0, the end far ahead.
         g.reset(1.0, 3.0);
-        assert!(g.stops_at(1.0, 3.0));
+        assert_eq!(g.segment(), 0);
+        assert!(!g.stops_at(1.0, 3.0));
         // On the first segment, however far along the x axis.
         g.reset(1.0, -5.0);
         assert_eq!(g.segment(), 0);

@@ -1028,11 +1028,7 @@ fn fig7(d: &RunData) -> Grid {
     }
     if let Some(points) = waypoints(&d.scenario) {
         path.title = "(d) CM path over the guidance path (yellow; axes not to scale)".into();
-        let (lo, hi) = data_range(
-            o.iter()
-                .map(|x| x.py)
-                .chain(points.iter().map(|p| p[1])),
-        );
+        let (lo, hi) = data_range(o.iter().map(|x| x.py).chain(points.iter().map(|p| p[1])));
         put_path_under(&mut path, points, Some(0.05 * (hi - lo)));
     }
     panels.push(path);
@@ -1212,9 +1208,8 @@ fn snapshots(d: &RunData, count: usize) -> Grid {
         dots.push((head.0, head.1, c));
         dots.push((s.px, s.py, BLACK));
     }
-    let mut note = format!(
-        "coloured dot: head (front end of link {n}); black dot: CM; grey line: CM path"
-    );
+    let mut note =
+        format!("coloured dot: head (front end of link {n}); black dot: CM; grey line: CM path");
     if let Some(points) = waypoints(&d.scenario) {
         let mut under = Panel {
             lines,
@@ -1280,8 +1275,8 @@ fn waypoints(s: &Scenario) -> Option<&[[f64; 2]]> {
 /// (dots) under its dots; with `names`, labels P0, P1, … that far (m)
 /// above their waypoints (clear of a start or end label at the same point).
 fn put_path_under(panel: &mut Panel, points: &[[f64; 2]], names: Option<f64>) {
-    let line = Line::unlabelled(PATH, points.iter().map(|p| (p[0], p[1])).collect())
-        .width(PATH_WIDTH);
+    let line =
+        Line::unlabelled(PATH, points.iter().map(|p| (p[0], p[1])).collect()).width(PATH_WIDTH);
     panel.lines.insert(0, line);
     let dots = points.iter().map(|p| (p[0], p[1], WAYPOINT));
     panel.dots.splice(0..0, dots);
@@ -1330,7 +1325,11 @@ fn cross_track_panel(d: &RunData, letter: char) -> Panel {
     let (lo, hi) = data_range(series.iter().map(|s| s.1.cross_track_error));
     let mut labels = Vec::new();
     for &(t, k) in &switches {
-        lines.push(Line::unlabelled(GREY, vec![(t, lo), (t, hi)]).dashed().width(1));
+        lines.push(
+            Line::unlabelled(GREY, vec![(t, lo), (t, hi)])
+                .dashed()
+                .width(1),
+        );
         labels.push((t, hi - 0.12 * (hi - lo), format!(" P{k}"), false));
     }
     let note = match &d.metrics {
@@ -1403,7 +1402,11 @@ fn offset_panel(d: &RunData, letter: char) -> Panel {
         x_desc: "time t (s)".into(),
         y_desc: "φ0 (°)".into(),
         lines: vec![
-            Line::new("φ0", color(2), series.iter().map(|s| (s.0, deg(s.1.offset))).collect()),
+            Line::new(
+                "φ0",
+                color(2),
+                series.iter().map(|s| (s.0, deg(s.1.offset))).collect(),
+            ),
             Line::new("±φ0,max", GREY, vec![(t0, max), (t1, max)])
                 .dashed()
                 .width(1),
@@ -1487,7 +1490,10 @@ fn guidance_figure(d: &RunData) -> Option<GuidanceFigure> {
         title: String::new(),
         x_desc: "x (m)".into(),
         y_desc: "y (m)".into(),
-        lines: vec![Line::unlabelled(color(4), o.iter().map(|x| (x.px, x.py)).collect())],
+        lines: vec![Line::unlabelled(
+            color(4),
+            o.iter().map(|x| (x.px, x.py)).collect(),
+        )],
         dots: vec![(first.px, first.py, BLACK), (last.px, last.py, color(3))],
         labels: vec![
             (first.px, first.py, "  start".into(), false),
@@ -1515,8 +1521,18 @@ fn guidance_figure(d: &RunData) -> Option<GuidanceFigure> {
     }
     // Size the plane so that it is drawn to scale without wasted rows.
     let width = 1500u32;
-    let (x0, x1) = data_range(plane.lines.iter().flat_map(|l| l.points.iter().map(|p| p.0)));
-    let (y0, y1) = data_range(plane.lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)));
+    let (x0, x1) = data_range(
+        plane
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.0)),
+    );
+    let (y0, y1) = data_range(
+        plane
+            .lines
+            .iter()
+            .flat_map(|l| l.points.iter().map(|p| p.1)),
+    );
     let plot_w = f64::from(width - 124);
     let plot_h = (plot_w * (y1 - y0) / (x1 - x0).max(1e-9)).clamp(260.0, 900.0);
     if let Some(points) = waypoints(&d.scenario) {
@@ -2053,10 +2069,7 @@ mod tests {
     }
 
     fn count(pixels: &[u8], c: RGBColor) -> usize {
-        pixels
-            .chunks(3)
-            .filter(|p| *p == [c.0, c.1, c.2])
-            .count()
+        pixels.chunks(3).filter(|p| *p == [c.0, c.1, c.2]).count()
     }
 
     /// The path is drawn in its colour along both segments (where the CM
@@ -2125,7 +2138,10 @@ mod tests {
         let heading = fig7(&guided_run("heading"));
         assert!(heading.panels[4].title.contains("heading"));
         assert!(heading.panels[5].title.contains("joint offset φ0"));
-        assert_eq!(guidance_figure(&guided_run("heading")).unwrap().below.len(), 2);
+        assert_eq!(
+            guidance_figure(&guided_run("heading")).unwrap().below.len(),
+            2
+        );
     }
 
     #[test]
