@@ -39,7 +39,7 @@ fn scenario(links: i64, form: &str) -> Scenario {
 fn absolute_power_is_the_sum_of_the_joint_powers_magnitudes() {
     for (links, form) in [(5, "links"), (8, "joints"), (2, "links")] {
         let s = scenario(links, form);
-        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
         let window = s.metrics_window().unwrap();
         let mut samples: Vec<Observation> = Vec::new();
         let report = sim

@@ -16,7 +16,7 @@ fn scenario(overrides: &[&str]) -> Result<Scenario, ScenarioError> {
 }
 
 fn run(s: &Scenario) -> (Vec<Observation>, Option<f64>) {
-    let mut sim = Simulation::from_scenario(s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     let mut samples = Vec::new();
     let report = sim.run(&s.output_times(), None, &mut samples).unwrap();
     (samples, report.stopped_at)
@@ -86,7 +86,7 @@ fn a_start_at_or_past_the_end_with_stop_at_end_is_refused() {
 #[test]
 fn a_simulation_started_past_the_end_stops_at_its_start() {
     let s = scenario(&["guidance.waypoints=[[0,0],[5,0]]", "simulation.duration=1"]).unwrap();
-    let mut model = s.try_build_model("test").unwrap();
+    let mut model = s.to_valid("test").unwrap().build_model();
     let path = Guidance::path(&[[0.0, 0.0], [1.0, 0.0]], 1.4, 1.0, 0.5, true).unwrap();
     model.set_guidance(Some(path));
     let mut state = s.initial_state(&model);

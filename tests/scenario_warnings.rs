@@ -12,7 +12,7 @@ fn scenario(sets: &[&str]) -> Scenario {
 
 /// The state after 2 s of `s`.
 fn final_state(s: &Scenario) -> Vec<f64> {
-    let mut sim = Simulation::from_scenario(s).unwrap();
+    let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
     sim.advance_to(s.simulation.duration).unwrap();
     sim.state().to_vec()
 }

@@ -53,7 +53,7 @@ fn rows_are_written_without_allocating() {
 
     let mut scenario = Scenario::paper();
     scenario.simulation.duration = 2.0;
-    let mut sim = Simulation::from_scenario(&scenario).unwrap();
+    let mut sim = Simulation::from_scenario(&scenario.to_valid("paper").unwrap()).unwrap();
     let mut samples = Vec::new();
     sim.run(&scenario.output_times(), None, &mut samples)
         .unwrap();
