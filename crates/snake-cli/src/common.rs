@@ -50,9 +50,23 @@ impl Failure {
     }
 }
 
-/// Loads the scenario file and applies the `--set` overrides in order.
+/// Prints each warning as `snake-cli: warning: …` on standard error.
+pub fn print_warnings(warnings: &[snake_core::ScenarioWarning]) {
+    for w in warnings {
+        eprintln!("snake-cli: warning: {w}");
+    }
+}
+
+/// Loads the scenario file and applies the `--set` overrides in order,
+/// printing its warnings (settings that do nothing).
 /// A sweep file given here is refused with the subcommand it is for.
 pub fn load_scenario(path: &Path, overrides: &[String]) -> Result<Scenario, Failure> {
+    let scenario = load_scenario_quietly(path, overrides)?;
+    print_warnings(&scenario.warnings());
+    Ok(scenario)
+}
+
+fn load_scenario_quietly(path: &Path, overrides: &[String]) -> Result<Scenario, Failure> {
     // All overrides are applied, then validated together: their order
     // does not matter.
     Scenario::from_file(path)

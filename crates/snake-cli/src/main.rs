@@ -93,6 +93,10 @@ fn main() -> ExitCode {
 fn run(scenario_path: &Path, output: Option<&Path>, overrides: &[String]) -> Result<(), Failure> {
     let started = Instant::now();
     let scenario = load_scenario(scenario_path, overrides)?;
+    // The CSV holds every sample: its size is limited (a sweep's summary is not).
+    scenario
+        .check_output_size(&scenario_path.display().to_string())
+        .map_err(Failure::input)?;
     let target = match output {
         Some(p) => p.to_path_buf(),
         None => {

@@ -68,6 +68,10 @@ pub fn command(opts: &SweepOptions) -> Result<(), Failure> {
             Failure::from(e)
         }
     })?;
+    crate::common::print_warnings(&sweep.warnings());
+    if opts.keep.is_some() {
+        sweep.check_keep()?;
+    }
     if opts.plot.is_some() {
         // Fail before hours of simulating, not after.
         if sweep.parameters.len() > 2

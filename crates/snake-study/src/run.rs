@@ -140,6 +140,10 @@ fn run_keeping(
     path: &Path,
     cancel: &AtomicBool,
 ) -> Result<RunReport, String> {
+    // Only a written trajectory is limited in size (not a summary-only run).
+    scenario
+        .check_output_size(&path.display().to_string())
+        .map_err(|e| e.to_string())?;
     let (output, file) = OutputFile::create(path).map_err(|e| e.to_string())?;
     let out = BufWriter::with_capacity(1 << 16, file);
     let writing = |e: io::Error| format!("{}: writing output: {e}", path.display());

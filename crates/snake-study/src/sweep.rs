@@ -53,7 +53,9 @@ struct SweepFile {
     base: String,
     title: Option<String>,
     design: Option<Design>,
+    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
     samples: Option<i64>,
+    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
     seed: Option<i64>,
     #[serde(default)]
     set: toml::Table,
@@ -70,6 +72,7 @@ struct ParameterFile {
     values: Option<Vec<toml::Value>>,
     start: Option<toml::Value>,
     stop: Option<toml::Value>,
+    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
     count: Option<i64>,
     step: Option<toml::Value>,
     spacing: Option<Spacing>,
@@ -80,6 +83,7 @@ struct ParameterFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MetricsFile {
+    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
     periods: Option<i64>,
 }
 
@@ -206,10 +210,15 @@ pub fn typed_values(
                 toml::Value::Float(as_number(&v).unwrap())
             }
             (KeyKind::Integer, toml::Value::Integer(_)) => v.clone(),
-            (KeyKind::Integer, toml::Value::Float(f)) if f.fract() == 0.0 && f.abs() < 9.0e15 => {
-                toml::Value::Integer(*f as i64)
+            (KeyKind::Integer, toml::Value::Float(f)) => {
+                match snake_core::scenario::integral_float(*f) {
+                    Ok(i) => toml::Value::Integer(i),
+                    Err(reason) => return Err(bad(format!("value {v}: {key} {reason}"))),
+                }
             }
-            (KeyKind::Integer, _) => return Err(bad(format!("value {v}: `{key}` takes integers"))),
+            (KeyKind::Integer, _) => {
+                return Err(bad(format!("value {v}: {key} must be an integer")))
+            }
             (KeyKind::Float, _) => return Err(bad(format!("value {v}: `{key}` takes numbers"))),
             (KeyKind::String, _) => {
                 return Err(bad(format!("value {v}: `{key}` takes text values")))
@@ -259,8 +268,14 @@ impl Sweep {
         periods: Option<u32>,
     ) -> Result<Sweep, Error> {
         let bad = |message: String| Error::input(format!("{source}: {message}"));
-        let file: SweepFile =
-            toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+        let file: SweepFile = toml::from_str(text).map_err(|e| {
+            bad(snake_core::scenario::plain_toml_error(
+                text,
+                &e,
+                &["set", "metrics"],
+                &["parameter"],
+            ))
+        })?;
 
         let base_path = dir.join(&file.base);
         let base = Scenario::from_file(&base_path)
@@ -357,17 +372,16 @@ impl Sweep {
             }
         }
 
-        let periods = match periods {
-            Some(k) => Some(k),
-            None => match file.metrics.periods {
-                None => None,
-                Some(k) if (1..=i64::from(u32::MAX)).contains(&k) => Some(k as u32),
-                Some(k) => {
-                    return Err(bad(format!(
-                        "metrics.periods = {k}: must be an integer ≥ 1"
-                    )))
-                }
-            },
+        // `--periods` and `[metrics] periods` have the one range of the
+        // scenario's `metrics.periods`.
+        let check = |name: &str, k: i64| {
+            snake_core::scenario::check_periods(k)
+                .map_err(|reason| bad(format!("{name} = {k}: {reason}")))
+        };
+        let periods = match (periods, file.metrics.periods) {
+            (Some(k), _) => Some(check("--periods", i64::from(k))?),
+            (None, Some(k)) => Some(check("metrics.periods", k)?),
+            (None, None) => None,
         };
         Sweep::assemble(
             source, base_path, file.title, design, base, parameters, periods,
@@ -414,6 +428,10 @@ impl Sweep {
                 values,
                 log: false,
             });
+        }
+        if let Some(k) = periods {
+            snake_core::scenario::check_periods(i64::from(k))
+                .map_err(|reason| bad(format!("periods = {k}: {reason}")))?;
         }
         Sweep::assemble(source, base_path, None, design, base, params, periods)
     }
@@ -565,6 +583,50 @@ impl Sweep {
             .map(|c| c.scenario.robot.links as usize - 1)
             .max()
             .unwrap_or(0)
+    }
+
+    /// Checks that every case's trajectory can be written (`--keep`): the
+    /// size limits of [`Scenario::check_output_size`], which a summary-only
+    /// sweep does not have. The error names the first case that is too
+    /// large, so a sweep fails before its first case runs.
+    pub fn check_keep(&self) -> Result<(), Error> {
+        for case in &self.cases {
+            let what = format!(
+                "{} case {} ({}) with --keep",
+                self.source,
+                case.index,
+                describe(&self.parameters, &case.values)
+            );
+            case.scenario
+                .check_output_size(&what)
+                .map_err(Error::input)?;
+        }
+        Ok(())
+    }
+
+    /// The settings that do nothing ([`Scenario::warnings`]) in the base
+    /// scenario or any case, once per key, in the order first met; a
+    /// warning that holds in only some cases says in how many.
+    pub fn warnings(&self) -> Vec<snake_core::ScenarioWarning> {
+        let mut found: Vec<(snake_core::ScenarioWarning, usize)> = Vec::new();
+        for case in &self.cases {
+            for w in case.scenario.warnings() {
+                match found.iter_mut().find(|(f, _)| f.key == w.key) {
+                    Some((_, n)) => *n += 1,
+                    None => found.push((w, 1)),
+                }
+            }
+        }
+        let total = self.cases.len();
+        found
+            .into_iter()
+            .map(|(mut w, n)| {
+                if n < total {
+                    w.message.push_str(&format!(" (in {n} of {total} cases)"));
+                }
+                w
+            })
+            .collect()
     }
 }
 

@@ -32,6 +32,7 @@ mod friction;
 mod gait;
 mod guidance;
 mod initial;
+mod integer;
 mod metrics;
 mod output_times;
 mod overrides;
@@ -48,10 +49,13 @@ pub use friction::{FrictionModel, FrictionSection};
 pub use gait::{AppliedTo, GaitSection};
 pub use guidance::{GuidanceKind, GuidanceSection};
 pub use initial::InitialSection;
-pub use metrics::MetricsSection;
+pub use integer::{integer, integral_float, optional_integer};
+pub use metrics::{check_periods, MetricsSection, MAX_PERIODS};
 pub use output_times::{OutputTimes, OutputTimesError};
 use overrides::{fmt_f64, key_line, parse_error};
-pub use overrides::{nearest_key, nearest_keys, parse_override, plain_words, ScenarioError};
+pub use overrides::{
+    nearest_key, nearest_keys, parse_override, plain_toml_error, plain_words, ScenarioError,
+};
 pub use robot::RobotSection;
 pub use simulation::SimulationSection;
 pub use solver::{DynamicsName, MethodName, SolverSection, StepControllerName};
@@ -84,11 +88,18 @@ pub const MAX_LINKS: i64 = 10_000;
 /// (about 0.15 s per evaluation at 1000 links).
 pub const MAX_REDUCED_LINKS: i64 = 1_000;
 
-/// Most output samples (CSV rows) a scenario may ask for.
+/// Most output samples (CSV rows) a written trajectory may have (a run's
+/// CSV, a sweep's `--keep`, Python's arrays; see
+/// [`Scenario::check_output_size`]). A run that keeps only its summary is
+/// not limited by it.
 pub const MAX_SAMPLES: u64 = 10_000_000;
 
-/// Most output values (rows × columns) a scenario may ask for (about 4 GB
-/// of CSV).
+/// Most samples an output grid may have: 2⁵³, beyond which consecutive
+/// times k·Δt cannot be told apart in f64.
+pub const MAX_GRID_SAMPLES: u64 = 1 << 53;
+
+/// Most output values (rows × columns) a written trajectory may have
+/// (about 4 GB of CSV).
 pub const MAX_OUTPUT_VALUES: u64 = 200_000_000;
 
 /// Smallest relative tolerance accepted (a hundred times f64's epsilon).

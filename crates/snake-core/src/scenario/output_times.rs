@@ -27,8 +27,8 @@ pub enum OutputTimesError {
         /// The duration (s).
         duration: f64,
     },
-    /// More samples than [`MAX_SAMPLES`].
-    #[error("{} samples: at most {MAX_SAMPLES} are allowed", Count(*.0))]
+    /// More samples than [`MAX_GRID_SAMPLES`].
+    #[error("{} samples: at most {MAX_GRID_SAMPLES} can be counted", Count(*.0))]
     TooMany(f64),
 }
 
@@ -42,8 +42,10 @@ impl OutputTimes {
     };
 
     /// Times 0, Δt, 2Δt, … up to and including `duration` (s): an error
-    /// unless 0 < Δt ≤ duration, both finite, with at most [`MAX_SAMPLES`]
-    /// samples.
+    /// unless 0 < Δt ≤ duration, both finite, with at most
+    /// [`MAX_GRID_SAMPLES`] samples. The grid is not stored, so its size
+    /// costs no memory; what is written of it is limited separately
+    /// ([`Scenario::check_output_size`]).
     pub fn new(duration: f64, interval: f64) -> Result<OutputTimes, OutputTimesError> {
         if !(duration.is_finite() && duration > 0.0) {
             return Err(OutputTimesError::Duration(duration));
@@ -53,7 +55,7 @@ impl OutputTimes {
         }
         let ratio = duration / interval;
         let last = (ratio * (1.0 + 1e-9)).floor();
-        if last + 2.0 > MAX_SAMPLES as f64 {
+        if last + 2.0 > MAX_GRID_SAMPLES as f64 {
             return Err(OutputTimesError::TooMany(last + 2.0));
         }
         let last_time = last * interval;

@@ -245,15 +245,111 @@ pub(super) fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
+/// The text of a TOML (or serde) error on `text` in plain words: the
+/// deserializer's wording through [`plain_words`]; a duplicate key named
+/// with the line that set it first; a single-bracket `[name]` where
+/// `array_tables` lists `name` (an array of tables, such as a sweep's
+/// `[[parameter]]`) and a double-bracket `[[name]]` where `tables` lists
+/// it (a single table, such as `[robot]`), each with the spelling to use.
+/// The line, column and excerpt stay.
+pub fn plain_toml_error(
+    text: &str,
+    e: &toml::de::Error,
+    tables: &[&str],
+    array_tables: &[&str],
+) -> String {
+    let raw = e.message().trim();
+    let full = e.to_string();
+    let full = full.trim_end();
+    let at = e.span().map(|span| span.start.min(text.len()));
+    let line = at.map(|a| {
+        let start = text[..a].rfind('\n').map_or(0, |i| i + 1);
+        text[start..].lines().next().unwrap_or("").trim()
+    });
+    let header = line.and_then(|l| {
+        let double = l.strip_prefix("[[").and_then(|l| l.split_once("]]"));
+        match double {
+            Some((name, _)) => Some((name.trim(), true)),
+            None => l
+                .strip_prefix('[')
+                .and_then(|l| l.split_once(']'))
+                .map(|(name, _)| (name.trim(), false)),
+        }
+    });
+    let plain = if raw == "duplicate key" {
+        let span = e.span().unwrap_or(0..0);
+        let key = text
+            .get(span.clone())
+            .unwrap_or("")
+            .trim()
+            .trim_matches('"');
+        let header_key = matches!(header, Some((name, _)) if name == key);
+        let section = if header_key {
+            String::new()
+        } else {
+            enclosing_section(text, span.start)
+        };
+        let full_key = if section.is_empty() {
+            key.to_string()
+        } else {
+            format!("{section}.{key}")
+        };
+        let first = if header_key {
+            text.lines()
+                .position(|l| {
+                    let t = l.trim();
+                    t == format!("[{key}]") || t == format!("[[{key}]]")
+                })
+                .map(|i| i + 1)
+        } else if section.is_empty() {
+            text.lines()
+                .position(|l| l.split_once('=').is_some_and(|(k, _)| k.trim() == key))
+                .map(|i| i + 1)
+        } else {
+            key_line(text, &full_key)
+        };
+        let what = if header_key { "section" } else { "key" };
+        match first {
+            Some(n) => format!(
+                "duplicate {what} `{full_key}`: it is already given on line {n}; give each {what} once"
+            ),
+            None => format!("duplicate {what} `{full_key}`: give each {what} once"),
+        }
+    } else {
+        match header {
+            Some((name, false)) if array_tables.contains(&name) => format!(
+                "use [[{name}]] (an array of tables), not [{name}]: each [[{name}]] table adds one entry"
+            ),
+            Some((name, true)) if tables.contains(&name) => format!(
+                "use [{name}] (a table), not [[{name}]]: [[…]] makes a list of tables, and there is one [{name}]"
+            ),
+            _ => plain_words(raw),
+        }
+    };
+    if raw.is_empty() {
+        return plain;
+    }
+    full.replace(raw, &plain)
+}
+
+/// Whether `e` is about the file's structure or a repeated key rather than
+/// one key's value (so a hint about the key's allowed values is beside
+/// the point).
+fn structural(text: &str, e: &toml::de::Error) -> bool {
+    let plain = plain_toml_error(text, e, &SECTIONS, &[]);
+    plain.contains("duplicate ") || plain.contains("(a table), not [[")
+}
+
 /// A TOML parse error with the file name; for an unknown key, the nearest
 /// valid key is suggested.
 pub(super) fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) -> ScenarioError {
-    let raw = e.message().trim();
-    let mut message = e
-        .to_string()
-        .trim_end()
-        .replace(raw, &plain_words(raw))
-        .replace("unknown field `", "unknown key `");
+    let mut message = plain_toml_error(text, e, &SECTIONS, &[]);
+    if structural(text, e) {
+        return ScenarioError::Parse {
+            source_name: source_name.to_string(),
+            message,
+        };
+    }
     let at = e.span().map(|span| span.start.min(text.len()));
     let section = at.map(|a| enclosing_section(text, a)).unwrap_or_default();
     if let Some(rest) = e.message().strip_prefix("unknown field `") {
@@ -282,6 +378,11 @@ pub(super) fn parse_error(source_name: &str, text: &str, e: &toml::de::Error) ->
         let line = text[line_start..].lines().next().unwrap_or("");
         if let Some((field, _)) = line.split_once('=') {
             let key = format!("{section}.{}", field.trim());
+            // "must be an integer, not 10.5" → "robot.links must be …".
+            let plain = plain_words(e.message().trim());
+            if plain.starts_with("must be ") && KEYS.contains(&key.as_str()) {
+                message = message.replacen(&format!("\n{plain}"), &format!("\n{key} {plain}"), 1);
+            }
             if let Some(allowed) = allowed_values(&key) {
                 message.push_str(&format!("\n(`{key}` takes {allowed})"));
             }
@@ -396,6 +497,41 @@ pub fn plain_words(message: &str) -> String {
                 }
             };
             return format!("must be {wanted}, not {shown}");
+        }
+    }
+    if let Some(rest) = message.strip_prefix("unknown field `") {
+        if let Some((given, expected)) = rest.split_once('`') {
+            let names: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+            return match names.len() {
+                0 => format!("unknown key `{given}`"),
+                1 => format!("unknown key `{given}`; the only key here is `{}`", names[0]),
+                _ => format!(
+                    "unknown key `{given}`; the keys here are {}",
+                    names
+                        .iter()
+                        .map(|n| format!("`{n}`"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            };
+        }
+    }
+    if let Some(rest) = message.strip_prefix("missing field `") {
+        if let Some(name) = rest.split('`').next() {
+            return format!("missing key `{name}`: it must be given");
+        }
+    }
+    if message == "wanted string or table" {
+        return "must be a string (in quotes)".to_string();
+    }
+    if let Some(rest) = message.strip_prefix("invalid length ") {
+        if let Some((given, expected)) = rest.split_once(", expected ") {
+            return format!("has length {given}; it must have {expected}");
+        }
+    }
+    if let Some(rest) = message.strip_prefix("invalid value: ") {
+        if let Some((given, expected)) = rest.split_once(", expected ") {
+            return format!("must be {expected}, not {given}");
         }
     }
     if let Some(rest) = message.strip_prefix("unknown variant `") {

@@ -6,7 +6,9 @@ use super::*;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotSection {
-    /// Number of links n, 2 ≤ n ≤ [`MAX_LINKS`].
+    /// Number of links n, 2 ≤ n ≤ [`MAX_LINKS`] (an integral float such
+    /// as `10.0` is read as the integer).
+    #[serde(deserialize_with = "integer")]
     pub links: i64,
     /// Half link length l (m), > 0.
     pub half_length: f64,

@@ -14,7 +14,9 @@ pub struct SolverSection {
     /// Largest step (s), > 0; absent for no limit.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_step: Option<f64>,
-    /// Step budget (accepted + rejected), ≥ 1.
+    /// Step budget (accepted + rejected), ≥ 1 (an integral float reads as
+    /// the integer).
+    #[serde(deserialize_with = "integer")]
     pub max_steps: i64,
     /// Step-size controller: `"pi"` (default, Hairer's dopri5) or
     /// `"integral"` (SciPy's RK45).

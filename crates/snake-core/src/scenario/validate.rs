@@ -104,13 +104,7 @@ impl Scenario {
             ));
         }
         if let Some(k) = self.metrics.periods {
-            if !(1..=1_000_000).contains(&k) {
-                return Err(invalid(
-                    "metrics.periods",
-                    k.to_string(),
-                    "must be an integer from 1 to 1000000".into(),
-                ));
-            }
+            check_periods(k).map_err(|reason| invalid("metrics.periods", k.to_string(), reason))?;
         }
         let sim = &self.simulation;
         positive("simulation.duration", sim.duration)?;
@@ -122,27 +116,92 @@ impl Scenario {
                 format!("must be ≤ simulation.duration = {}", fmt_f64(sim.duration)),
             ));
         }
-        let samples = (sim.duration / sim.output_interval).floor() + 2.0;
-        if samples > MAX_SAMPLES as f64 {
+        if let Err(OutputTimesError::TooMany(samples)) =
+            OutputTimes::new(sim.duration, sim.output_interval)
+        {
+            // Too many even to count (beyond 2⁵³ the grid's times cannot
+            // be told apart).
             return Err(invalid(
                 "simulation.output_interval",
                 fmt_f64(sim.output_interval),
                 format!(
-                    "gives about {} samples over simulation.duration = {}; at most {MAX_SAMPLES} are allowed",
+                    "gives about {} samples over simulation.duration = {}, too many to count; raise simulation.output_interval to at least {}",
                     Count(samples),
-                    fmt_f64(sim.duration)
+                    fmt_f64(sim.duration),
+                    fmt_f64(interval_for(sim.duration, MAX_GRID_SAMPLES as f64))
                 ),
             ));
         }
-        let values = samples * column_count_with(r.links as usize, self.guidance_columns()) as f64;
-        if values > MAX_OUTPUT_VALUES as f64 {
-            return Err(invalid(
+        Ok(())
+    }
+}
+
+/// The smallest round output interval (two significant digits, rounded
+/// up) at which a run of `duration` has at most `samples` samples
+/// (⌊T/Δt⌋ + 2, the most [`OutputTimes`] gives).
+fn interval_for(duration: f64, samples: f64) -> f64 {
+    let exact = duration / (samples - 2.0).max(1.0);
+    let scale = 10f64.powf(exact.log10().floor() - 1.0);
+    let mut dt = (exact / scale).ceil() * scale;
+    // Rounding may leave it a hair short; step up until it fits.
+    while (duration / dt).floor() + 2.0 > samples {
+        dt += scale;
+    }
+    dt.min(duration)
+}
+
+impl Scenario {
+    /// Checks that the trajectory this scenario writes (a CSV of every
+    /// column, or in-memory arrays) is within the limits: at most
+    /// [`MAX_SAMPLES`] samples and [`MAX_OUTPUT_VALUES`] values (samples ×
+    /// columns). Only what is written is limited: a run that keeps only
+    /// its summary (a sweep without `--keep`) need not call it. The error
+    /// names the output interval that would fit.
+    pub fn check_output_size(&self, source_name: &str) -> Result<(), ScenarioError> {
+        let columns = column_count_with(self.robot.links as usize, self.guidance_columns());
+        self.check_output_size_with(columns, source_name)
+    }
+
+    /// [`Scenario::check_output_size`] for a trajectory of `columns`
+    /// columns per sample (a selection of the CSV's columns).
+    pub fn check_output_size_with(
+        &self,
+        columns: usize,
+        source_name: &str,
+    ) -> Result<(), ScenarioError> {
+        let check = Check { source_name };
+        let sim = &self.simulation;
+        let samples = self.output_times().len() as f64;
+        let raise = |most_samples: f64| {
+            format!(
+                "; raise simulation.output_interval to at least {} (or shorten simulation.duration)",
+                fmt_f64(interval_for(sim.duration, most_samples))
+            )
+        };
+        if samples > MAX_SAMPLES as f64 {
+            return Err(check.invalid(
                 "simulation.output_interval",
                 fmt_f64(sim.output_interval),
                 format!(
-                    "gives about {} output values (samples × columns) for {} links; at most {MAX_OUTPUT_VALUES} are allowed",
+                    "gives {} samples over simulation.duration = {}; at most {MAX_SAMPLES} can be written{}",
+                    Count(samples),
+                    fmt_f64(sim.duration),
+                    raise(MAX_SAMPLES as f64)
+                ),
+            ));
+        }
+        let values = samples * columns.max(1) as f64;
+        if values > MAX_OUTPUT_VALUES as f64 {
+            let most = (MAX_OUTPUT_VALUES / columns.max(1) as u64) as f64;
+            return Err(check.invalid(
+                "simulation.output_interval",
+                fmt_f64(sim.output_interval),
+                format!(
+                    "gives {} output values ({} samples × {columns} columns for {} links); at most {MAX_OUTPUT_VALUES} can be written{}",
                     Count(values),
-                    r.links
+                    Count(samples),
+                    self.robot.links,
+                    raise(most)
                 ),
             ));
         }
