@@ -103,8 +103,18 @@ fn bad_input_names_the_key_and_the_range() {
         m.contains("simulation.output_interval") && m.contains("≤ simulation.duration"),
         "{m}"
     );
-    let m = bad("[simulation]\nduration = 1e6\noutput_interval = 1e-6\n");
-    assert!(m.contains("samples"), "{m}");
+    // 10¹² samples: a valid scenario (a summary-only run stores none of
+    // them), but too many to write.
+    let huge = Scenario::from_toml_str(
+        "[simulation]\nduration = 1e6\noutput_interval = 1e-6\n",
+        "big.toml",
+    )
+    .unwrap();
+    let m = message(huge.check_output_size("big.toml").unwrap_err());
+    assert!(
+        m.contains("samples") && m.contains("raise simulation.output_interval"),
+        "{m}"
+    );
     let m = bad("[friction]\ncm = 3.0\n");
     assert!(
         m.contains("cm") && m.contains("line 2") && m.contains("friction.cn"),

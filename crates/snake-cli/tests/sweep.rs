@@ -289,7 +289,7 @@ fn bad_sweep_files_exit_2_with_a_clear_message() {
         ("base = \"base.toml\"\n[[parameter]]\nkey = \"friction.cnn\"\nvalues = [1]\n", &["friction.cnn", "friction.cn"]),
         ("base = \"base.toml\"\n[set]\nfriction.tc = 1\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [1]\n", &["friction.tc"]),
         ("base = \"base.toml\"\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [2, -1]\n", &["case 1", "friction.cn", "-1"]),
-        ("base = \"base.toml\"\n[[parameter]]\nkey = \"robot.links\"\nvalues = [2.5]\n", &["robot.links", "integers"]),
+        ("base = \"base.toml\"\n[[parameter]]\nkey = \"robot.links\"\nvalues = [2.5]\n", &["robot.links must be an integer, not 2.5"]),
         ("base = \"missing.toml\"\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [1]\n", &["missing.toml"]),
         ("base = \"base.toml\"\n", &["parameter"]),
         ("base = \"base.toml\"\n[[parameter]]\nkey = \"friction.cn\"\nvalues = []\n", &["empty"]),

@@ -203,8 +203,13 @@ impl PyRunResult {
 /// (see `Simulator`); the samples' torques and the energy metrics are its
 /// torques. The interpreter lock is then held while the run goes on.
 ///
-/// Raises ScenarioError (a ValueError naming the key) for a bad scenario,
-/// OSError if the file cannot be read, and SimulationError (a RuntimeError,
+/// A setting that does nothing (e.g. `gait.offset_deg` with
+/// `gait.applied_to = "links"`) gives a UserWarning.
+///
+/// Raises ScenarioError (a ValueError naming the key) for a bad scenario
+/// or a trajectory too large to hold (more than 10,000,000 samples or
+/// 200,000,000 values; the message names the `simulation.output_interval`
+/// that fits), OSError if the file cannot be read, and SimulationError (a RuntimeError,
 /// with the simulated `time` reached) if the integrator fails.
 #[pyfunction]
 #[pyo3(signature = (scenario_or_path, overrides = None, torque_fn = None))]
@@ -215,6 +220,12 @@ pub fn run(
     torque_fn: Option<Bound<'_, PyAny>>,
 ) -> PyResult<PyRunResult> {
     let scenario = resolve(py, scenario_or_path, overrides)?;
+    crate::scenario::warn_settings(py, &scenario.inner)?;
+    // The arrays hold every sample: their size is limited.
+    scenario
+        .inner
+        .check_output_size(&scenario.source)
+        .map_err(|e| crate::errors::scenario_error(py, &e))?;
     let core = scenario.inner.clone();
     let (data, report, guidance) = match torque_fn.filter(|f| !f.is_none()) {
         None => py

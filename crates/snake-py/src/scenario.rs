@@ -63,6 +63,19 @@ impl PyScenario {
     }
 }
 
+/// Emits each of the scenario's warnings (settings that do nothing,
+/// `Scenario::warnings` in the core) as a Python `UserWarning`, attributed
+/// to the caller's line.
+pub(crate) fn warn_settings(py: Python<'_>, scenario: &Scenario) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in scenario.warnings() {
+        let message = std::ffi::CString::new(w.to_string().replace('\0', " "))
+            .expect("no NUL bytes are left");
+        PyErr::warn(py, category.as_any(), &message, 1)?;
+    }
+    Ok(())
+}
+
 /// One override, converted but not yet applied.
 enum Override {
     /// `section.key=value` text, read exactly as the CLI's `--set` reads it.
@@ -105,71 +118,23 @@ fn collect_overrides(py: Python<'_>, overrides: &Bound<'_, PyAny>) -> PyResult<V
     Ok(pending)
 }
 
-/// Applies the overrides together, the way the core's `with_override`
-/// applies one: the scenario's table gets every value (in order, so the last
-/// of several for one key wins; `None` removes the key, which then takes
-/// its default), is deserialised into a scenario, and that is validated
-/// once. So only the final scenario must be valid: raising
-/// `simulation.duration` and `simulation.output_interval` together works in
-/// either order. Each value's type is checked as it is added, so a type
-/// error names its key; the core's `validate` names the key of a value out
-/// of range.
+/// Applies the overrides together through the core's one implementation
+/// ([`Scenario::with_values`]): every value in order (the last of several
+/// for one key wins; `None` resets the key to its default), then one
+/// validation, so only the final scenario must be valid. Text overrides are
+/// read exactly as the CLI's `--set` reads them.
 fn apply_all(base: &Scenario, pending: Vec<Override>) -> Result<Scenario, CoreScenarioError> {
-    let mut table = toml::Table::try_from(base).expect("a scenario always serialises");
+    let mut assignments: Vec<(String, Option<toml::Value>)> = Vec::with_capacity(pending.len());
     for item in pending {
-        let (key, value) = match item {
+        assignments.push(match item {
             Override::Text(text) => {
                 let (key, value) = parse_override(&text, OVERRIDE_SOURCE)?;
                 (key, Some(value))
             }
             Override::Value(key, value) => (key, value),
-        };
-        let Some((section, field)) = key.split_once('.').filter(|_| KEYS.contains(&key.as_str()))
-        else {
-            // The core names the unknown key, with its suggestion.
-            return Err(base
-                .with_override(&key, toml::Value::Boolean(false), OVERRIDE_SOURCE)
-                .expect_err("an unknown key is refused"));
-        };
-        let shown = value
-            .as_ref()
-            .map_or_else(|| "None".to_string(), value_text);
-        let section_table = table
-            .get_mut(section)
-            .and_then(|v| v.as_table_mut())
-            .expect("every section serialises as a table");
-        match value {
-            Some(v) => section_table.insert(field.to_string(), v),
-            None => section_table.remove(field),
-        };
-        toml::Value::Table(table.clone())
-            .try_into::<Scenario>()
-            .map_err(|e| CoreScenarioError::Invalid {
-                source_name: OVERRIDE_SOURCE.to_string(),
-                key: key.clone(),
-                value: shown,
-                reason: {
-                    let mut reason = snake_core::scenario::plain_words(e.message().trim());
-                    if let Some(allowed) = snake_core::scenario::allowed_values(&key) {
-                        reason.push_str(&format!("; `{key}` takes {allowed}"));
-                    }
-                    reason
-                },
-            })?;
+        });
     }
-    let scenario: Scenario = toml::Value::Table(table)
-        .try_into()
-        .expect("every value was checked as it was added");
-    scenario.validate(OVERRIDE_SOURCE)?;
-    Ok(scenario)
-}
-
-/// A TOML value as the core shows it in error messages.
-fn value_text(value: &toml::Value) -> String {
-    match value {
-        toml::Value::String(s) => format!("\"{s}\""),
-        other => other.to_string(),
-    }
+    base.with_values(&assignments, OVERRIDE_SOURCE)
 }
 
 /// Converts one `key: value` pair of a mapping.
@@ -323,20 +288,25 @@ pub(crate) fn resolve(
 #[pymethods]
 impl PyScenario {
     /// Reads and validates a scenario file (TOML), exactly as `snake-cli run`
-    /// does. Raises FileNotFoundError (or another OSError) if the file cannot
+    /// does; a setting that does nothing (e.g. `gait.offset_deg` with
+    /// `gait.applied_to = "links"`) gives a UserWarning. Raises FileNotFoundError (or another OSError) if the file cannot
     /// be read and ScenarioError (a ValueError naming the key) if it is
     /// invalid.
     #[staticmethod]
     fn from_toml(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        PyScenario::load(py, &path)
+        let scenario = PyScenario::load(py, &path)?;
+        warn_settings(py, &scenario.inner)?;
+        Ok(scenario)
     }
 
-    /// Parses and validates scenario TOML text. `source` names the text in
-    /// error messages. Raises ScenarioError (a ValueError naming the key).
+    /// Parses and validates scenario TOML text (a UserWarning for each
+    /// setting that does nothing). `source` names the text in error
+    /// messages. Raises ScenarioError (a ValueError naming the key).
     #[staticmethod]
     #[pyo3(name = "from_str", signature = (text, source = "<string>"))]
     fn from_text(py: Python<'_>, text: &str, source: &str) -> PyResult<Self> {
         let inner = Scenario::from_toml_str(text, source).map_err(|e| scenario_error(py, &e))?;
+        warn_settings(py, &inner)?;
         Ok(PyScenario::new(inner, source))
     }
 
@@ -452,9 +422,15 @@ impl PyScenario {
 
     /// The output times of a run (s): 0, Δt, 2Δt, ... and T itself, the
     /// times of the rows of `run(...)` and of the CLI's CSV.
-    fn output_times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+    ///
+    /// Raises ScenarioError (a ValueError) for more than 10,000,000 times,
+    /// naming the `simulation.output_interval` that would fit.
+    fn output_times<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        self.inner
+            .check_output_size_with(1, &self.source)
+            .map_err(|e| scenario_error(py, &e))?;
         let times: Vec<f64> = self.inner.output_times().iter().collect();
-        times.into_pyarray(py)
+        Ok(times.into_pyarray(py))
     }
 
     /// Two scenarios are equal when every value is (the source is ignored).

@@ -89,7 +89,8 @@ impl PySimulator {
 impl PySimulator {
     /// Builds the simulator of a scenario (or scenario file), from rest at
     /// t = 0. Raises ScenarioError (a ValueError naming the key) for a bad
-    /// scenario and OSError for an unreadable file.
+    /// scenario and OSError for an unreadable file; a setting that does
+    /// nothing gives a UserWarning.
     ///
     /// `torque_fn` (optional): a callable `f(t, state) -> torques` evaluated
     /// at every right-hand-side evaluation (see the class docs); it needs
@@ -103,6 +104,7 @@ impl PySimulator {
         torque_fn: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let scenario = resolve(py, scenario_or_path, overrides)?;
+        crate::scenario::warn_settings(py, &scenario.inner)?;
         let sim =
             Simulation::from_scenario(&scenario.inner).map_err(|e| simulation_error(py, &e))?;
         let torque_fn = check_torque_fn(&sim, torque_fn)?;

@@ -84,14 +84,30 @@ impl Scenario {
         value: toml::Value,
         source_name: &str,
     ) -> Result<Scenario, ScenarioError> {
+        self.set_or_reset_unvalidated(key, Some(value), source_name)
+    }
+
+    /// `key` set to `value` (`None`: reset to its default), type-checked
+    /// but not range-checked.
+    fn set_or_reset_unvalidated(
+        &self,
+        key: &str,
+        value: Option<toml::Value>,
+        source_name: &str,
+    ) -> Result<Scenario, ScenarioError> {
         let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
         let mut table = toml::Table::try_from(self).expect("a scenario always serialises");
         let section_table = table
             .get_mut(section)
             .and_then(|v| v.as_table_mut())
             .expect("every section serialises as a table");
-        let shown = value_text(&value);
-        section_table.insert(field.to_string(), value);
+        let shown = value
+            .as_ref()
+            .map_or_else(|| "None".to_string(), value_text);
+        match value {
+            Some(v) => section_table.insert(field.to_string(), v),
+            None => section_table.remove(field),
+        };
         toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| ScenarioError::Invalid {
@@ -133,6 +149,26 @@ impl Scenario {
         }
         let joined: Vec<&str> = assignments.iter().map(|a| a.as_ref()).collect();
         scenario.validate(&format!("{source_prefix} {}", joined.join(" ")))?;
+        Ok(scenario)
+    }
+
+    /// A copy with every `(section.key, value)` applied in order, then
+    /// validated once (as [`Scenario::with_overrides_str`], for values
+    /// already typed, e.g. from Python). `None` resets the key to its
+    /// default (an optional key such as `solver.max_step` becomes unset).
+    /// An integer key takes an integral float (`10.0`). Errors name
+    /// `source_name` and the key.
+    pub fn with_values<K: AsRef<str>>(
+        &self,
+        assignments: &[(K, Option<toml::Value>)],
+        source_name: &str,
+    ) -> Result<Scenario, ScenarioError> {
+        let mut scenario = self.clone();
+        for (key, value) in assignments {
+            scenario =
+                scenario.set_or_reset_unvalidated(key.as_ref(), value.clone(), source_name)?;
+        }
+        scenario.validate(source_name)?;
         Ok(scenario)
     }
 

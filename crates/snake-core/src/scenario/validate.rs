@@ -172,6 +172,8 @@ impl Scenario {
         let check = Check { source_name };
         let sim = &self.simulation;
         let samples = self.output_times().len() as f64;
+        // The most samples both limits allow: what the suggestion must meet.
+        let most = (MAX_SAMPLES as f64).min((MAX_OUTPUT_VALUES / columns.max(1) as u64) as f64);
         let raise = |most_samples: f64| {
             format!(
                 "; raise simulation.output_interval to at least {} (or shorten simulation.duration)",
@@ -186,13 +188,12 @@ impl Scenario {
                     "gives {} samples over simulation.duration = {}; at most {MAX_SAMPLES} can be written{}",
                     Count(samples),
                     fmt_f64(sim.duration),
-                    raise(MAX_SAMPLES as f64)
+                    raise(most)
                 ),
             ));
         }
         let values = samples * columns.max(1) as f64;
         if values > MAX_OUTPUT_VALUES as f64 {
-            let most = (MAX_OUTPUT_VALUES / columns.max(1) as u64) as f64;
             return Err(check.invalid(
                 "simulation.output_interval",
                 fmt_f64(sim.output_interval),
