@@ -503,6 +503,10 @@ fn simulate(
     periods: Option<u32>,
     cancel: &AtomicBool,
 ) -> Result<RunData, Failure> {
+    // Every sample is held for the figures: the written-trajectory limit.
+    scenario
+        .check_output_size("the scenario")
+        .map_err(Failure::input)?;
     let mut sim = Simulation::from_scenario(scenario).map_err(Failure::input)?;
     let window = metrics_window(scenario, periods).map_err(Failure::input)?;
     let mut sink = Collect(Vec::new(), cancel);

@@ -143,7 +143,7 @@ def test_output_times_and_gait_period():
 
 def test_overrides_are_taken_together():
     """Raising duration and output interval together works in either
-    order, though the first alone would ask for too many samples."""
+    order, though the interval alone is longer than the duration."""
     big = {"simulation.duration": 1.0e6, "simulation.output_interval": 1000.0}
     a = Scenario.paper().with_overrides(big)
     b = Scenario.paper().with_overrides(dict(reversed(list(big.items()))))
@@ -153,4 +153,4 @@ def test_overrides_are_taken_together():
     assert Scenario.paper().with_overrides(["friction.cn=1", "friction.cn=2"])["friction.cn"] == 2.0
     # A combination that is invalid in the end is still refused, naming the key.
     with pytest.raises(ValueError, match="simulation.output_interval"):
-        Scenario.paper().with_overrides({"simulation.duration": 1.0e6})
+        Scenario.paper().with_overrides({"simulation.output_interval": 1000.0})

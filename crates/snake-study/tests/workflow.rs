@@ -48,15 +48,24 @@ fn set_is_applied_whole_then_validated() {
             assert_eq!(case.scenario.simulation.duration, 200000.0);
         }
     }
-    // Alone, the duration is still refused (too many samples at 0.01 s),
-    // so the test above is not passing by a missing check.
+    // Alone, the interval is still refused (longer than the base's 10 s),
+    // so the test above is not passing by a missing check. (The duration
+    // alone is valid: 2·10⁷ samples at 0.01 s are too many to write, but a
+    // summary-only sweep writes none; `--keep` refuses it.)
     let e = parse(
         &dir,
-        &format!("base = \"base.toml\"\n[set]\nsimulation.duration = 200000.0\n{PARAM}"),
+        &format!("base = \"base.toml\"\n[set]\nsimulation.output_interval = 100.0\n{PARAM}"),
     )
     .unwrap_err()
     .to_string();
-    assert!(e.contains("samples"), "{e}");
+    assert!(e.contains("simulation.duration = 10"), "{e}");
+    let alone = parse(
+        &dir,
+        &format!("base = \"base.toml\"\n[set]\nsimulation.duration = 200000.0\n{PARAM}"),
+    )
+    .unwrap();
+    let e = alone.check_keep().unwrap_err().to_string();
+    assert!(e.contains("samples") && e.contains("--keep"), "{e}");
 }
 
 /// 1,500 links need banded dynamics: with the base file saying "reduced",

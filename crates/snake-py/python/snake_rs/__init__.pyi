@@ -73,10 +73,15 @@ class Scenario:
 
         Raises FileNotFoundError (or another OSError) if it cannot be read
         and ScenarioError (a ValueError naming the key) if it is invalid.
+        A setting that does nothing (e.g. ``gait.offset_deg`` with
+        ``gait.applied_to = "links"``) gives a UserWarning.
         """
     @staticmethod
     def from_str(text: str, source: str = "<string>") -> "Scenario":
-        """Parses and validates scenario TOML text; ``source`` names it in errors."""
+        """Parses and validates scenario TOML text; ``source`` names it in errors.
+
+        A setting that does nothing gives a UserWarning.
+        """
     @staticmethod
     def paper() -> "Scenario":
         """The paper's scenario (Tables I and II), 60 s at 0.01 s output."""
@@ -87,7 +92,9 @@ class Scenario:
         """A new scenario with keys changed, validated like the CLI's ``--set``.
 
         ``overrides`` is a mapping ``{"section.key": value}`` (bool, int,
-        float or str; None resets a key to its default), or a sequence of
+        float or str, numpy scalars and arrays too; an integer key takes an
+        integral float such as ``10.0`` and refuses ``10.5``; None resets a
+        key to its default), or a sequence of
         ``"section.key=value"`` strings read exactly as ``--set`` reads them.
         Taken together: only the final scenario must be valid.
         Raises ScenarioError (a ValueError) naming the key.
@@ -113,7 +120,11 @@ class Scenario:
     def gait_period(self) -> float:
         """The gait period 2π/ω (s); infinite for a static gait."""
     def output_times(self) -> _Array:
-        """The output times of a run (s): 0, Δt, 2Δt, ... and T."""
+        """The output times of a run (s): 0, Δt, 2Δt, ... and T.
+
+        Raises ScenarioError for more than 10,000,000 times, naming the
+        ``simulation.output_interval`` that would fit.
+        """
     def __eq__(self, other: object, /) -> bool:
         """Equal when every value is equal (the source is ignored)."""
 
@@ -265,8 +276,11 @@ def run(
     samples' torques and the energy metrics are then its torques.
     Releases the interpreter lock while it runs (held with a
     ``torque_fn``); Ctrl-C interrupts it.
-    Raises ScenarioError (ValueError), OSError, or SimulationError
-    (RuntimeError, with the time reached).
+    A setting that does nothing (e.g. ``gait.offset_deg`` with
+    ``gait.applied_to = "links"``) gives a UserWarning.
+    Raises ScenarioError (ValueError; also for a trajectory too large to
+    return, naming the ``simulation.output_interval`` that fits), OSError,
+    or SimulationError (RuntimeError, with the time reached).
     """
 
 def column_names(links: int) -> list[str]:
@@ -292,7 +306,10 @@ class Simulator:
         overrides: Optional[_Overrides] = None,
         torque_fn: Optional[_TorqueFn] = None,
     ) -> "Simulator":
-        """Builds the simulator at the scenario's start, t = 0."""
+        """Builds the simulator at the scenario's start, t = 0.
+
+        A setting that does nothing gives a UserWarning.
+        """
     @property
     def t(self) -> float:
         """Current simulated time (s)."""
