@@ -72,7 +72,7 @@ fn bad_sweep_files_say_what_to_write() {
             vec!["unknown key `basee`", "`base`"],
         ),
         (
-            format!("{param}"),
+            param.to_string(),
             vec!["missing key `base`"],
         ),
         (

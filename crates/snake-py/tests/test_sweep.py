@@ -126,7 +126,7 @@ def test_bad_sweeps_raise_naming_the_key(repo):
     paper = repo / "configs" / "paper.toml"
     with pytest.raises(snake_rs.ScenarioError, match="friction.cnn"):
         snake_rs.Sweep(paper, {"friction.cnn": [1]})
-    with pytest.raises(snake_rs.ScenarioError, match="robot.links.*integers"):
+    with pytest.raises(snake_rs.ScenarioError, match="robot.links must be an integer, not 2.5"):
         snake_rs.Sweep(paper, {"robot.links": [2.5]})
     with pytest.raises(snake_rs.ScenarioError, match="case 1.*friction.cn"):
         snake_rs.Sweep(paper, {"friction.cn": [1, -1]})

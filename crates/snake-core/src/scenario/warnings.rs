@@ -38,8 +38,10 @@ impl Scenario {
     ///   the Coulomb model does anyway); `friction.mu_t`, `friction.mu_n`,
     ///   `friction.gravity` or `friction.smoothing_velocity` with
     ///   `friction.model = "viscous"`: the model does not use them.
-    /// - `controller.kp` or `controller.kd` with `controller.kind =
-    ///   "external"`: the caller sets the torques.
+    ///
+    /// `controller.kp` and `kd` with `controller.kind = "external"` are not
+    /// warned about: the built-in law does not use them, but a caller's law
+    /// may read them from the scenario.
     /// - A `[guidance]` key that the chosen `guidance.kind` does not use
     ///   (every one but `kind` with `"none"`; `waypoints`, `lookahead` and
     ///   `stop_at_end` with `"heading"`; `heading_deg` with `"path"`).
@@ -97,18 +99,6 @@ impl Scenario {
                     num(g.offset_deg),
                     "with gait.applied_to = \"links\": the offset γ cancels in the link form, so the run is identical to gait.offset_deg = 0; set gait.applied_to = \"joints\" to steer with it",
                 );
-            }
-        }
-
-        let c = &self.controller;
-        let dc = &default.controller;
-        if c.kind == ControllerKind::External {
-            let why = "with controller.kind = \"external\": the caller sets the torques";
-            if c.kp != dc.kp {
-                unused("controller.kp", num(c.kp), why);
-            }
-            if c.kd != dc.kd {
-                unused("controller.kd", num(c.kd), why);
             }
         }
 
