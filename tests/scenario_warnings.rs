@@ -74,16 +74,6 @@ fn each_warned_setting_leaves_the_run_unchanged() {
             "friction.smoothing_velocity=0.2",
             "friction.smoothing_velocity",
         ),
-        (
-            &["controller.kind=external"],
-            "controller.kp=500",
-            "controller.kp",
-        ),
-        (
-            &["controller.kind=external"],
-            "controller.kd=9",
-            "controller.kd",
-        ),
         (&[], "guidance.heading_deg=30", "guidance.heading_deg"),
         (&[], "guidance.heading_gain=3", "guidance.heading_gain"),
         (&[], "guidance.max_offset_deg=10", "guidance.max_offset_deg"),
@@ -153,6 +143,18 @@ fn settings_that_change_the_run_are_not_warned_about() {
         let d = max_difference(&final_state(&with), &final_state(&without));
         assert!(d > 1e-6, "{sets:?}: the runs differ by only {d}");
     }
+}
+
+/// Gains under external control do nothing in the built-in law, but a
+/// caller's law may read them from the scenario: no warning.
+#[test]
+fn gains_under_external_control_are_not_warned_about() {
+    let s = scenario(&[
+        "controller.kind=external",
+        "controller.kp=500",
+        "controller.kd=5",
+    ]);
+    assert_eq!(s.warnings(), vec![]);
 }
 
 #[test]
