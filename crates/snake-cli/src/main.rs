@@ -137,6 +137,11 @@ fn run(scenario_path: &Path, output: Output, overrides: &[String]) -> Result<(),
         Output::Csv(output, columns) => (output, columns),
     };
     let columns = common::select_columns(&scenario, columns.as_deref())?;
+    // The CSV holds every sample of its columns: its size is limited (a
+    // summary-only run's or a sweep's summary is not).
+    scenario
+        .check_output_size_with(columns.len(), &scenario_path.display().to_string())
+        .map_err(Failure::input)?;
     let target = match output {
         Some(p) => p,
         None => {

@@ -89,7 +89,8 @@ impl PySimulator {
 impl PySimulator {
     /// Builds the simulator of a scenario (or scenario file), from rest at
     /// t = 0. Raises ScenarioError (a ValueError naming the key) for a bad
-    /// scenario and OSError for an unreadable file.
+    /// scenario and OSError for an unreadable file; a setting that does
+    /// nothing gives a UserWarning.
     ///
     /// `torque_fn` (optional): a callable `f(t, state) -> torques` evaluated
     /// at every right-hand-side evaluation (see the class docs); it needs
@@ -107,6 +108,7 @@ impl PySimulator {
             .inner
             .to_valid("scenario")
             .map_err(|e| scenario_error(py, &e))?;
+        crate::scenario::warn_settings(py, &scenario.inner)?;
         let sim = Simulation::from_scenario(&valid).map_err(|e| simulation_error(py, &e))?;
         let torque_fn = check_torque_fn(&sim, torque_fn)?;
         let joints = sim.model().links() - 1;
