@@ -6,7 +6,7 @@
 //! does; then the ratios, and where the Rosenbrock time goes.
 //!
 //!     cargo bench --bench stiff              # everything
-//!     cargo bench --bench stiff -- paper     # one case: paper | stiff-gains | coulomb
+//!     cargo bench --bench stiff -- paper     # one case: paper | stiff-gains | coulomb | links
 //!     cargo bench --bench stiff -- paper 5   # … with 5 repeats (default 7)
 
 mod common;
@@ -35,34 +35,47 @@ fn thread_cpu_seconds() -> f64 {
 #[derive(Clone, Copy, Debug)]
 enum Method {
     Dopri5,
-    /// Rodas5P with one Jacobian for up to `reuse` steps; `skip_p`: the CM
-    /// position's Jacobian columns (zero) declared and not evaluated.
+    /// Rodas5P with one Jacobian for up to `reuse` steps. `structured`:
+    /// the model as the CLI runs it, declaring its structure (q' = v: a
+    /// half Jacobian and (n+2)×(n+2) solves; the CM position's zero
+    /// columns skipped); otherwise the model seen as an opaque system
+    /// (every row, 2n+4 dense solves) with only the CM columns declared,
+    /// the best of the earlier implementation.
     Rodas5p {
         reuse: u32,
-        skip_p: bool,
+        structured: bool,
     },
-    /// `solver.method = "auto"`: Dormand–Prince switching to Rodas5P
-    /// (`skip_p` as above for its Jacobian).
-    Auto {
-        skip_p: bool,
-    },
+    /// `solver.method = "auto"`: Dormand–Prince switching to Rodas5P.
+    Auto,
 }
 
 impl Method {
     fn label(self) -> String {
         match self {
             Method::Dopri5 => "dopri5".into(),
-            Method::Rodas5p { reuse, skip_p } => format!(
+            Method::Rodas5p { reuse, structured } => format!(
                 "rodas5p{}{}",
-                if skip_p { " −p" } else { "" },
+                if structured { "" } else { " dense" },
                 if reuse > 1 {
                     format!(" J×{reuse}")
                 } else {
                     String::new()
                 }
             ),
-            Method::Auto { skip_p } => format!("auto{}", if skip_p { " −p" } else { "" }),
+            Method::Auto => "auto".into(),
         }
+    }
+}
+
+/// The model through `dimension` and `rhs` only: no structure declared.
+struct Opaque<'a>(&'a mut snake_core::SnakeModel);
+
+impl OdeSystem for Opaque<'_> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        self.0.rhs(t, y, dydt)
     }
 }
 
@@ -82,7 +95,10 @@ fn run(scenario: &Scenario, method: Method, options: SolverOptions, dt: f64) -> 
     let mut track = Vec::with_capacity(samples + 1);
     let mut out = vec![0.0; y0.len()];
     macro_rules! drive {
-        ($s:ident, $interp:expr) => {{
+        ($s:ident, $interp:expr) => {
+            drive!($s, $interp, model)
+        };
+        ($s:ident, $interp:expr, $system:expr) => {{
             let mut k = 0usize;
             while k <= samples {
                 let tk = (k as f64 * dt).min(t_end);
@@ -91,7 +107,7 @@ fn run(scenario: &Scenario, method: Method, options: SolverOptions, dt: f64) -> 
                     track.push((out[layout.px()], out[layout.py()]));
                     k += 1;
                 } else {
-                    $s.step(&mut model, Some(t_end))
+                    $s.step(&mut $system, Some(t_end))
                         .expect("integration failed");
                 }
             }
@@ -105,24 +121,28 @@ fn run(scenario: &Scenario, method: Method, options: SolverOptions, dt: f64) -> 
                 .interpolate(t, out)
                 .unwrap())
         }
-        Method::Rodas5p { reuse, skip_p } => {
-            let mut s = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
-            s.set_jacobian_reuse(reuse).unwrap();
-            if skip_p {
+        Method::Rodas5p { reuse, structured } => {
+            if structured {
+                let mut s = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
+                s.set_jacobian_reuse(reuse).unwrap();
+                drive!(s, |s: &mut Rosenbrock, t, out: &mut [f64]| s
+                    .interpolate(t, out)
+                    .unwrap())
+            } else {
+                let mut opaque = Opaque(&mut model);
+                let mut s = Rosenbrock::new(&opaque, 0.0, &y0, options).unwrap();
+                s.set_jacobian_reuse(reuse).unwrap();
                 s.set_independent_components(&[layout.px(), layout.py()])
                     .unwrap();
+                drive!(
+                    s,
+                    |s: &mut Rosenbrock, t, out: &mut [f64]| s.interpolate(t, out).unwrap(),
+                    opaque
+                )
             }
-            drive!(s, |s: &mut Rosenbrock, t, out: &mut [f64]| s
-                .interpolate(t, out)
-                .unwrap())
         }
-        Method::Auto { skip_p } => {
+        Method::Auto => {
             let mut s = AutoSwitch::new(&model, 0.0, &y0, options).unwrap();
-            if skip_p {
-                s.stiff_mut()
-                    .set_independent_components(&[layout.px(), layout.py()])
-                    .unwrap();
-            }
             drive!(s, |s: &mut AutoSwitch, t, out: &mut [f64]| s
                 .interpolate(t, out)
                 .unwrap())
@@ -269,13 +289,13 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     };
     let plain = Method::Rodas5p {
         reuse: 1,
-        skip_p: false,
+        structured: false,
     };
     let skip = Method::Rodas5p {
         reuse: 1,
-        skip_p: true,
+        structured: true,
     };
-    let auto = Method::Auto { skip_p: false };
+    let auto = Method::Auto;
     let mut configs: Vec<(Method, SolverOptions)> = vec![
         (Method::Dopri5, loose),
         (plain, loose),
@@ -292,7 +312,7 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
         configs.push((
             Method::Rodas5p {
                 reuse,
-                skip_p: false,
+                structured: true,
             },
             loose,
         ));
@@ -353,7 +373,7 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
             100.0 * rhs_time / t,
             if err <= dp_err { "  (≤ dopri5's error)" } else { "" }
         );
-        if matches!(method, Method::Auto { .. }) {
+        if matches!(method, Method::Auto) {
             println!(
                 "{:<18} {} switches, {:.2} s of {} s on rodas5p",
                 "", s.method_switches, s.stiff_time, scenario.simulation.duration
@@ -374,10 +394,12 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     // The methods as `solver.method` names them, at the scenario's rtol.
     let ratio_of = |i: usize| dp_time / median(&mut times[i].clone());
     println!(
-        "at rtol {:e}: stiff (rodas5p, as the CLI runs it) {:.2}× dopri5's speed, auto {:.2}×",
+        "at rtol {:e}: stiff (rodas5p, as the CLI runs it) {:.2}× dopri5's speed, auto {:.2}×; \
+         the dense solve with every row of J {:.2}×",
         loose.rtol,
-        ratio_of(1),
-        ratio_of(3)
+        ratio_of(2),
+        ratio_of(3),
+        ratio_of(1)
     );
     stiffness(scenario);
     // Where a Rosenbrock step's time goes, from the counts.
@@ -389,7 +411,7 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     let jac_rhs = r.jacobian_evaluations as f64 * (n - 1.0);
     let stage_rhs = r.rhs_evaluations as f64 - jac_rhs;
     println!(
-        "rodas5p −p at rtol {:e}: per attempted step {:.2} µs = Jacobian {:.2} µs ({} − 2 + 1 RHS) \
+        "rodas5p at rtol {:e}: per attempted step {:.2} µs = Jacobian {:.2} µs ({} − 2 + 1 RHS) \
          + stages {:.2} µs ({:.1} RHS) + LU, solves and the rest {:.2} µs",
         loose.rtol,
         t / attempts * 1e6,
@@ -399,6 +421,59 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
         stage_rhs / attempts,
         (t - r.rhs_evaluations as f64 * ns * 1e-9) / attempts * 1e6,
     );
+}
+
+/// Long snakes: Dormand–Prince against Rodas5P (and `"auto"`) on the paper
+/// scenario with `links` links over `duration` s, at the scenario's
+/// tolerances: time per run, steps, and the per-step cost of each method,
+/// for the rule that keeps `"auto"` off Rodas5P above a dimension.
+fn long_snakes(repeats: usize) {
+    println!("\n== long snakes: paper scenario with n links, 10 s, rtol 1e-3 ==");
+    println!(
+        "{:>5} {:>4} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8} {:>7} {:>7}",
+        "links", "dim", "dp ms", "dp st", "ro ms", "ro st", "auto ms", "sw", "ro/dp", "µs/st ro"
+    );
+    for links in [5usize, 10, 15, 20, 30, 40] {
+        let mut scenario = Scenario::paper()
+            .with_overrides_str(&[format!("robot.links={links}")], "bench")
+            .unwrap();
+        scenario.simulation.duration = 10.0;
+        let options = scenario.solver_options();
+        let dt = scenario.simulation.output_interval;
+        let configs = [
+            Method::Dopri5,
+            Method::Rodas5p {
+                reuse: 1,
+                structured: true,
+            },
+            Method::Auto,
+        ];
+        let mut times = vec![Vec::new(); configs.len()];
+        let mut stats = [SolverStats::default(); 3];
+        for _ in 0..repeats {
+            for (i, &method) in configs.iter().enumerate() {
+                let t0 = thread_cpu_seconds();
+                let r = run(&scenario, method, options, dt);
+                times[i].push(thread_cpu_seconds() - t0);
+                stats[i] = r.stats;
+            }
+        }
+        let t: Vec<f64> = times.iter_mut().map(|v| median(v)).collect();
+        let attempts = |s: SolverStats| (s.accepted_steps + s.rejected_steps) as f64;
+        println!(
+            "{:>5} {:>4} {:>9.2} {:>8} {:>9.2} {:>8} {:>9.2} {:>8} {:>7.2} {:>7.2}",
+            links,
+            2 * links + 4,
+            t[0] * 1e3,
+            stats[0].accepted_steps,
+            t[1] * 1e3,
+            stats[1].accepted_steps,
+            t[2] * 1e3,
+            stats[2].method_switches,
+            t[0] / t[1],
+            t[1] / attempts(stats[1]) * 1e6,
+        );
+    }
 }
 
 fn main() {
@@ -414,12 +489,15 @@ fn main() {
         // For `perf record`: the Rosenbrock run alone, repeated.
         let method = Method::Rodas5p {
             reuse: 1,
-            skip_p: true,
+            structured: true,
         };
         for _ in 0..repeats {
             black_box(run(&paper, method, paper.solver_options(), 0.01).stats);
         }
         return;
+    }
+    if only.is_none_or(|o| o == "links") {
+        long_snakes(repeats.min(3));
     }
     if only.is_none_or(|o| o == "paper") {
         case("paper scenario", &paper, repeats, &[5e-4, 2e-3, 5e-3]);

@@ -6,7 +6,7 @@
 mod common;
 
 use common::{log_log_slope, ExpSin, ForcedOscillator};
-use snake_core::integrate::{DormandPrince, OdeSystem, SolverError, SolverOptions};
+use snake_core::integrate::{DormandPrince, OdeSystem, SolverError, SolverOptions, Stepper};
 
 /// Options that force a fixed step h: the step may never grow past h and
 /// the tolerance is so loose that no step is rejected.

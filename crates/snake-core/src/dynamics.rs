@@ -755,6 +755,18 @@ impl OdeSystem for SnakeModel {
         self.layout().dimension()
     }
 
+    /// y = (θ, p, θ̇, ṗ): n + 2 positions, then their rates (both
+    /// formulations).
+    fn kinematic_split(&self) -> Option<usize> {
+        Some(self.layout().links + 2)
+    }
+
+    /// The CM position (px, py), unless guidance steers by it.
+    fn is_independent_of(&self, index: usize) -> bool {
+        let layout = self.layout();
+        !self.depends_on_position() && (index == layout.px() || index == layout.py())
+    }
+
     fn rhs(&mut self, t: f64, state: &[f64], dydt: &mut [f64]) {
         self.compute_torques(t, state);
         match self.formulation {

@@ -87,6 +87,11 @@ impl<L: TorqueLaw + ?Sized> OdeSystem for Governed<'_, L> {
     fn handle_event(&mut self, index: usize, t: f64, y: &mut [f64]) -> EventAction {
         self.model.handle_event(index, t, y)
     }
+    // q' = v holds whatever the law; independence of the CM position does
+    // not (the law sees the whole state), so it is not forwarded.
+    fn kinematic_split(&self) -> Option<usize> {
+        self.model.kinematic_split()
+    }
 }
 
 /// Receives the samples of [`Simulation::run`].

@@ -179,38 +179,6 @@ impl DormandPrince {
         })
     }
 
-    /// Current time (s).
-    pub fn t(&self) -> f64 {
-        self.t
-    }
-
-    /// Current state.
-    pub fn y(&self) -> &[f64] {
-        &self.y
-    }
-
-    /// Start of the last accepted step: [`interpolate`](Self::interpolate)
-    /// is valid on `[t_previous(), t()]`.
-    pub fn t_previous(&self) -> f64 {
-        self.dense.t_start
-    }
-
-    /// The step the controller will try next (s), at most `max_step`; 0
-    /// before the first step when the initial step is automatic.
-    pub fn next_step_size(&self) -> f64 {
-        self.h
-    }
-
-    /// Work counters so far.
-    pub fn stats(&self) -> SolverStats {
-        self.stats
-    }
-
-    /// The options in force.
-    pub fn options(&self) -> &SolverOptions {
-        &self.options
-    }
-
     /// Turns Hairer's stiffness test on or off: when on, every accepted
     /// step records h·λ ≈ h·‖f(t+h, y₁) − f(t+h, ŷ₆)‖ / ‖y₁ − ŷ₆‖
     /// ([`dopri5_stiffness_estimate`](super::dopri5_stiffness_estimate),
@@ -248,38 +216,6 @@ impl DormandPrince {
         self.h_lambda = None;
     }
 
-    /// Replaces the tolerances and limits; the next step uses them.
-    pub fn set_options(&mut self, options: SolverOptions) -> Result<(), SolverError> {
-        validate_options(&options)?;
-        self.options = options;
-        if let Some(h_max) = options.max_step {
-            self.h = self.h.min(h_max);
-        }
-        Ok(())
-    }
-
-    /// Declares that the system's right-hand side changed (new inputs,
-    /// parameters or torques): the stored derivative at the current point is
-    /// re-evaluated before the next step instead of being reused (FSAL).
-    pub fn invalidate_derivative(&mut self) {
-        self.derivative_valid = false;
-    }
-
-    /// Replaces the state (e.g. a reset, an impulse, a jump at an event),
-    /// keeping statistics and step size. At the current time the dense
-    /// output of the last step stays valid (it describes the path up to the
-    /// jump); at another time it shrinks to the point `(t, y)`.
-    pub fn set_state(&mut self, t: f64, y: &[f64]) -> Result<(), SolverError> {
-        check_point(self.dim, t, y)?;
-        if t != self.t {
-            self.dense.reset_to_point(t, y);
-        }
-        self.t = t;
-        self.y.copy_from_slice(y);
-        self.derivative_valid = false;
-        Ok(())
-    }
-
     /// Advances exactly to `t_end` (the last step is shortened to land on
     /// it), so that inputs may be changed there.
     pub fn advance_to<S: OdeSystem + ?Sized>(
@@ -290,35 +226,128 @@ impl DormandPrince {
         super::advance(self, system, t_end)
     }
 
-    /// Writes the continuous extension of the last accepted step at time
-    /// `t` ∈ [`t_previous()`](Self::t_previous), [`t()`](Self::t)] into `out`
-    /// (fourth order; exact at both ends). A time outside (beyond a few
-    /// ulps) is [`SolverError::OutsideLastStep`]: nothing is extrapolated.
-    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolverError> {
-        if out.len() != self.dim {
-            return Err(SolverError::DimensionMismatch {
-                expected: self.dim,
-                found: out.len(),
-            });
+    /// Commits the trial step held in the stages as the step to `t_new`:
+    /// forms its continuous extension, then moves to its end (FSAL: f at
+    /// the end becomes `k[0]`).
+    fn accept(&mut self, t_new: f64) {
+        let h = t_new - self.t;
+        // k[0] = f at the step's start, k[6] = f at its end, k[2..6] the
+        // inner stages; y the start, y_stage the end.
+        let (y0, y1) = (&self.y, &self.y_stage);
+        let (k_start, k_end) = (&self.k[0], &self.k[6]);
+        let dense = &mut self.dense;
+        let [r1, r2, r3, r4, r5] = &mut dense.r;
+        for i in 0..self.dim {
+            let dy = y1[i] - y0[i];
+            let bspl = h * k_start[i] - dy;
+            r1[i] = y0[i];
+            r2[i] = dy;
+            r3[i] = bspl;
+            r4[i] = dy - h * k_end[i] - bspl;
+            r5[i] = h
+                * (DENSE[0] * k_start[i]
+                    + DENSE[2] * self.k[2][i]
+                    + DENSE[3] * self.k[3][i]
+                    + DENSE[4] * self.k[4][i]
+                    + DENSE[5] * self.k[5][i]
+                    + DENSE[6] * k_end[i]);
         }
-        self.dense.eval(t, out)
+        dense.y_end.copy_from_slice(y1);
+        if !self.y_stage6.is_empty() {
+            // Hairer's test: f at the end (k₇) and at the sixth stage (k₆).
+            self.h_lambda = dopri5_stiffness_estimate(h, y1, &self.y_stage6, k_end, &self.k[5]);
+        }
+        dense.t_start = self.t;
+        dense.t_end = t_new;
+        dense.h = h;
+        self.t = t_new;
+        std::mem::swap(&mut self.y, &mut self.y_stage);
+        self.k.swap(0, 6);
+        self.derivative_valid = true;
     }
 
-    /// Cuts the last accepted step at `t` ∈ (t_previous, t]: `t()` and
-    /// `y()` become the continuous extension there; the extension stays
-    /// valid on the shortened span; f is re-evaluated before the next step.
-    pub fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError> {
-        let dense = &self.dense;
-        if !(t > dense.t_start && t <= dense.t_end + dense.slack()) {
-            return Err(dense.outside(t));
+    /// One trial step of size `h` from `(t, y)` with `k[0] = f(t, y)`.
+    /// Leaves the candidate state in `y_stage`, f at it in `k[6]`, and
+    /// returns the scaled RMS error norm, or +∞ when a stage, the
+    /// candidate or f at it is not finite (the step must be rejected).
+    fn attempt<S: OdeSystem + ?Sized>(&mut self, system: &mut S, h: f64) -> f64 {
+        let t = self.t;
+        for stage in 1..7 {
+            let row = &A[stage];
+            let (done, rest) = self.k.split_at_mut(stage);
+            for i in 0..self.dim {
+                let mut acc = 0.0;
+                for (j, kj) in done.iter().enumerate() {
+                    acc += row[j] * kj[i];
+                }
+                self.y_stage[i] = self.y[i] + h * acc;
+            }
+            // Stage 7 evaluates at t + h exactly (c7 = 1).
+            let t_stage = if stage == 6 { t + h } else { t + C[stage] * h };
+            system.rhs(t_stage, &self.y_stage, &mut rest[0]);
+            if stage == 5 && !self.y_stage6.is_empty() {
+                // The sixth stage's argument (c₆ = 1), for the stiffness
+                // test; the last stage overwrites y_stage.
+                self.y_stage6.copy_from_slice(&self.y_stage);
+            }
         }
-        let t = t.min(dense.t_end);
-        dense.eval(t, &mut self.y)?;
-        self.dense.t_end = t;
-        self.dense.y_end.copy_from_slice(&self.y);
-        self.t = t;
-        self.derivative_valid = false;
-        Ok(())
+        self.stats.rhs_evaluations += 6;
+        // y_stage now holds the 5th-order solution (row 7 of A is b).
+        let rtol = self.options.rtol;
+        let atol = self.options.atol;
+        let mut sum = 0.0;
+        let mut finite = true;
+        for i in 0..self.dim {
+            let mut e = 0.0;
+            for (j, kj) in self.k.iter().enumerate() {
+                e += E[j] * kj[i];
+            }
+            finite &= self.y_stage[i].is_finite() & self.k[6][i].is_finite();
+            let scale = atol + rtol * self.y[i].abs().max(self.y_stage[i].abs());
+            let r = h * e / scale;
+            sum += r * r;
+        }
+        let err = (sum / self.dim as f64).sqrt();
+        if finite && !err.is_nan() {
+            err
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Hairer's initial step ([`super::initial_step`]); one evaluation.
+    fn initial_step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t_stop: Option<f64>) -> f64 {
+        let (k0, rest) = self.k.split_at_mut(1);
+        let h = super::initial_step(
+            system,
+            self.t,
+            &self.y,
+            &k0[0],
+            &self.options,
+            t_stop,
+            &mut self.y_stage,
+            &mut rest[0],
+        );
+        self.stats.rhs_evaluations += 1;
+        h
+    }
+}
+
+impl Stepper for DormandPrince {
+    /// Current time (s).
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Start of the last accepted step: [`interpolate`](Self::interpolate)
+    /// is valid on `[t_previous(), t()]`.
+    fn t_previous(&self) -> f64 {
+        self.dense.t_start
+    }
+
+    /// Current state.
+    fn y(&self) -> &[f64] {
+        &self.y
     }
 
     /// Takes one accepted step (retrying rejected ones), never going past
@@ -333,7 +362,7 @@ impl DormandPrince {
     ///
     /// On an error the stepper stays on its last accepted point, finite,
     /// with its dense output intact.
-    pub fn step<S: OdeSystem + ?Sized>(
+    fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
         t_stop: Option<f64>,
@@ -467,187 +496,83 @@ impl DormandPrince {
         }
     }
 
-    /// Commits the trial step held in the stages as the step to `t_new`:
-    /// forms its continuous extension, then moves to its end (FSAL: f at
-    /// the end becomes `k[0]`).
-    fn accept(&mut self, t_new: f64) {
-        let h = t_new - self.t;
-        // k[0] = f at the step's start, k[6] = f at its end, k[2..6] the
-        // inner stages; y the start, y_stage the end.
-        let (y0, y1) = (&self.y, &self.y_stage);
-        let (k_start, k_end) = (&self.k[0], &self.k[6]);
-        let dense = &mut self.dense;
-        let [r1, r2, r3, r4, r5] = &mut dense.r;
-        for i in 0..self.dim {
-            let dy = y1[i] - y0[i];
-            let bspl = h * k_start[i] - dy;
-            r1[i] = y0[i];
-            r2[i] = dy;
-            r3[i] = bspl;
-            r4[i] = dy - h * k_end[i] - bspl;
-            r5[i] = h
-                * (DENSE[0] * k_start[i]
-                    + DENSE[2] * self.k[2][i]
-                    + DENSE[3] * self.k[3][i]
-                    + DENSE[4] * self.k[4][i]
-                    + DENSE[5] * self.k[5][i]
-                    + DENSE[6] * k_end[i]);
-        }
-        dense.y_end.copy_from_slice(y1);
-        if !self.y_stage6.is_empty() {
-            // Hairer's test: f at the end (k₇) and at the sixth stage (k₆).
-            self.h_lambda = dopri5_stiffness_estimate(h, y1, &self.y_stage6, k_end, &self.k[5]);
-        }
-        dense.t_start = self.t;
-        dense.t_end = t_new;
-        dense.h = h;
-        self.t = t_new;
-        std::mem::swap(&mut self.y, &mut self.y_stage);
-        self.k.swap(0, 6);
-        self.derivative_valid = true;
-    }
-
-    /// One trial step of size `h` from `(t, y)` with `k[0] = f(t, y)`.
-    /// Leaves the candidate state in `y_stage`, f at it in `k[6]`, and
-    /// returns the scaled RMS error norm, or +∞ when a stage, the
-    /// candidate or f at it is not finite (the step must be rejected).
-    fn attempt<S: OdeSystem + ?Sized>(&mut self, system: &mut S, h: f64) -> f64 {
-        let t = self.t;
-        for stage in 1..7 {
-            let row = &A[stage];
-            let (done, rest) = self.k.split_at_mut(stage);
-            for i in 0..self.dim {
-                let mut acc = 0.0;
-                for (j, kj) in done.iter().enumerate() {
-                    acc += row[j] * kj[i];
-                }
-                self.y_stage[i] = self.y[i] + h * acc;
-            }
-            // Stage 7 evaluates at t + h exactly (c7 = 1).
-            let t_stage = if stage == 6 { t + h } else { t + C[stage] * h };
-            system.rhs(t_stage, &self.y_stage, &mut rest[0]);
-            if stage == 5 && !self.y_stage6.is_empty() {
-                // The sixth stage's argument (c₆ = 1), for the stiffness
-                // test; the last stage overwrites y_stage.
-                self.y_stage6.copy_from_slice(&self.y_stage);
-            }
-        }
-        self.stats.rhs_evaluations += 6;
-        // y_stage now holds the 5th-order solution (row 7 of A is b).
-        let rtol = self.options.rtol;
-        let atol = self.options.atol;
-        let mut sum = 0.0;
-        let mut finite = true;
-        for i in 0..self.dim {
-            let mut e = 0.0;
-            for (j, kj) in self.k.iter().enumerate() {
-                e += E[j] * kj[i];
-            }
-            finite &= self.y_stage[i].is_finite() & self.k[6][i].is_finite();
-            let scale = atol + rtol * self.y[i].abs().max(self.y_stage[i].abs());
-            let r = h * e / scale;
-            sum += r * r;
-        }
-        let err = (sum / self.dim as f64).sqrt();
-        if finite && !err.is_nan() {
-            err
-        } else {
-            f64::INFINITY
-        }
-    }
-
-    /// Hairer's initial step selection with RMS norms (as SciPy does).
-    /// Uses one extra right-hand-side evaluation.
-    fn initial_step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t_stop: Option<f64>) -> f64 {
-        let rtol = self.options.rtol;
-        let atol = self.options.atol;
-        let n = self.dim as f64;
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for i in 0..self.dim {
-            let sk = atol + rtol * self.y[i].abs();
-            d0 += (self.y[i] / sk).powi(2);
-            d1 += (self.k[0][i] / sk).powi(2);
-        }
-        let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        if let Some(h_max) = self.options.max_step {
-            h0 = h0.min(h_max);
-        }
-        if let Some(limit) = t_stop {
-            h0 = h0.min(limit - self.t);
-        }
-        for i in 0..self.dim {
-            self.y_stage[i] = self.y[i] + h0 * self.k[0][i];
-        }
-        system.rhs(self.t + h0, &self.y_stage, &mut self.k[1]);
-        self.stats.rhs_evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..self.dim {
-            let sk = atol + rtol * self.y[i].abs();
-            d2 += ((self.k[1][i] - self.k[0][i]) / sk).powi(2);
-        }
-        let d2 = (d2 / n).sqrt() / h0;
-        let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(1.0 / 5.0)
-        };
-        let mut h = (100.0 * h0).min(h1);
-        if let Some(h_max) = self.options.max_step {
-            h = h.min(h_max);
-        }
-        if !(h.is_finite() && h > 0.0) {
-            h = 1e-6;
-        }
-        h
-    }
-}
-
-impl Stepper for DormandPrince {
-    fn t(&self) -> f64 {
-        DormandPrince::t(self)
-    }
-    fn t_previous(&self) -> f64 {
-        DormandPrince::t_previous(self)
-    }
-    fn y(&self) -> &[f64] {
-        DormandPrince::y(self)
-    }
-    #[inline]
-    fn step<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &mut S,
-        t_stop: Option<f64>,
-    ) -> Result<StepOutcome, SolverError> {
-        DormandPrince::step(self, system, t_stop)
-    }
+    /// Writes the continuous extension of the last accepted step at time
+    /// `t` ∈ [`t_previous()`](Self::t_previous), [`t()`](Self::t)] into `out`
+    /// (fourth order; exact at both ends). A time outside (beyond a few
+    /// ulps) is [`SolverError::OutsideLastStep`]: nothing is extrapolated.
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolverError> {
-        DormandPrince::interpolate(self, t, out)
+        if out.len() != self.dim {
+            return Err(SolverError::DimensionMismatch {
+                expected: self.dim,
+                found: out.len(),
+            });
+        }
+        self.dense.eval(t, out)
     }
+
+    /// Cuts the last accepted step at `t` ∈ (t_previous, t]: `t()` and
+    /// `y()` become the continuous extension there; the extension stays
+    /// valid on the shortened span; f is re-evaluated before the next step.
     fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError> {
-        DormandPrince::truncate_last_step(self, t)
+        let dense = &self.dense;
+        if !(t > dense.t_start && t <= dense.t_end + dense.slack()) {
+            return Err(dense.outside(t));
+        }
+        let t = t.min(dense.t_end);
+        dense.eval(t, &mut self.y)?;
+        self.dense.t_end = t;
+        self.dense.y_end.copy_from_slice(&self.y);
+        self.t = t;
+        self.derivative_valid = false;
+        Ok(())
     }
+
+    /// Replaces the state (e.g. a reset, an impulse, a jump at an event),
+    /// keeping statistics and step size. At the current time the dense
+    /// output of the last step stays valid (it describes the path up to the
+    /// jump); at another time it shrinks to the point `(t, y)`.
     fn set_state(&mut self, t: f64, y: &[f64]) -> Result<(), SolverError> {
-        DormandPrince::set_state(self, t, y)
+        check_point(self.dim, t, y)?;
+        if t != self.t {
+            self.dense.reset_to_point(t, y);
+        }
+        self.t = t;
+        self.y.copy_from_slice(y);
+        self.derivative_valid = false;
+        Ok(())
     }
+
+    /// Declares that the system's right-hand side changed (new inputs,
+    /// parameters or torques): the stored derivative at the current point is
+    /// re-evaluated before the next step instead of being reused (FSAL).
     fn invalidate_derivative(&mut self) {
-        DormandPrince::invalidate_derivative(self)
+        self.derivative_valid = false;
     }
+
+    /// Work counters so far.
     fn stats(&self) -> SolverStats {
-        DormandPrince::stats(self)
+        self.stats
     }
+
+    /// The step the controller will try next (s), at most `max_step`; 0
+    /// before the first step when the initial step is automatic.
     fn next_step_size(&self) -> f64 {
-        DormandPrince::next_step_size(self)
+        self.h
     }
+
+    /// The options in force.
     fn options(&self) -> &SolverOptions {
-        DormandPrince::options(self)
+        &self.options
     }
+
+    /// Replaces the tolerances and limits; the next step uses them.
     fn set_options(&mut self, options: SolverOptions) -> Result<(), SolverError> {
-        DormandPrince::set_options(self, options)
+        validate_options(&options)?;
+        self.options = options;
+        if let Some(h_max) = options.max_step {
+            self.h = self.h.min(h_max);
+        }
+        Ok(())
     }
 }
 

@@ -27,7 +27,7 @@
 //! Nothing is allocated after construction.
 //!
 //! ```
-//! use snake_core::integrate::{DormandPrince, OdeSystem, SolverOptions};
+//! use snake_core::integrate::{DormandPrince, OdeSystem, SolverOptions, Stepper};
 //!
 //! /// y' = −y, y(0) = 1.
 //! struct Decay;
@@ -103,6 +103,31 @@ pub trait OdeSystem {
     fn handle_event(&mut self, index: usize, t: f64, y: &mut [f64]) -> EventAction {
         let _ = (index, t, y);
         EventAction::Continue
+    }
+
+    /// A second-order structure the stiff method exploits: `Some(m)` when
+    /// the state is y = (q, v) with the m positions q first, the m
+    /// velocities v after them (dimension 2m), and dq/dt = v exactly,
+    /// i.e. f_i(t, y) = y_(m+i) for i < m. [`Rosenbrock`] then evaluates
+    /// only the lower half of the Jacobian and solves its linear systems
+    /// with an m×m matrix instead of a 2m×2m one (Hairer & Wanner,
+    /// *Solving ODEs II*, §IV.8, "second order systems"). It checks the
+    /// claim on every Jacobian (f's upper half must equal v bit for bit)
+    /// and falls back to the dense solve if it fails. Default `None`.
+    fn kinematic_split(&self) -> Option<usize> {
+        None
+    }
+
+    /// Whether f(t, y) does not depend on the state component `index` at
+    /// all (so its Jacobian column is zero): for the snake, the CM
+    /// position by translation invariance, unless guidance makes the
+    /// torques depend on it. Asked before every Jacobian; [`Rosenbrock`]
+    /// skips those columns (one right-hand-side evaluation each).
+    /// Declaring a component f does depend on makes the Jacobian wrong and
+    /// the stiff method lose its order. Default `false`.
+    fn is_independent_of(&self, index: usize) -> bool {
+        let _ = index;
+        false
     }
 }
 
@@ -245,6 +270,74 @@ pub fn advance<St: Stepper + ?Sized, S: OdeSystem + ?Sized>(
         stepper.step(system, Some(t_end))?;
     }
     Ok(())
+}
+
+/// Hairer's initial step selection (Hairer, Nørsett & Wanner, *Solving
+/// ODEs I*, §II.4; `dopri5.f`'s HINIT) with RMS norms, as SciPy does, for
+/// a method whose error estimate is of order 5 (Dormand–Prince and
+/// Rodas5P): from the state `y` at `t` and f0 = f(t, y), one explicit
+/// Euler trial step of size h₀ = 0.01‖y‖/‖f0‖ (written into `y_trial`,
+/// its derivative into `f_trial`, both of the dimension) estimates the
+/// second derivative; the step (s) is
+/// min(100 h₀, (0.01 / max(‖f0‖, ‖f'‖))^(1/5)), at most `max_step` and
+/// at most `t_stop − t` for h₀. Norms are scaled by atol + rtol·|y_i|.
+/// Uses one right-hand-side evaluation (the caller counts it).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn initial_step<S: OdeSystem + ?Sized>(
+    system: &mut S,
+    t: f64,
+    y: &[f64],
+    f0: &[f64],
+    options: &SolverOptions,
+    t_stop: Option<f64>,
+    y_trial: &mut [f64],
+    f_trial: &mut [f64],
+) -> f64 {
+    let rtol = options.rtol;
+    let atol = options.atol;
+    let dim = y.len();
+    let n = dim as f64;
+    let (mut d0, mut d1) = (0.0, 0.0);
+    for i in 0..dim {
+        let sk = atol + rtol * y[i].abs();
+        d0 += (y[i] / sk).powi(2);
+        d1 += (f0[i] / sk).powi(2);
+    }
+    let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
+    let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    if let Some(h_max) = options.max_step {
+        h0 = h0.min(h_max);
+    }
+    if let Some(limit) = t_stop {
+        h0 = h0.min(limit - t);
+    }
+    for i in 0..dim {
+        y_trial[i] = y[i] + h0 * f0[i];
+    }
+    system.rhs(t + h0, y_trial, f_trial);
+    let mut d2 = 0.0;
+    for i in 0..dim {
+        let sk = atol + rtol * y[i].abs();
+        d2 += ((f_trial[i] - f0[i]) / sk).powi(2);
+    }
+    let d2 = (d2 / n).sqrt() / h0;
+    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+        (h0 * 1e-3).max(1e-6)
+    } else {
+        (0.01 / d1.max(d2)).powf(1.0 / 5.0)
+    };
+    let mut h = (100.0 * h0).min(h1);
+    if let Some(h_max) = options.max_step {
+        h = h.min(h_max);
+    }
+    if !(h.is_finite() && h > 0.0) {
+        h = 1e-6;
+    }
+    h
 }
 
 /// The error for a stop time that is NaN or before `t`.

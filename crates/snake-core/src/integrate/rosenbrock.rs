@@ -76,7 +76,7 @@ const EXPO: f64 = 0.2;
 /// Nothing is allocated after construction.
 ///
 /// ```
-/// use snake_core::integrate::{OdeSystem, Rosenbrock, SolverOptions};
+/// use snake_core::integrate::{OdeSystem, Rosenbrock, SolverOptions, Stepper};
 ///
 /// /// A stiff linear pair: y₁' = −1000 (y₁ − cos t), y₂' = −y₂.
 /// struct Stiff;
@@ -126,6 +126,13 @@ pub struct Rosenbrock {
     /// Components f does not depend on (their Jacobian columns are zero
     /// and not evaluated).
     independent: Vec<bool>,
+    /// m of the system's [`OdeSystem::kinematic_split`] (y = (q, v),
+    /// q' = v), 0 for the dense treatment. With m > 0 `jacobian` holds
+    /// only the lower half [∂v'/∂q, ∂v'/∂v] (m rows, by columns) and `lu`
+    /// the m×m matrix of the reduced linear systems.
+    split: usize,
+    /// h·γ of the matrix in `lu`.
+    h_gamma: f64,
     /// The stages u_i of the current attempt.
     u: [Vec<f64>; STAGES],
     /// Stage argument U_i, then the candidate solution.
@@ -180,6 +187,11 @@ impl Rosenbrock {
             pivots: vec![0; dim],
             u_diag_inv: zeros(),
             independent: vec![false; dim],
+            split: match system.kinematic_split() {
+                Some(m) if m > 0 && 2 * m == dim => m,
+                _ => 0,
+            },
+            h_gamma: 0.0,
             u: std::array::from_fn(|_| zeros()),
             y_stage: zeros(),
             rhs: zeros(),
@@ -194,56 +206,6 @@ impl Rosenbrock {
             accepted_once: false,
             last_rejected: false,
         })
-    }
-
-    /// Current time (s).
-    pub fn t(&self) -> f64 {
-        self.t
-    }
-
-    /// Current state.
-    pub fn y(&self) -> &[f64] {
-        &self.y
-    }
-
-    /// Start of the last accepted step: [`interpolate`](Self::interpolate)
-    /// is valid on `[t_previous(), t()]`.
-    pub fn t_previous(&self) -> f64 {
-        self.t_old
-    }
-
-    /// The step the controller will try next (s); 0 before the first step
-    /// when the initial step is automatic.
-    pub fn next_step_size(&self) -> f64 {
-        self.h.min(self.options.max_step.unwrap_or(f64::INFINITY))
-    }
-
-    /// Work counters so far.
-    pub fn stats(&self) -> SolverStats {
-        self.stats
-    }
-
-    /// The options in force.
-    pub fn options(&self) -> &SolverOptions {
-        &self.options
-    }
-
-    /// Replaces the tolerances and limits; the next step uses them.
-    pub fn set_options(&mut self, options: SolverOptions) -> Result<(), SolverError> {
-        validate_options(&options)?;
-        self.options = options;
-        if let Some(h_max) = options.max_step {
-            self.h = self.h.min(h_max);
-        }
-        Ok(())
-    }
-
-    /// Declares that the system's right-hand side changed (new inputs,
-    /// parameters or torques): f, its Jacobian and ∂f/∂t at the current
-    /// point are re-evaluated before the next step.
-    pub fn invalidate_derivative(&mut self) {
-        self.derivative_valid = false;
-        self.jacobian_usable = false;
     }
 
     /// Declares state components that the right-hand side does not depend
@@ -294,45 +256,6 @@ impl Rosenbrock {
         Ok(())
     }
 
-    /// Replaces the state (e.g. a reset or an impulse). At the current time
-    /// (a jump) the continuous extension of the last step stays valid on
-    /// its span; at any other time it shrinks to the point `t`. Statistics
-    /// and step size are kept; f and J are re-evaluated before the next
-    /// step.
-    pub fn set_state(&mut self, t: f64, y: &[f64]) -> Result<(), SolverError> {
-        check_point(self.dim, t, y)?;
-        let jump = t == self.t;
-        self.t = t;
-        self.y.copy_from_slice(y);
-        if !jump {
-            self.t_old = t;
-            self.set_dense_constant();
-        }
-        self.invalidate_derivative();
-        Ok(())
-    }
-
-    /// Cuts the last accepted step at `t` ∈ (`t_previous()`, `t()`]: the
-    /// time and state become the continuous extension's value there (an
-    /// event, say), the extension stays valid on the shortened step, and f
-    /// and J are re-evaluated before the next step.
-    pub fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError> {
-        if t == self.t {
-            return Ok(());
-        }
-        if !(t > self.t_old && t < self.t) {
-            return Err(outside_last_step(t, self.t_old, self.t));
-        }
-        let mut y = std::mem::take(&mut self.y);
-        let result = self.interpolate(t, &mut y);
-        self.y = y;
-        result?;
-        self.stats.stiff_time -= self.t - t;
-        self.t = t;
-        self.invalidate_derivative();
-        Ok(())
-    }
-
     /// Advances exactly to `t_end` (the last step is shortened to land on
     /// it), so that inputs may be changed there.
     pub fn advance_to<S: OdeSystem + ?Sized>(
@@ -341,111 +264,6 @@ impl Rosenbrock {
         t_end: f64,
     ) -> Result<(), SolverError> {
         super::advance(self, system, t_end)
-    }
-
-    /// Takes one accepted step (retrying rejected ones), never going past
-    /// `t_stop` when given: the step is shortened to land on it exactly.
-    /// Returns [`StepOutcome::ReachedStop`] when the step landed on `t_stop`
-    /// (or the stepper was already there), else [`StepOutcome::Stepped`].
-    pub fn step<S: OdeSystem + ?Sized>(
-        &mut self,
-        system: &mut S,
-        t_stop: Option<f64>,
-    ) -> Result<StepOutcome, SolverError> {
-        if let Some(limit) = t_stop {
-            check_stop_time(self.t, limit)?;
-            if limit == self.t {
-                return Ok(StepOutcome::ReachedStop);
-            }
-        }
-        if !self.derivative_valid {
-            self.evaluate_derivative(system)?;
-        }
-        if !self.jacobian_usable || self.jacobian_age >= self.jacobian_reuse {
-            self.evaluate_jacobian(system)?;
-        } else if self.jacobian_age > 0 {
-            // A reused J: ∂f/∂t (one evaluation) is still taken afresh.
-            self.evaluate_time_derivative(system);
-            self.stats.rhs_evaluations += 1;
-            if self.dfdt.iter().any(|v| !v.is_finite()) {
-                return Err(SolverError::NonFiniteState { time: self.t });
-            }
-        }
-        if self.h <= 0.0 {
-            self.h = self.initial_step(system, t_stop);
-        }
-        loop {
-            if self.stats.accepted_steps + self.stats.rejected_steps >= self.options.max_steps {
-                return Err(SolverError::StepBudgetExhausted {
-                    time: self.t,
-                    max_steps: self.options.max_steps,
-                    method: Method::Rodas5p,
-                });
-            }
-            let min_step = 10.0 * (next_up(self.t.abs()) - self.t.abs());
-            let h_max = self.options.max_step.unwrap_or(f64::INFINITY);
-            let mut h = self.h.min(h_max);
-            // Land on the limit; stretch by up to 1% (never past max_step)
-            // rather than leave a sliver of a step behind (Hairer).
-            let mut lands_on_limit = false;
-            if let Some(limit) = t_stop {
-                let remaining = limit - self.t;
-                // (max_step may be met to rounding: a grid of max_step-long
-                // steps lands on its end.)
-                let h_max_slack = h_max * (1.0 + 1e-12);
-                if h >= remaining || (1.01 * h >= remaining && remaining <= h_max_slack) {
-                    h = remaining;
-                    lands_on_limit = true;
-                }
-            }
-            if h < min_step && !lands_on_limit {
-                return Err(SolverError::StepSizeTooSmall {
-                    time: self.t,
-                    step: h,
-                });
-            }
-
-            let err = self.attempt(system, h);
-            if err.is_finite() && err <= 1.0 {
-                let h_new = self.next_step_after_accept(h, err);
-                self.stats.accepted_steps += 1;
-                let t_new = match t_stop {
-                    Some(limit) if lands_on_limit => limit,
-                    _ => self.t + h,
-                };
-                self.accept(t_new, h);
-                // A step clipped to land on the stop time does not shrink
-                // the next one: keep the controller's proposal for the
-                // unclipped step when the clip was the binding limit.
-                self.h = if lands_on_limit && h < self.h.min(h_max) {
-                    self.h.max(h_new)
-                } else {
-                    h_new
-                };
-                return Ok(if lands_on_limit {
-                    StepOutcome::ReachedStop
-                } else {
-                    StepOutcome::Stepped
-                });
-            }
-            self.stats.rejected_steps += 1;
-            self.last_rejected = true;
-            if self.jacobian_age > 0 {
-                // A stale Jacobian may be why: retry with the exact one.
-                self.evaluate_jacobian(system)?;
-            }
-            if !err.is_finite() {
-                // Overflow, NaN or a singular W inside the stages: shrink
-                // hard; if the step cannot shrink further, give up.
-                self.h = h * FAC_MIN;
-                if self.h < min_step {
-                    return Err(SolverError::NonFiniteState { time: self.t });
-                }
-            } else {
-                let fac = (err.powf(EXPO) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
-                self.h = h / fac;
-            }
-        }
     }
 
     /// The step after an accepted one of size `h` with error `err` ≤ 1.
@@ -516,18 +334,31 @@ impl Rosenbrock {
     }
 
     /// J by forward differences and ∂f/∂t at the current point, from f0
-    /// there.
+    /// there. With a kinematic split (m > 0) only the lower m rows are
+    /// kept, after checking that f's upper half is v there (else the
+    /// stepper falls back to the dense treatment for good).
     fn evaluate_jacobian<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
     ) -> Result<(), SolverError> {
         let n = self.dim;
+        if self.split > 0 {
+            let m = self.split;
+            if self.f0[..m] != self.y[m..] {
+                self.split = 0;
+            }
+        }
+        let m = self.split;
+        // Rows kept: all (dense) or the lower m.
+        let (first_row, rows) = if m > 0 { (m, m) } else { (0, n) };
         let (t, y) = (self.t, &mut self.y);
         let typical = self.options.atol / self.options.rtol;
         let sqrt_eps = f64::EPSILON.sqrt();
+        let mut columns = 0u64;
         for j in 0..n {
-            if self.independent[j] {
-                self.jacobian[j * n..(j + 1) * n].fill(0.0);
+            let column = &mut self.jacobian[j * rows..(j + 1) * rows];
+            if self.independent[j] || system.is_independent_of(j) {
+                column.fill(0.0);
                 continue;
             }
             let yj = y[j];
@@ -539,18 +370,17 @@ impl Rosenbrock {
             y[j] = yj + delta;
             system.rhs(t, y, &mut self.rhs);
             y[j] = yj;
+            columns += 1;
             let inv = 1.0 / delta;
-            let column = &mut self.jacobian[j * n..(j + 1) * n];
-            for i in 0..n {
-                column[i] = (self.rhs[i] - self.f0[i]) * inv;
+            let (f1, f0) = (&self.rhs[first_row..], &self.f0[first_row..]);
+            for i in 0..rows {
+                column[i] = (f1[i] - f0[i]) * inv;
             }
         }
         self.evaluate_time_derivative(system);
-        let columns = self.independent.iter().filter(|&&skip| !skip).count();
-        self.stats.rhs_evaluations += columns as u64 + 1;
+        self.stats.rhs_evaluations += columns + 1;
         self.stats.jacobian_evaluations += 1;
-        if self
-            .jacobian
+        if self.jacobian[..n * rows]
             .iter()
             .chain(&self.dfdt)
             .any(|v| !v.is_finite())
@@ -582,17 +412,33 @@ impl Rosenbrock {
     fn attempt<S: OdeSystem + ?Sized>(&mut self, system: &mut S, h: f64) -> f64 {
         let n = self.dim;
         let t = self.t;
-        // W = I/(hγ) − J.
+        // W = I/(hγ) − J, or with the kinematic split its reduced form
+        // S = I/(hγ) − ∂v'/∂v − hγ ∂v'/∂q (see `solve_w`).
         let diag = 1.0 / (h * GAMMA);
-        for (w, j) in self.lu.iter_mut().zip(&self.jacobian) {
-            *w = -j;
+        self.h_gamma = h * GAMMA;
+        let m = self.split;
+        let size = if m > 0 { m } else { n };
+        if m > 0 {
+            let (j_q, j_v) = self.jacobian[..n * m].split_at(m * m);
+            for ((w, a), b) in self.lu[..m * m].iter_mut().zip(j_v).zip(j_q) {
+                *w = -a - self.h_gamma * b;
+            }
+        } else {
+            for (w, j) in self.lu.iter_mut().zip(&self.jacobian) {
+                *w = -j;
+            }
         }
-        for i in 0..n {
-            self.lu[i * n + i] += diag;
+        for i in 0..size {
+            self.lu[i * size + i] += diag;
         }
-        // (Both J and W are stored by columns.)
+        // (J, W and S are stored by columns.)
         self.stats.lu_decompositions += 1;
-        if !lu_factor(&mut self.lu, n, &mut self.pivots, &mut self.u_diag_inv) {
+        if !lu_factor(
+            &mut self.lu[..size * size],
+            size,
+            &mut self.pivots[..size],
+            &mut self.u_diag_inv[..size],
+        ) {
             return f64::INFINITY;
         }
         let inv_h = 1.0 / h;
@@ -625,7 +471,18 @@ impl Rosenbrock {
             }
             let u = &mut rest[0];
             u.copy_from_slice(&self.rhs);
-            lu_solve(&self.lu, n, &self.pivots, &self.u_diag_inv, u);
+            solve_w(
+                Factors {
+                    split: self.split,
+                    dim: n,
+                    h_gamma: self.h_gamma,
+                    lu: &self.lu,
+                    pivots: &self.pivots,
+                    diag_inv: &self.u_diag_inv,
+                    jacobian: &self.jacobian,
+                },
+                u,
+            );
         }
         // y_stage holds U₈; the solution is U₈ + u₈, the error estimate u₈.
         let rtol = self.options.rtol;
@@ -647,87 +504,34 @@ impl Rosenbrock {
         (sum / n as f64).sqrt()
     }
 
-    /// Hairer's initial step selection with RMS norms, as Dormand–Prince's,
-    /// for an error estimate of order 5. Uses one extra evaluation.
-    fn initial_step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t_stop: Option<f64>) -> f64 {
-        let rtol = self.options.rtol;
-        let atol = self.options.atol;
-        let n = self.dim as f64;
-        let (mut d0, mut d1) = (0.0, 0.0);
-        for i in 0..self.dim {
-            let sk = atol + rtol * self.y[i].abs();
-            d0 += (self.y[i] / sk).powi(2);
-            d1 += (self.f0[i] / sk).powi(2);
+    /// w = J v with the last Jacobian (either storage).
+    fn jacobian_times(&self, v: &[f64], w: &mut [f64]) {
+        let n = self.dim;
+        let m = self.split;
+        let (first_row, rows) = if m > 0 { (m, m) } else { (0, n) };
+        w.fill(0.0);
+        if m > 0 {
+            w[..m].copy_from_slice(&v[m..]);
         }
-        let (d0, d1) = ((d0 / n).sqrt(), (d1 / n).sqrt());
-        let mut h0 = if d0 < 1e-5 || d1 < 1e-5 {
-            1e-6
-        } else {
-            0.01 * d0 / d1
-        };
-        if let Some(h_max) = self.options.max_step {
-            h0 = h0.min(h_max);
+        for (column, vj) in self.jacobian[..n * rows].chunks_exact(rows).zip(v.iter()) {
+            axpy(*vj, column, &mut w[first_row..]);
         }
-        if let Some(limit) = t_stop {
-            h0 = h0.min(limit - self.t);
-        }
-        for i in 0..self.dim {
-            self.y_stage[i] = self.y[i] + h0 * self.f0[i];
-        }
-        system.rhs(self.t + h0, &self.y_stage, &mut self.rhs);
-        self.stats.rhs_evaluations += 1;
-        let mut d2 = 0.0;
-        for i in 0..self.dim {
-            let sk = atol + rtol * self.y[i].abs();
-            d2 += ((self.rhs[i] - self.f0[i]) / sk).powi(2);
-        }
-        let d2 = (d2 / n).sqrt() / h0;
-        let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
-            (h0 * 1e-3).max(1e-6)
-        } else {
-            (0.01 / d1.max(d2)).powf(EXPO)
-        };
-        let mut h = (100.0 * h0).min(h1);
-        if let Some(h_max) = self.options.max_step {
-            h = h.min(h_max);
-        }
-        if !(h.is_finite() && h > 0.0) {
-            h = 1e-6;
-        }
-        h
     }
 
-    /// Writes the continuous extension of the last accepted step at time
-    /// `t` ∈ [`t_previous()`](Self::t_previous), [`t()`](Self::t)] into `out`
-    /// (fourth order; exact at both ends). A time outside that interval (by
-    /// more than a few rounding units of its ends) is an error.
-    pub fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolverError> {
-        if out.len() != self.dim {
-            return Err(SolverError::DimensionMismatch {
-                expected: self.dim,
-                found: out.len(),
-            });
-        }
-        let slack = 4.0 * f64::EPSILON * self.t.abs().max(self.t_old.abs());
-        if !(t >= self.t_old - slack && t <= self.t + slack) {
-            return Err(outside_last_step(t, self.t_old, self.t));
-        }
-        if t == self.t {
-            out.copy_from_slice(&self.y);
-            return Ok(());
-        }
-        if self.dense_h == 0.0 {
-            out.copy_from_slice(&self.dense_y0);
-            return Ok(());
-        }
-        let theta = (t - self.dense_t0) / self.dense_h;
-        let theta1 = 1.0 - theta;
-        let [k1, k2, k3] = &self.dense_k;
-        for i in 0..self.dim {
-            out[i] = self.dense_y0[i]
-                + theta * (self.dense_dy[i] + theta1 * (k1[i] + theta * (k2[i] + theta * k3[i])));
-        }
-        Ok(())
+    /// Hairer's initial step ([`super::initial_step`]); one evaluation.
+    fn initial_step<S: OdeSystem + ?Sized>(&mut self, system: &mut S, t_stop: Option<f64>) -> f64 {
+        let h = super::initial_step(
+            system,
+            self.t,
+            &self.y,
+            &self.f0,
+            &self.options,
+            t_stop,
+            &mut self.y_stage,
+            &mut self.rhs,
+        );
+        self.stats.rhs_evaluations += 1;
+        h
     }
 
     /// An estimate of h·ρ(J) for the step the controller proposes, with ρ
@@ -756,10 +560,7 @@ impl Rosenbrock {
             for vi in v.iter_mut() {
                 *vi /= nv;
             }
-            w.fill(0.0);
-            for (column, vj) in self.jacobian.chunks_exact(n).zip(v.iter()) {
-                axpy(*vj, column, w);
-            }
+            self.jacobian_times(v, w);
             let nw = norm(w);
             if nw == 0.0 {
                 return 0.0;
@@ -897,46 +698,269 @@ fn outside_last_step(requested: f64, start: f64, end: f64) -> SolverError {
 }
 
 impl Stepper for Rosenbrock {
+    /// Current time (s).
     fn t(&self) -> f64 {
-        Rosenbrock::t(self)
+        self.t
     }
+
+    /// Start of the last accepted step: [`interpolate`](Self::interpolate)
+    /// is valid on `[t_previous(), t()]`.
     fn t_previous(&self) -> f64 {
-        Rosenbrock::t_previous(self)
+        self.t_old
     }
+
+    /// Current state.
     fn y(&self) -> &[f64] {
-        Rosenbrock::y(self)
+        &self.y
     }
-    #[inline]
+
+    /// Takes one accepted step (retrying rejected ones), never going past
+    /// `t_stop` when given: the step is shortened to land on it exactly.
+    /// Returns [`StepOutcome::ReachedStop`] when the step landed on `t_stop`
+    /// (or the stepper was already there), else [`StepOutcome::Stepped`].
     fn step<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
         t_stop: Option<f64>,
     ) -> Result<StepOutcome, SolverError> {
-        Rosenbrock::step(self, system, t_stop)
+        if let Some(limit) = t_stop {
+            check_stop_time(self.t, limit)?;
+            if limit == self.t {
+                return Ok(StepOutcome::ReachedStop);
+            }
+        }
+        if !self.derivative_valid {
+            self.evaluate_derivative(system)?;
+        }
+        if !self.jacobian_usable || self.jacobian_age >= self.jacobian_reuse {
+            self.evaluate_jacobian(system)?;
+        } else if self.jacobian_age > 0 {
+            // A reused J: ∂f/∂t (one evaluation) is still taken afresh.
+            self.evaluate_time_derivative(system);
+            self.stats.rhs_evaluations += 1;
+            if self.dfdt.iter().any(|v| !v.is_finite()) {
+                return Err(SolverError::NonFiniteState { time: self.t });
+            }
+        }
+        if self.h <= 0.0 {
+            self.h = self.initial_step(system, t_stop);
+        }
+        loop {
+            if self.stats.accepted_steps + self.stats.rejected_steps >= self.options.max_steps {
+                return Err(SolverError::StepBudgetExhausted {
+                    time: self.t,
+                    max_steps: self.options.max_steps,
+                    method: Method::Rodas5p,
+                });
+            }
+            let min_step = 10.0 * (next_up(self.t.abs()) - self.t.abs());
+            let h_max = self.options.max_step.unwrap_or(f64::INFINITY);
+            let mut h = self.h.min(h_max);
+            // Land on the limit; stretch by up to 1% (never past max_step)
+            // rather than leave a sliver of a step behind (Hairer).
+            let mut lands_on_limit = false;
+            if let Some(limit) = t_stop {
+                let remaining = limit - self.t;
+                // (max_step may be met to rounding: a grid of max_step-long
+                // steps lands on its end.)
+                let h_max_slack = h_max * (1.0 + 1e-12);
+                if h >= remaining || (1.01 * h >= remaining && remaining <= h_max_slack) {
+                    h = remaining;
+                    lands_on_limit = true;
+                }
+            }
+            if h < min_step && !lands_on_limit {
+                return Err(SolverError::StepSizeTooSmall {
+                    time: self.t,
+                    step: h,
+                });
+            }
+
+            let err = self.attempt(system, h);
+            if err.is_finite() && err <= 1.0 {
+                let h_new = self.next_step_after_accept(h, err);
+                self.stats.accepted_steps += 1;
+                let t_new = match t_stop {
+                    Some(limit) if lands_on_limit => limit,
+                    _ => self.t + h,
+                };
+                self.accept(t_new, h);
+                // A step clipped to land on the stop time does not shrink
+                // the next one: keep the controller's proposal for the
+                // unclipped step when the clip was the binding limit.
+                self.h = if lands_on_limit && h < self.h.min(h_max) {
+                    self.h.max(h_new)
+                } else {
+                    h_new
+                };
+                return Ok(if lands_on_limit {
+                    StepOutcome::ReachedStop
+                } else {
+                    StepOutcome::Stepped
+                });
+            }
+            self.stats.rejected_steps += 1;
+            self.last_rejected = true;
+            if self.jacobian_age > 0 {
+                // A stale Jacobian may be why: retry with the exact one.
+                self.evaluate_jacobian(system)?;
+            }
+            if !err.is_finite() {
+                // Overflow, NaN or a singular W inside the stages: shrink
+                // hard; if the step cannot shrink further, give up.
+                self.h = h * FAC_MIN;
+                if self.h < min_step {
+                    return Err(SolverError::NonFiniteState { time: self.t });
+                }
+            } else {
+                let fac = (err.powf(EXPO) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                self.h = h / fac;
+            }
+        }
     }
+
+    /// Writes the continuous extension of the last accepted step at time
+    /// `t` ∈ [`t_previous()`](Self::t_previous), [`t()`](Self::t)] into `out`
+    /// (fourth order; exact at both ends). A time outside that interval (by
+    /// more than a few rounding units of its ends) is an error.
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolverError> {
-        Rosenbrock::interpolate(self, t, out)
+        if out.len() != self.dim {
+            return Err(SolverError::DimensionMismatch {
+                expected: self.dim,
+                found: out.len(),
+            });
+        }
+        let slack = 4.0 * f64::EPSILON * self.t.abs().max(self.t_old.abs());
+        if !(t >= self.t_old - slack && t <= self.t + slack) {
+            return Err(outside_last_step(t, self.t_old, self.t));
+        }
+        if t == self.t {
+            out.copy_from_slice(&self.y);
+            return Ok(());
+        }
+        if self.dense_h == 0.0 {
+            out.copy_from_slice(&self.dense_y0);
+            return Ok(());
+        }
+        let theta = (t - self.dense_t0) / self.dense_h;
+        let theta1 = 1.0 - theta;
+        let [k1, k2, k3] = &self.dense_k;
+        for i in 0..self.dim {
+            out[i] = self.dense_y0[i]
+                + theta * (self.dense_dy[i] + theta1 * (k1[i] + theta * (k2[i] + theta * k3[i])));
+        }
+        Ok(())
     }
+
+    /// Cuts the last accepted step at `t` ∈ (`t_previous()`, `t()`]: the
+    /// time and state become the continuous extension's value there (an
+    /// event, say), the extension stays valid on the shortened step, and f
+    /// and J are re-evaluated before the next step.
     fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError> {
-        Rosenbrock::truncate_last_step(self, t)
+        if t == self.t {
+            return Ok(());
+        }
+        if !(t > self.t_old && t < self.t) {
+            return Err(outside_last_step(t, self.t_old, self.t));
+        }
+        let mut y = std::mem::take(&mut self.y);
+        let result = self.interpolate(t, &mut y);
+        self.y = y;
+        result?;
+        self.stats.stiff_time -= self.t - t;
+        self.t = t;
+        self.invalidate_derivative();
+        Ok(())
     }
+
+    /// Replaces the state (e.g. a reset or an impulse). At the current time
+    /// (a jump) the continuous extension of the last step stays valid on
+    /// its span; at any other time it shrinks to the point `t`. Statistics
+    /// and step size are kept; f and J are re-evaluated before the next
+    /// step.
     fn set_state(&mut self, t: f64, y: &[f64]) -> Result<(), SolverError> {
-        Rosenbrock::set_state(self, t, y)
+        check_point(self.dim, t, y)?;
+        let jump = t == self.t;
+        self.t = t;
+        self.y.copy_from_slice(y);
+        if !jump {
+            self.t_old = t;
+            self.set_dense_constant();
+        }
+        self.invalidate_derivative();
+        Ok(())
     }
+
+    /// Declares that the system's right-hand side changed (new inputs,
+    /// parameters or torques): f, its Jacobian and ∂f/∂t at the current
+    /// point are re-evaluated before the next step.
     fn invalidate_derivative(&mut self) {
-        Rosenbrock::invalidate_derivative(self)
+        self.derivative_valid = false;
+        self.jacobian_usable = false;
     }
+
+    /// Work counters so far.
     fn stats(&self) -> SolverStats {
-        Rosenbrock::stats(self)
+        self.stats
     }
+
+    /// The step the controller will try next (s); 0 before the first step
+    /// when the initial step is automatic.
     fn next_step_size(&self) -> f64 {
-        Rosenbrock::next_step_size(self)
+        self.h.min(self.options.max_step.unwrap_or(f64::INFINITY))
     }
+
+    /// The options in force.
     fn options(&self) -> &SolverOptions {
-        Rosenbrock::options(self)
+        &self.options
     }
+
+    /// Replaces the tolerances and limits; the next step uses them.
     fn set_options(&mut self, options: SolverOptions) -> Result<(), SolverError> {
-        Rosenbrock::set_options(self, options)
+        validate_options(&options)?;
+        self.options = options;
+        if let Some(h_max) = options.max_step {
+            self.h = self.h.min(h_max);
+        }
+        Ok(())
+    }
+}
+
+/// What [`solve_w`] needs of a factorised step: the split m (0: dense),
+/// the dimension, hγ, the LU factors with their pivots and inverse
+/// diagonal, and the Jacobian (for the m×m product of the split).
+struct Factors<'a> {
+    split: usize,
+    dim: usize,
+    h_gamma: f64,
+    lu: &'a [f64],
+    pivots: &'a [usize],
+    diag_inv: &'a [f64],
+    jacobian: &'a [f64],
+}
+
+/// Solves W x = b in place with the factors of the current attempt.
+/// With the kinematic split, J = [[0, I], [A_q, A_v]] and
+/// W = [[c I, −I], [−A_q, c I − A_v]], c = 1/(hγ): the first block row
+/// gives x_q = hγ (b_q + x_v), and substituting it into the second,
+/// S x_v = b_v + hγ A_q b_q with S = c I − A_v − hγ A_q: one m×m solve and
+/// one m×m product instead of a 2m×2m solve.
+fn solve_w(f: Factors<'_>, b: &mut [f64]) {
+    let m = f.split;
+    if m == 0 {
+        lu_solve(f.lu, f.dim, f.pivots, f.diag_inv, b);
+        return;
+    }
+    let hg = f.h_gamma;
+    let (b_q, b_v) = b.split_at_mut(m);
+    for (column, bj) in f.jacobian[..m * m].chunks_exact(m).zip(b_q.iter()) {
+        if *bj != 0.0 {
+            axpy(hg * bj, column, b_v);
+        }
+    }
+    lu_solve(f.lu, m, f.pivots, f.diag_inv, b_v);
+    for (q, v) in b_q.iter_mut().zip(b_v.iter()) {
+        *q = hg * (*q + v);
     }
 }
 
