@@ -605,19 +605,23 @@ fn the_snake_at_rtol_1e_3_is_as_accurate_as_dormand_prince() {
 fn skipping_the_cm_position_columns_changes_nothing_but_the_work() {
     // The snake's right-hand side does not depend on (px, py): their
     // Jacobian columns are exactly zero, so declaring them gives the same
-    // steps, bit for bit, with two evaluations fewer per Jacobian.
+    // steps, bit for bit, with two evaluations fewer per Jacobian. (The
+    // model seen as an opaque system, so that only the declaration made
+    // here differs.)
     let scenario = Scenario::paper();
     let mut model = scenario.build_model();
     let layout = model.layout();
     let y0 = model.rest_state();
     let options = scenario.solver_options();
-    let mut plain = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
-    plain.advance_to(&mut model, 5.0).unwrap();
+    let mut system = Opaque(&mut model);
+    let mut plain = Rosenbrock::new(&system, 0.0, &y0, options).unwrap();
+    plain.advance_to(&mut system, 5.0).unwrap();
     let mut model = scenario.build_model();
-    let mut skip = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
+    let mut system = Opaque(&mut model);
+    let mut skip = Rosenbrock::new(&system, 0.0, &y0, options).unwrap();
     skip.set_independent_components(&[layout.px(), layout.py()])
         .unwrap();
-    skip.advance_to(&mut model, 5.0).unwrap();
+    skip.advance_to(&mut system, 5.0).unwrap();
     assert_eq!(plain.y(), skip.y());
     let (a, b) = (plain.stats(), skip.stats());
     assert_eq!(a.accepted_steps, b.accepted_steps);
@@ -627,9 +631,10 @@ fn skipping_the_cm_position_columns_changes_nothing_but_the_work() {
     );
     // Declaring a component f does depend on is visible: the angles.
     let mut model = scenario.build_model();
-    let mut wrong = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
+    let mut system = Opaque(&mut model);
+    let mut wrong = Rosenbrock::new(&system, 0.0, &y0, options).unwrap();
     wrong.set_independent_components(&[0, 1, 2]).unwrap();
-    wrong.advance_to(&mut model, 5.0).unwrap();
+    wrong.advance_to(&mut system, 5.0).unwrap();
     assert_ne!(plain.y(), wrong.y());
     assert!(matches!(
         skip.set_independent_components(&[y0.len()]),
@@ -1113,4 +1118,324 @@ fn a_rosenbrock_step_does_not_allocate() {
         .unwrap();
     s.advance_to(&mut model, s.t() + 1.0).unwrap();
     assert_eq!(count() - before, 0, "allocations in 200 steps");
+}
+
+// ---------------------------------------------------------------------------
+// The structured linear algebra and Jacobian (kinematic split, skipped
+// columns).
+
+/// A system seen only through `dimension` and `rhs`: no structure declared,
+/// so Rodas5P evaluates every Jacobian column and solves the dense 2m×2m
+/// systems.
+struct Opaque<'a, S: OdeSystem>(&'a mut S);
+
+impl<S: OdeSystem> OdeSystem for Opaque<'_, S> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        self.0.rhs(t, y, dydt)
+    }
+}
+
+/// A damped linear chain q'' = −K q − c q' + sin(t)·e₁ (m = 4) with
+/// coupled stiff springs, written as y = (q, v): q' = v holds exactly, so
+/// it may declare the split (`split`) or not.
+struct Chain {
+    split: bool,
+}
+
+impl OdeSystem for Chain {
+    fn dimension(&self) -> usize {
+        8
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        let (q, v) = y.split_at(4);
+        let k = [1e4, 3e3, 1e2, 1.0];
+        for i in 0..4 {
+            dydt[i] = v[i];
+            let left = if i > 0 { q[i] - q[i - 1] } else { q[i] };
+            let right = if i < 3 { q[i] - q[i + 1] } else { 0.0 };
+            dydt[4 + i] = -k[i] * left - k[(i + 1) % 4] * right - (1.0 + i as f64) * v[i]
+                + if i == 0 { t.sin() } else { 0.0 };
+        }
+    }
+    fn kinematic_split(&self) -> Option<usize> {
+        self.split.then_some(4)
+    }
+}
+
+#[test]
+fn the_reduced_solve_of_the_kinematic_split_equals_the_dense_one() {
+    // The same steps (fixed initial step, tight error control) with the
+    // m×m Schur-complement solve and with the dense 2m×2m LU: the
+    // algebra is exact, so they agree to rounding; the work differs only
+    // in the linear algebra (same evaluations).
+    let y0 = [0.1, -0.2, 0.05, 0.3, 0.0, 1.0, -2.0, 0.5];
+    let options = SolverOptions {
+        rtol: 1e-8,
+        atol: 1e-10,
+        initial_step: Some(1e-3),
+        ..SolverOptions::default()
+    };
+    let mut dense_system = Chain { split: false };
+    let mut dense = Rosenbrock::new(&dense_system, 0.0, &y0, options).unwrap();
+    dense.advance_to(&mut dense_system, 2.0).unwrap();
+    let mut split_system = Chain { split: true };
+    let mut split = Rosenbrock::new(&split_system, 0.0, &y0, options).unwrap();
+    split.advance_to(&mut split_system, 2.0).unwrap();
+    let scale = dense.y().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    for (a, b) in dense.y().iter().zip(split.y()) {
+        assert!((a - b).abs() < 1e-9 * scale, "{:?} vs {:?}", dense.y(), split.y());
+    }
+    // Rounding may tip an accept/reject decision now and then.
+    let (a, b) = (dense.stats(), split.stats());
+    assert!(a.accepted_steps > 1000, "{a:?}");
+    assert!(a.accepted_steps.abs_diff(b.accepted_steps) * 100 < a.accepted_steps, "{a:?} {b:?}");
+    // Fixed steps (every one accepted): one step agrees to rounding; 500
+    // agree to rounding amplified by cond(W) ≈ 10⁴ per step.
+    let fixed = SolverOptions {
+        rtol: 1.0,
+        atol: 1.0,
+        initial_step: Some(4e-3),
+        max_step: Some(4e-3),
+        ..SolverOptions::default()
+    };
+    for (t_end, steps, tolerance) in [(4e-3, 1, 1e-13), (2.0, 500, 1e-8)] {
+        let mut dense_system = Chain { split: false };
+        let mut dense = Rosenbrock::new(&dense_system, 0.0, &y0, fixed).unwrap();
+        dense.advance_to(&mut dense_system, t_end).unwrap();
+        let mut split_system = Chain { split: true };
+        let mut split = Rosenbrock::new(&split_system, 0.0, &y0, fixed).unwrap();
+        split.advance_to(&mut split_system, t_end).unwrap();
+        assert_eq!(dense.stats().accepted_steps, steps);
+        assert_eq!(dense.stats().rejected_steps, 0);
+        assert_eq!(split.stats(), dense.stats());
+        let scale = dense.y().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (a, b) in dense.y().iter().zip(split.y()) {
+            assert!(
+                (a - b).abs() < tolerance * scale,
+                "{steps}: {:?} vs {:?}",
+                dense.y(),
+                split.y()
+            );
+        }
+    }
+}
+
+/// Claims a split it does not have: its first half is not v.
+struct FalseSplit;
+
+impl OdeSystem for FalseSplit {
+    fn dimension(&self) -> usize {
+        4
+    }
+    fn rhs(&mut self, _t: f64, y: &[f64], dydt: &mut [f64]) {
+        dydt[0] = y[2] - 50.0 * y[0];
+        dydt[1] = y[3];
+        dydt[2] = -100.0 * y[0] - y[2];
+        dydt[3] = -y[1];
+    }
+    fn kinematic_split(&self) -> Option<usize> {
+        Some(2)
+    }
+}
+
+#[test]
+fn a_false_kinematic_split_is_detected_and_solved_densely() {
+    let y0 = [1.0, 0.0, 0.0, 1.0];
+    let options = SolverOptions {
+        rtol: 1e-7,
+        atol: 1e-9,
+        ..SolverOptions::default()
+    };
+    let mut honest = Opaque(&mut FalseSplit);
+    let mut reference = Rosenbrock::new(&honest, 0.0, &y0, options).unwrap();
+    reference.advance_to(&mut honest, 1.0).unwrap();
+    let mut liar = FalseSplit;
+    let mut checked = Rosenbrock::new(&liar, 0.0, &y0, options).unwrap();
+    checked.advance_to(&mut liar, 1.0).unwrap();
+    // Bit for bit: the claim is rejected at the first Jacobian.
+    assert_eq!(reference.y(), checked.y());
+    assert_eq!(reference.stats(), checked.stats());
+}
+
+/// f(t, y) for the snake, the Jacobian column j by central differences.
+fn central_column(
+    model: &mut snake_core::SnakeModel,
+    t: f64,
+    y: &[f64],
+    j: usize,
+    column: &mut [f64],
+) {
+    let n = y.len();
+    let (mut plus, mut minus) = (vec![0.0; n], vec![0.0; n]);
+    let mut z = y.to_vec();
+    let d = 1e-6 * y[j].abs().max(1.0);
+    z[j] = y[j] + d;
+    model.rhs(t, &z, &mut plus);
+    z[j] = y[j] - d;
+    model.rhs(t, &z, &mut minus);
+    for i in 0..n {
+        column[i] = (plus[i] - minus[i]) / (2.0 * d);
+    }
+}
+
+#[test]
+fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
+    // What the model declares to the stiff method: y = (q, v) with q' = v
+    // (the Jacobian's upper half is [0 I] exactly) and, without guidance,
+    // zero columns for (px, py). Checked against central differences on
+    // random states for both formulations, every friction model and every
+    // controller; with heading guidance the CM columns are not declared.
+    let mut rng = common::Rng::new(13);
+    let frictions = [
+        &["friction.model=viscous"][..],
+        &["friction.model=coulomb", "friction.smoothing_velocity=1e-2"][..],
+        &["friction.model=viscous_coulomb"][..],
+    ];
+    let controllers = ["pd", "pd_reference_rate", "external", "feedback_linearizing"];
+    let mut checked = 0;
+    for dynamics in ["reduced", "banded"] {
+        for friction in frictions {
+            for controller in controllers {
+                let mut overrides: Vec<String> = friction.iter().map(|s| s.to_string()).collect();
+                overrides.push(format!("solver.dynamics={dynamics}"));
+                overrides.push(format!("controller.kind={controller}"));
+                let scenario = Scenario::paper()
+                    .with_overrides_str(&overrides, "test")
+                    .unwrap();
+                let mut model = scenario.build_model();
+                let layout = model.layout();
+                let dim = layout.dimension();
+                let m = model.kinematic_split().expect("the snake has q' = v");
+                assert_eq!(2 * m, dim);
+                if controller == "external" {
+                    let u: Vec<f64> = (0..model.links() - 1).map(|_| rng.range(-1.0, 1.0)).collect();
+                    model.set_external_torques(&u);
+                }
+                for _ in 0..3 {
+                    let y: Vec<f64> = (0..dim)
+                        .map(|i| {
+                            if i == layout.px() || i == layout.py() {
+                                rng.range(-5.0, 5.0)
+                            } else {
+                                rng.range(-0.8, 0.8)
+                            }
+                        })
+                        .collect();
+                    let t = rng.range(0.0, 10.0);
+                    let mut column = vec![0.0; dim];
+                    let mut scale = 0.0f64;
+                    let mut off = 0.0f64;
+                    for j in 0..dim {
+                        central_column(&mut model, t, &y, j, &mut column);
+                        for i in 0..m {
+                            let expected = if j == m + i { 1.0 } else { 0.0 };
+                            assert!(
+                                (column[i] - expected).abs() < 1e-9,
+                                "{dynamics}/{controller}: ∂q'_{i}/∂y_{j} = {}",
+                                column[i]
+                            );
+                        }
+                        scale = scale.max(column.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+                        if model.is_independent_of(j) {
+                            assert!(j == layout.px() || j == layout.py());
+                            off = off.max(column.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+                        }
+                    }
+                    assert!(model.is_independent_of(layout.px()));
+                    assert!(model.is_independent_of(layout.py()));
+                    // Rounding of the differences only (the other columns
+                    // are of order `scale`).
+                    assert!(off <= 1e-7 * scale, "{dynamics}/{controller}: {off} vs {scale}");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 2 * 3 * 4 * 3);
+    // Heading guidance steers by the CM position: not declared.
+    let guided = Scenario::paper()
+        .with_overrides_str(
+            &["guidance.kind=heading", "gait.applied_to=joints"],
+            "test",
+        )
+        .unwrap()
+        .build_model();
+    let layout = guided.layout();
+    assert!(!guided.is_independent_of(layout.px()));
+    assert!(!guided.is_independent_of(layout.py()));
+}
+
+#[test]
+fn the_structured_jacobian_changes_the_snake_run_only_by_rounding() {
+    // The snake with its declared structure (12 of 14 columns, 7×7
+    // solves) against the same model seen as an opaque system (14
+    // columns, 14×14 solves): the same run to the rounding the step
+    // controller amplifies, with two evaluations fewer per Jacobian.
+    let scenario = Scenario::paper();
+    let options = tight();
+    let mut model = scenario.build_model();
+    let y0 = model.rest_state();
+    let mut structured = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
+    structured.advance_to(&mut model, 2.0).unwrap();
+    let mut model = scenario.build_model();
+    let mut opaque_model = Opaque(&mut model);
+    let mut dense = Rosenbrock::new(&opaque_model, 0.0, &y0, options).unwrap();
+    dense.advance_to(&mut opaque_model, 2.0).unwrap();
+    for (a, b) in structured.y().iter().zip(dense.y()) {
+        assert!((a - b).abs() < 1e-9, "{:?} vs {:?}", structured.y(), dense.y());
+    }
+    let (s, d) = (structured.stats(), dense.stats());
+    let columns = |st: snake_core::integrate::SolverStats| {
+        st.rhs_evaluations as f64 / st.jacobian_evaluations as f64
+    };
+    assert!(columns(d) - columns(s) > 1.5, "{s:?} {d:?}");
+}
+
+/// `dim` copies of y' = −1000 (y − cos t): stiff from the start.
+struct StiffCopies {
+    dim: usize,
+}
+
+impl OdeSystem for StiffCopies {
+    fn dimension(&self) -> usize {
+        self.dim
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        for (i, (d, v)) in dydt.iter_mut().zip(y).enumerate() {
+            *d = -1000.0 * (1.0 + 0.01 * i as f64) * (v - t.cos());
+        }
+    }
+}
+
+#[test]
+fn auto_moves_to_the_stiff_method_only_up_to_the_dimension_limit() {
+    use snake_core::integrate::{AutoSwitch, AUTO_MAX_STIFF_DIMENSION};
+    let options = SolverOptions {
+        rtol: 1e-6,
+        atol: 1e-9,
+        ..SolverOptions::default()
+    };
+    let t_end = 3.0;
+    for (dim, switches) in [(AUTO_MAX_STIFF_DIMENSION, true), (AUTO_MAX_STIFF_DIMENSION + 1, false)] {
+        let mut system = StiffCopies { dim };
+        let y0 = vec![0.0; dim];
+        let mut auto = AutoSwitch::new(&system, 0.0, &y0, options).unwrap();
+        auto.advance_to(&mut system, t_end).unwrap();
+        let s = auto.stats();
+        if switches {
+            assert!(s.method_switches >= 1 && s.stiff_time > 0.5 * t_end, "{dim}: {s:?}");
+        } else {
+            assert_eq!((s.method_switches, s.stiff_time), (0, 0.0), "{dim}: {s:?}");
+        }
+        // Accurate either way: y → cos t + O(1/1000) after the transient,
+        // y = cos t − sin t/k + … to first order in 1/k.
+        for (i, v) in auto.y().iter().enumerate() {
+            let k = 1000.0 * (1.0 + 0.01 * i as f64);
+            let quasi = (k * k * t_end.cos() + k * t_end.sin()) / (k * k + 1.0);
+            assert!((v - quasi).abs() < 1e-5, "{dim}: {v} vs {quasi}");
+        }
+    }
 }

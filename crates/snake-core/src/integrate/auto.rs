@@ -12,6 +12,17 @@ use super::{
 /// quarter, and the switch back comes at most three steps later.
 const CHECK_EVERY: u32 = 4;
 
+/// Largest state dimension for which `"auto"` hands a stiff run to
+/// Rodas5P; above it the run stays on Dormand–Prince. A Rodas5P step
+/// costs a Jacobian of one right-hand-side evaluation per column and a
+/// dense LU, O(d²) evaluations' worth and O(d³) flops for dimension d,
+/// where a Dormand–Prince step costs six evaluations, so the stiff
+/// method's advantage falls with the size of the system. Measured on the
+/// paper scenario with n links (d = 2n + 4; `cargo bench --bench stiff
+/// -- links`, 10 s at rtol 1e-3, see docs/performance.md): Rodas5P is
+/// faster than Dormand–Prince up to about 10 links and slower from 15.
+pub const AUTO_MAX_STIFF_DIMENSION: usize = 24;
+
 /// Dormand–Prince and Rodas5P behind one stepper, switching between them
 /// by the rule of [`StiffnessDetector`]:
 ///
@@ -20,6 +31,9 @@ const CHECK_EVERY: u32 = 4;
 ///   h·λ estimate goes to a detector with threshold [`AUTO_H_LAMBDA`];
 ///   when it reports [`Stiffness::Stiff`] ([`STIFF_STEPS`](super::STIFF_STEPS)
 ///   steps at the stability boundary) the run moves to Rodas5P;
+/// * systems of dimension above [`AUTO_MAX_STIFF_DIMENSION`] stay on
+///   Dormand–Prince (the stiff step's cost grows as the square and cube
+///   of the dimension);
 /// * on Rodas5P, after every fourth accepted step (every step once one
 ///   was below the threshold), h·ρ(J) for the next step
 ///   ([`Rosenbrock::stiffness_ratio`]) is compared with the same
@@ -55,6 +69,9 @@ pub struct AutoSwitch {
     since_check: u32,
     /// Two state vectors for the power iteration.
     scratch: Vec<f64>,
+    /// The dimension is at most [`AUTO_MAX_STIFF_DIMENSION`]: the run may
+    /// move to Rodas5P.
+    stiff_allowed: bool,
     switches: u64,
 }
 
@@ -79,6 +96,7 @@ impl AutoSwitch {
             nonstiff_steps: 0,
             since_check: 0,
             scratch: vec![0.0; 2 * y0.len()],
+            stiff_allowed: y0.len() <= AUTO_MAX_STIFF_DIMENSION,
             switches: 0,
         })
     }
@@ -226,7 +244,9 @@ impl Stepper for AutoSwitch {
             Ok(outcome)
         } else {
             let outcome = self.explicit.step(system, t_stop).map_err(relabel)?;
-            if self.detector.observe(self.explicit.stiffness_estimate()) == Stiffness::Stiff {
+            if self.detector.observe(self.explicit.stiffness_estimate()) == Stiffness::Stiff
+                && self.stiff_allowed
+            {
                 self.pending = true;
             }
             Ok(outcome)

@@ -56,7 +56,7 @@ mod rosenbrock;
 pub mod rosenbrock_tableau;
 pub mod tableau;
 
-pub use auto::AutoSwitch;
+pub use auto::{AutoSwitch, AUTO_MAX_STIFF_DIMENSION};
 pub use dopri5::DormandPrince;
 pub use events::{Event, EventLocator, WithEvents, EVENT_TIME_TOLERANCE};
 pub use rosenbrock::{
