@@ -431,9 +431,9 @@ fn long_snakes(repeats: usize) {
     println!("\n== long snakes: paper scenario with n links, 10 s, rtol 1e-3 ==");
     println!(
         "{:>5} {:>4} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8} {:>7} {:>7}",
-        "links", "dim", "dp ms", "dp st", "ro ms", "ro st", "auto ms", "sw", "ro/dp", "µs/st ro"
+        "links", "dim", "dp ms", "dp st", "ro ms", "ro st", "auto ms", "sw", "dp/ro", "µs/st ro"
     );
-    for links in [5usize, 10, 15, 20, 30, 40] {
+    for links in [5usize, 6, 7, 8, 10, 15, 20, 30, 40] {
         let mut scenario = Scenario::paper()
             .with_overrides_str(&[format!("robot.links={links}")], "bench")
             .unwrap();

@@ -1186,12 +1186,20 @@ fn the_reduced_solve_of_the_kinematic_split_equals_the_dense_one() {
     split.advance_to(&mut split_system, 2.0).unwrap();
     let scale = dense.y().iter().fold(0.0f64, |a, v| a.max(v.abs()));
     for (a, b) in dense.y().iter().zip(split.y()) {
-        assert!((a - b).abs() < 1e-9 * scale, "{:?} vs {:?}", dense.y(), split.y());
+        assert!(
+            (a - b).abs() < 1e-9 * scale,
+            "{:?} vs {:?}",
+            dense.y(),
+            split.y()
+        );
     }
     // Rounding may tip an accept/reject decision now and then.
     let (a, b) = (dense.stats(), split.stats());
     assert!(a.accepted_steps > 1000, "{a:?}");
-    assert!(a.accepted_steps.abs_diff(b.accepted_steps) * 100 < a.accepted_steps, "{a:?} {b:?}");
+    assert!(
+        a.accepted_steps.abs_diff(b.accepted_steps) * 100 < a.accepted_steps,
+        "{a:?} {b:?}"
+    );
     // Fixed steps (every one accepted): one step agrees to rounding; 500
     // agree to rounding amplified by cond(W) ≈ 10⁴ per step.
     let fixed = SolverOptions {
@@ -1294,7 +1302,12 @@ fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
         &["friction.model=coulomb", "friction.smoothing_velocity=1e-2"][..],
         &["friction.model=viscous_coulomb"][..],
     ];
-    let controllers = ["pd", "pd_reference_rate", "external", "feedback_linearizing"];
+    let controllers = [
+        "pd",
+        "pd_reference_rate",
+        "external",
+        "feedback_linearizing",
+    ];
     let mut checked = 0;
     for dynamics in ["reduced", "banded"] {
         for friction in frictions {
@@ -1311,7 +1324,9 @@ fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
                 let m = model.kinematic_split().expect("the snake has q' = v");
                 assert_eq!(2 * m, dim);
                 if controller == "external" {
-                    let u: Vec<f64> = (0..model.links() - 1).map(|_| rng.range(-1.0, 1.0)).collect();
+                    let u: Vec<f64> = (0..model.links() - 1)
+                        .map(|_| rng.range(-1.0, 1.0))
+                        .collect();
                     model.set_external_torques(&u);
                 }
                 for _ in 0..3 {
@@ -1348,7 +1363,10 @@ fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
                     assert!(model.is_independent_of(layout.py()));
                     // Rounding of the differences only (the other columns
                     // are of order `scale`).
-                    assert!(off <= 1e-7 * scale, "{dynamics}/{controller}: {off} vs {scale}");
+                    assert!(
+                        off <= 1e-7 * scale,
+                        "{dynamics}/{controller}: {off} vs {scale}"
+                    );
                     checked += 1;
                 }
             }
@@ -1357,10 +1375,7 @@ fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
     assert_eq!(checked, 2 * 3 * 4 * 3);
     // Heading guidance steers by the CM position: not declared.
     let guided = Scenario::paper()
-        .with_overrides_str(
-            &["guidance.kind=heading", "gait.applied_to=joints"],
-            "test",
-        )
+        .with_overrides_str(&["guidance.kind=heading", "gait.applied_to=joints"], "test")
         .unwrap()
         .build_model();
     let layout = guided.layout();
@@ -1385,7 +1400,12 @@ fn the_structured_jacobian_changes_the_snake_run_only_by_rounding() {
     let mut dense = Rosenbrock::new(&opaque_model, 0.0, &y0, options).unwrap();
     dense.advance_to(&mut opaque_model, 2.0).unwrap();
     for (a, b) in structured.y().iter().zip(dense.y()) {
-        assert!((a - b).abs() < 1e-9, "{:?} vs {:?}", structured.y(), dense.y());
+        assert!(
+            (a - b).abs() < 1e-9,
+            "{:?} vs {:?}",
+            structured.y(),
+            dense.y()
+        );
     }
     let (s, d) = (structured.stats(), dense.stats());
     let columns = |st: snake_core::integrate::SolverStats| {
@@ -1419,14 +1439,20 @@ fn auto_moves_to_the_stiff_method_only_up_to_the_dimension_limit() {
         ..SolverOptions::default()
     };
     let t_end = 3.0;
-    for (dim, switches) in [(AUTO_MAX_STIFF_DIMENSION, true), (AUTO_MAX_STIFF_DIMENSION + 1, false)] {
+    for (dim, switches) in [
+        (AUTO_MAX_STIFF_DIMENSION, true),
+        (AUTO_MAX_STIFF_DIMENSION + 1, false),
+    ] {
         let mut system = StiffCopies { dim };
         let y0 = vec![0.0; dim];
         let mut auto = AutoSwitch::new(&system, 0.0, &y0, options).unwrap();
         auto.advance_to(&mut system, t_end).unwrap();
         let s = auto.stats();
         if switches {
-            assert!(s.method_switches >= 1 && s.stiff_time > 0.5 * t_end, "{dim}: {s:?}");
+            assert!(
+                s.method_switches >= 1 && s.stiff_time > 0.5 * t_end,
+                "{dim}: {s:?}"
+            );
         } else {
             assert_eq!((s.method_switches, s.stiff_time), (0, 0.0), "{dim}: {s:?}");
         }
@@ -1437,5 +1463,21 @@ fn auto_moves_to_the_stiff_method_only_up_to_the_dimension_limit() {
             let quasi = (k * k * t_end.cos() + k * t_end.sin()) / (k * k + 1.0);
             assert!((v - quasi).abs() < 1e-5, "{dim}: {v} vs {quasi}");
         }
+    }
+    // The snake: 7 links (dimension 18) move to Rodas5P, 8 (20) do not.
+    for (links, switches) in [(7, true), (8, false)] {
+        let scenario = Scenario::paper()
+            .with_overrides_str(&[format!("robot.links={links}")], "test")
+            .unwrap();
+        let mut model = scenario.build_model();
+        let y0 = model.rest_state();
+        let mut auto = AutoSwitch::new(&model, 0.0, &y0, scenario.solver_options()).unwrap();
+        auto.advance_to(&mut model, 3.0).unwrap();
+        assert_eq!(
+            auto.stats().method_switches >= 1,
+            switches,
+            "{links}: {:?}",
+            auto.stats()
+        );
     }
 }

@@ -14,14 +14,19 @@ const CHECK_EVERY: u32 = 4;
 
 /// Largest state dimension for which `"auto"` hands a stiff run to
 /// Rodas5P; above it the run stays on Dormand–Prince. A Rodas5P step
-/// costs a Jacobian of one right-hand-side evaluation per column and a
-/// dense LU, O(d²) evaluations' worth and O(d³) flops for dimension d,
-/// where a Dormand–Prince step costs six evaluations, so the stiff
-/// method's advantage falls with the size of the system. Measured on the
-/// paper scenario with n links (d = 2n + 4; `cargo bench --bench stiff
-/// -- links`, 10 s at rtol 1e-3, see docs/performance.md): Rodas5P is
-/// faster than Dormand–Prince up to about 10 links and slower from 15.
-pub const AUTO_MAX_STIFF_DIMENSION: usize = 24;
+/// costs a Jacobian of one right-hand-side evaluation per column and an
+/// LU of the (reduced) iteration matrix, O(d²) and O(d³) work for
+/// dimension d, where a Dormand–Prince step costs six evaluations, and
+/// on the snake Dormand–Prince's stability-bound step does not shrink as
+/// links are added, so the stiff method's advantage falls with the size.
+/// Measured on the paper scenario with n links (d = 2n + 4; `cargo bench
+/// --bench stiff -- links`, 10 s at rtol 1e-3, see docs/performance.md):
+/// Rodas5P 1.45× faster at n = 5, 1.29× at 6, 1.07× at 7, 1.02× at 8,
+/// 0.85× at 10, 0.54× at 20, 0.31× at 40 (its step 8.6 µs at d = 14,
+/// 206 µs at d = 84). The limit is d = 18 (n = 7), the last size where it
+/// clearly pays on the paper's gains; stiffer runs gain more, and
+/// `solver.method = "stiff"` remains available for them at any size.
+pub const AUTO_MAX_STIFF_DIMENSION: usize = 18;
 
 /// Dormand–Prince and Rodas5P behind one stepper, switching between them
 /// by the rule of [`StiffnessDetector`]:

@@ -36,19 +36,26 @@ const EXPO: f64 = 0.2;
 ///   per column, increments δ_j = √ε·max(|y_j|, atol/rtol), plus ∂f/∂t by
 ///   a forward difference in t (the gait makes the snake non-autonomous).
 ///   J is evaluated once per step at the step's start and kept across
-///   rejected retries of that step (same point); W is factorised (dense
-///   LU, partial pivoting, in place, by columns) once per attempt.
-///   Components f does not depend on may be declared
-///   ([`Rosenbrock::set_independent_components`]: the snake's CM position)
-///   and their columns are skipped;
-/// * per step: 1 + n + 1 evaluations for f(t₀, y₀), J and ∂f/∂t, and 7
-///   for the stages (n = dimension); one LU of n×n (n³/3 flops) and eight
-///   pairs of triangular solves (n² flops each). For the 5-link snake
-///   (n = 14, 12 columns with the CM position skipped) the Jacobian is
-///   13 of the 21 evaluations of a step, and the linear algebra about a
-///   quarter of its time (`cargo bench --bench stiff`); the dense LU and
-///   the n-column Jacobian make the cost grow as n³ and n² for long
-///   snakes, which a caller choosing the method must weigh;
+///   rejected retries of that step (same point). Columns of components f
+///   does not depend on ([`OdeSystem::is_independent_of`], or declared
+///   with [`Rosenbrock::set_independent_components`]: the snake's CM
+///   position) are zero and skipped;
+/// * for a system y = (q, v) with q' = v ([`OdeSystem::kinematic_split`],
+///   the snake: m = n + 2) only the lower half of J is kept, and each
+///   linear system W x = b is solved through the m×m Schur complement
+///   S = I/(hγ) − ∂v'/∂v − hγ ∂v'/∂q (one LU of S per attempt, then per
+///   stage one m×m product and a pair of m×m triangular solves), instead
+///   of the dense 2m×2m W (LU with partial pivoting, in place, by
+///   columns), which other systems use;
+/// * per step: 1 + (columns) + 1 evaluations for f(t₀, y₀), J and ∂f/∂t,
+///   and 7 for the stages; one LU of m×m (m³/3 flops; 2m×2m without the
+///   split) and eight solves. For the 5-link snake (dimension 14, m = 7,
+///   12 columns) the Jacobian is 13 of the 21 evaluations of a step: it
+///   bounds the method's gain on the paper scenario (`cargo bench --bench
+///   stiff`). The step's cost grows with the number of links n as n² (the
+///   Jacobian) to n³ (the LU): 8.6 µs at n = 5, 64 µs at 20, 206 µs at 40,
+///   which is why `"auto"` stays on Dormand–Prince above
+///   [`AUTO_MAX_STIFF_DIMENSION`](super::AUTO_MAX_STIFF_DIMENSION);
 /// * reusing one Jacobian for several steps
 ///   ([`Rosenbrock::set_jacobian_reuse`]) does not pay on the snake: the
 ///   stale J turns Rodas5P into a low-order W-method, and at rtol 1e-3 the
@@ -63,15 +70,15 @@ const EXPO: f64 = 0.2;
 ///   Jacobian's, Jacobians, LU factorisations) and typed errors.
 ///
 /// Measured with `cargo bench --bench stiff` (CPU time, interleaved
-/// rounds, CM error against Dormand–Prince at rtol 1e-11): on the paper
-/// scenario at rtol 1e-3, 1,138 steps against Dormand–Prince's 6,919, a CM
-/// error of 1.5e-4 m against 2.0e-4 m, 1.3× faster (the CM columns
-/// skipped); with kp = 1000, kd = 10 over 20 s, 597 steps against 26,410,
-/// 8.8× faster at the same rtol (error 7.7e-5 m, within the tolerance,
-/// where Dormand–Prince's stability-bound steps give 3.8e-7 m; matching
-/// that takes rtol 1e-6 and leaves 1.2×). Per step, 6.4 µs: the
-/// Jacobian's 13 evaluations 2.1 µs, the stages' 8 evaluations 1.3 µs, the
-/// LU, solves and the rest 2.9 µs.
+/// rounds, CM error against Dormand–Prince at rtol 1e-11; under load): on
+/// the paper scenario at rtol 1e-3, 1,138 steps against Dormand–Prince's
+/// 6,919, a CM error of 1.5e-4 m against 2.0e-4 m, 1.56× faster (1.34×
+/// with the dense 14×14 solve); with kp = 1000, kd = 10 over 20 s, 597
+/// steps against 26,410, 10.6× faster at the same rtol (error 7.7e-5 m,
+/// within the tolerance, where Dormand–Prince's stability-bound steps
+/// give 3.8e-7 m; matching that takes rtol 1e-6 and leaves 1.5×). Per
+/// step, 8.5 µs: the Jacobian's 13 evaluations 3.6 µs, the stages' 8
+/// evaluations 2.3 µs, the linear algebra and the rest 2.7 µs.
 ///
 /// Nothing is allocated after construction.
 ///
