@@ -77,6 +77,11 @@ fn load_scenario_quietly(path: &Path, overrides: &[String]) -> Result<Scenario, 
                 path.display(),
                 path.display()
             )),
+            Some(FileKind::Optimization) => Failure::input(format!(
+                "{}: this is an optimisation file (it has `base`, `[[parameter]]` and an objective), not a scenario; run it with `snake-cli optimize {}`",
+                path.display(),
+                path.display()
+            )),
             _ => Failure::input(e),
         })?
         .with_overrides_str(overrides, "--set")
@@ -151,8 +156,10 @@ pub fn probe_writable(dir: &Path) -> io::Result<()> {
 pub enum FileKind {
     /// A scenario: only scenario sections (`[robot]`, `[simulation]`, …).
     Scenario,
-    /// A sweep: `base = "…"` or `[[parameter]]` tables.
+    /// A sweep: `base = "…"` or `[[parameter]]` tables, no objective.
     Sweep,
+    /// An optimisation: a sweep-like file with `maximize` or `minimize`.
+    Optimization,
 }
 
 /// The kind of the TOML file at `path`, or None if it is not readable
@@ -161,6 +168,9 @@ pub fn file_kind(path: &Path) -> Option<FileKind> {
     let text = snake_core::scenario::read_text_bounded(path, snake_core::scenario::MAX_INPUT_BYTES)
         .ok()?;
     let table: toml::Table = toml::from_str(&text).ok()?;
+    if table.contains_key("maximize") || table.contains_key("minimize") {
+        return Some(FileKind::Optimization);
+    }
     if table.contains_key("base") || table.contains_key("parameter") {
         return Some(FileKind::Sweep);
     }

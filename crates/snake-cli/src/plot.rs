@@ -184,6 +184,9 @@ pub fn sweep_command(opts: &SweepPlotOptions) -> Result<(), Failure> {
                 Some(crate::common::FileKind::Scenario) => format!(
                     "this is a scenario file; draw a run with `snake-cli plot run {shown}`"
                 ),
+                Some(crate::common::FileKind::Optimization) => format!(
+                    "this is an optimisation file; run it first: `snake-cli optimize {shown} -o history.csv`, then `snake-cli plot optimize history.csv`"
+                ),
                 None => "not a sweep summary CSV (written by `snake-cli sweep`)".to_string(),
             };
             return Err(Failure::input(format!("{shown}: {hint}")));

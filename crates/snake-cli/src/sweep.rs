@@ -64,6 +64,14 @@ pub fn command(opts: &SweepOptions) -> Result<(), Failure> {
             Failure::input(format!(
                 "{path}: this is a scenario file, not a sweep file (a sweep file has `base = \"scenario.toml\"` and `[[parameter]]` tables); run it with `snake-cli run {path}`"
             ))
+        } else if e.kind == snake_study::ErrorKind::Input
+            && crate::common::file_kind(opts.sweep_path)
+                == Some(crate::common::FileKind::Optimization)
+        {
+            let path = opts.sweep_path.display();
+            Failure::input(format!(
+                "{path}: this is an optimisation file (it has `maximize` or `minimize`), not a sweep file; run it with `snake-cli optimize {path}`"
+            ))
         } else {
             Failure::from(e)
         }

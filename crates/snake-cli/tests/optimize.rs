@@ -247,6 +247,24 @@ fn bad_input_exits_2_naming_the_key_and_writes_nothing() {
         assert_eq!(out.status.code(), Some(2));
         assert!(stderr(&out).contains(want), "{}", stderr(&out));
     }
+    // The reverse: an optimisation file given to `run`, `sweep` or `plot
+    // sweep` names `snake-cli optimize`.
+    let opt = common::repo().join("configs/optimize_speed.toml");
+    let opt = opt.to_str().unwrap();
+    for args in [
+        vec!["run", opt, "-o", "r.csv"],
+        vec!["sweep", opt, "-o", "s.csv"],
+        vec!["plot", "sweep", opt, "-o", "figs"],
+    ] {
+        let out = snake(&args, &dir);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {}", stderr(&out));
+        assert!(
+            stderr(&out).contains("snake-cli optimize"),
+            "{args:?}: {}",
+            stderr(&out)
+        );
+        assert!(!dir.join("r.csv").exists() && !dir.join("s.csv").exists());
+    }
     // A bad output path fails before anything runs, too.
     write_opt(
         &dir,

@@ -789,7 +789,8 @@ mod tests {
     #[test]
     fn the_size_estimate_is_close_to_a_real_csv() {
         let scenario = crate::Scenario::paper();
-        let mut sim = crate::Simulation::from_scenario(&scenario.to_valid("paper").unwrap()).unwrap();
+        let mut sim =
+            crate::Simulation::from_scenario(&scenario.to_valid("paper").unwrap()).unwrap();
         let mut samples = Vec::new();
         sim.run(&scenario.output_times(), None, &mut samples)
             .unwrap();
