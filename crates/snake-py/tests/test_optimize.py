@@ -472,7 +472,7 @@ def test_optimize_keyword_typos_are_named_plainly(paper_toml):
     with pytest.raises(snake_rs.ScenarioError) as info:
         snake_rs.optimize(**kw)
     message = str(info.value)
-    assert "unknown field `popsize`" in message and "`population`" in message
+    assert "unknown key `popsize`" in message and "`population`" in message
     assert "line" not in message  # no reference to text the user did not write
 
 

@@ -64,8 +64,8 @@ pub use summary::{
     Summary, METRIC_COLUMNS, TRAILING_COLUMNS,
 };
 pub use sweep::{
-    apply_set, case_file_name, describe, key_kind, spaced, typed_values, value_text, Case, Chunk,
-    KeyKind, Parameter, Spacing, Sweep, MAX_CASES,
+    apply_set, apply_set_table, case_file_name, describe, key_kind, spaced, typed_values,
+    value_text, Case, Chunk, KeyKind, Parameter, Spacing, Sweep, MAX_CASES,
 };
 
 /// Shortest text that reads back to the same f64 (as in the trajectory

@@ -57,7 +57,7 @@ use snake_core::Scenario;
 
 use crate::evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};
 use crate::summary::METRIC_COLUMNS;
-use crate::sweep::apply_set;
+use crate::sweep::apply_set_table;
 use crate::{format_number, Error};
 
 /// Most evaluations one optimisation may ask for.
@@ -358,24 +358,19 @@ impl OptimizeSpec {
     /// `dir`. Every error names the file, the key and the rule.
     pub fn from_toml_str(text: &str, source: &str, dir: &Path) -> Result<OptimizeSpec, Error> {
         let bad = |message: String| Error::input(format!("{source}: {message}"));
-        let file: OptFile =
-            toml::from_str(text).map_err(|e| bad(e.to_string().trim_end().to_string()))?;
+        let file: OptFile = toml::from_str(text).map_err(|e| {
+            bad(snake_core::scenario::plain_toml_error(
+                text,
+                &e,
+                &["set", "cmaes"],
+                &["parameter"],
+            ))
+        })?;
 
         let base_path = dir.join(&file.base);
         let base = Scenario::from_file(&base_path)
             .map_err(|e| bad(format!("base scenario `{}`: {e}", file.base)))?;
-        let mut set = Vec::new();
-        for (name, value) in &file.set {
-            match value {
-                toml::Value::Table(fields) => set.extend(
-                    fields
-                        .iter()
-                        .map(|(f, v)| (format!("{name}.{f}"), v.clone())),
-                ),
-                other => set.push((name.clone(), other.clone())),
-            }
-        }
-        let base = apply_set(base, &set, &format!("{source} [set]"))?;
+        let base = apply_set_table(base, &file.set, &format!("{source} [set]"))?;
 
         let objective = match (&file.maximize, &file.minimize) {
             (Some(v), None) => parse_objective(Sense::Maximize, v).map_err(|m| bad(format!("`maximize`: {m}")))?,

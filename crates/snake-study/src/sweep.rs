@@ -246,6 +246,25 @@ pub fn apply_set(
         .map_err(Error::input)
 }
 
+/// Applies a file's `[set]` table to `base` with [`apply_set`]: section
+/// tables (`[set] friction.ct = 1`, i.e. `{ friction = { ct = 1 } }`) or
+/// quoted full keys (`"friction.ct" = 1`). Sweep and optimisation files
+/// share it.
+pub fn apply_set_table(base: Scenario, set: &toml::Table, source: &str) -> Result<Scenario, Error> {
+    let mut assignments = Vec::new();
+    for (name, value) in set {
+        match value {
+            toml::Value::Table(fields) => assignments.extend(
+                fields
+                    .iter()
+                    .map(|(f, v)| (format!("{name}.{f}"), v.clone())),
+            ),
+            other => assignments.push((name.clone(), other.clone())),
+        }
+    }
+    apply_set(base, &assignments, source)
+}
+
 impl Sweep {
     /// Reads and validates a sweep file; `periods` (from the command line)
     /// overrides the file's `[metrics] periods`.
@@ -281,20 +300,7 @@ impl Sweep {
         let base = Scenario::from_file(&base_path)
             .map_err(|e| bad(format!("base scenario `{}`: {e}", file.base)))?;
 
-        // [set]: section tables (`friction.ct = 1`) or quoted full keys
-        // (`"friction.ct" = 1`).
-        let mut set = Vec::new();
-        for (name, value) in &file.set {
-            match value {
-                toml::Value::Table(fields) => set.extend(
-                    fields
-                        .iter()
-                        .map(|(f, v)| (format!("{name}.{f}"), v.clone())),
-                ),
-                other => set.push((name.clone(), other.clone())),
-            }
-        }
-        let base = apply_set(base, &set, &format!("{source} [set]"))?;
+        let base = apply_set_table(base, &file.set, &format!("{source} [set]"))?;
 
         let design = file.design.unwrap_or_default();
         if file.parameter.is_empty() {

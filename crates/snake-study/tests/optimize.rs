@@ -258,7 +258,7 @@ fn bad_optimisation_files_name_the_key_and_rule() {
         ),
         (
             format!("maximize = \"mean_forward_velocity\"\n{p}[cmaes]\nsigma = 0.3\n"),
-            &["unknown field `sigma`"],
+            &["unknown key `sigma`"],
         ),
         (
             format!("maximize = \"mean_forward_velocity\"\nminimize = \"energy\"\n{p}"),
