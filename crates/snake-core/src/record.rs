@@ -89,9 +89,10 @@ pub fn column_names(links: usize) -> Vec<String> {
     names
 }
 
-/// The per-link and per-joint column groups, in table order, with whether
-/// each has one column per link (else one per joint).
-const GROUPS: [(&str, bool); 7] = [
+/// The per-link and per-joint column groups of the CSV (`theta_1` …), in
+/// table order, with whether each has one column per link (else one per
+/// joint).
+pub const COLUMN_GROUPS: [(&str, bool); 7] = [
     ("theta", true),
     ("dtheta", true),
     ("phi", false),
@@ -205,7 +206,7 @@ impl ColumnSelection {
             let (prefix, suffix) = item.rsplit_once('_').ok_or_else(unknown)?;
             let mut start = LEADING.len();
             let mut found = None;
-            for (group, per_link) in GROUPS {
+            for (group, per_link) in COLUMN_GROUPS {
                 let count = if per_link { links } else { joints };
                 if group == prefix {
                     found = Some((start, count));
@@ -273,7 +274,7 @@ fn column_name(index: usize, links: usize, guidance: GuidanceColumns) -> String 
     }
     let joints = links.saturating_sub(1);
     let mut start = LEADING.len();
-    for (group, per_link) in GROUPS {
+    for (group, per_link) in COLUMN_GROUPS {
         let count = if per_link { links } else { joints };
         if index < start + count {
             return format!("{group}_{}", index - start + 1);
@@ -291,7 +292,7 @@ fn column_name(index: usize, links: usize, guidance: GuidanceColumns) -> String 
 fn describe_columns(links: usize, guidance: GuidanceColumns) -> String {
     let joints = links.saturating_sub(1);
     let mut parts: Vec<String> = LEADING.iter().map(|c| format!("`{c}`")).collect();
-    for (group, per_link) in GROUPS {
+    for (group, per_link) in COLUMN_GROUPS {
         let count = if per_link { links } else { joints };
         parts.push(match count {
             1 => format!("`{group}_1` (`{group}_*`)"),

@@ -27,17 +27,7 @@ const SCALARS: [&str; 7] = ["t", "px", "py", "vx", "vy", "vt", "heading"];
 /// The scalar columns after the groups, in CSV order.
 const TRAILING: [&str; 1] = ["power"];
 
-/// The per-link and per-joint column groups after the scalars, in CSV order,
-/// with their lengths as a function of n: (name, per link?).
-const GROUPS: [(&str, bool); 7] = [
-    ("theta", true),
-    ("dtheta", true),
-    ("phi", false),
-    ("phi_ref", false),
-    ("u", false),
-    ("x", true),
-    ("y", true),
-];
+use snake_core::record::COLUMN_GROUPS as GROUPS;
 
 fn group_len(per_link: bool, links: usize) -> usize {
     if per_link {
