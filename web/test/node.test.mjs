@@ -38,7 +38,9 @@ function parseCsv(text) {
 }
 
 test('paper scenario: run() equals `snake-cli run configs/paper.toml` to 1e-9', (t) => {
-  const cli = process.env.SNAKE_CLI || join(root, 'target', 'release', 'snake-cli');
+  const cli =
+    process.env.SNAKE_CLI ||
+    join(process.env.CARGO_TARGET_DIR || join(root, 'target'), 'release', 'snake-cli');
   assert.ok(existsSync(cli), `${cli} is missing: cargo build --release -p snake-cli (or set SNAKE_CLI)`);
   const csvPath = join(out, 'paper-cli.csv');
   const started = Date.now();
