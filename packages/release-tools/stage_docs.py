@@ -50,6 +50,8 @@ PAGES = [
     ("architecture.md", None, "docs/architecture.md", None, ""),
     ("performance.md", None, "docs/performance.md", None, ""),
     ("scaling.md", None, "docs/scaling.md", None, ""),
+    ("optimization-python.md", None, "docs/optimization-python.md", None, ""),
+    ("rl.md", None, "docs/rl.md", None, ""),
     ("optimization.md", None, "docs/optimization.md", None, ""),
     ("reproduction.md", None, "docs/reproduction.md", None, ""),
     ("changelog.md", None, "CHANGELOG.md", None, ""),
