@@ -52,12 +52,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::Deserialize;
 use snake_cmaes::{CmaEs, Fitness, Options, RestartStart, Restarts};
-use snake_core::scenario::{read_text_bounded, MAX_INPUT_BYTES};
 use snake_core::Scenario;
 
 use crate::evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};
 use crate::summary::METRIC_COLUMNS;
-use crate::sweep::apply_set_table;
+use crate::sweep::{apply_set_table, StudyFile};
 use crate::{format_number, Error};
 
 /// Most evaluations one optimisation may ask for.
@@ -344,14 +343,8 @@ fn integer_in(v: &toml::Value, lo: i64, hi: i64) -> Option<i64> {
 impl OptimizeSpec {
     /// Reads and validates an optimisation file.
     pub fn from_file(path: &Path) -> Result<OptimizeSpec, Error> {
-        let source = path.display().to_string();
-        let text = read_text_bounded(path, MAX_INPUT_BYTES)
-            .map_err(|e| Error::input(format!("{source}: cannot read optimisation file: {e}")))?;
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        OptimizeSpec::from_toml_str(&text, &source, &dir)
+        let file = StudyFile::read(path, "optimisation")?;
+        OptimizeSpec::from_toml_str(&file.text, &file.source, &file.dir)
     }
 
     /// Parses and validates optimisation text; `base` is resolved against

@@ -246,6 +246,29 @@ pub fn apply_set(
         .map_err(Error::input)
 }
 
+/// A study file (sweep or optimisation) read for parsing: its text, its
+/// name for messages, and the directory its `base` is relative to.
+pub(crate) struct StudyFile {
+    pub text: String,
+    pub source: String,
+    pub dir: PathBuf,
+}
+
+impl StudyFile {
+    /// Reads `path` (bounded, as scenario files are); `kind` names the
+    /// file in the error ("sweep", "optimisation").
+    pub fn read(path: &Path, kind: &str) -> Result<StudyFile, Error> {
+        let source = path.display().to_string();
+        let text = read_text_bounded(path, MAX_INPUT_BYTES)
+            .map_err(|e| Error::input(format!("{source}: cannot read {kind} file: {e}")))?;
+        let dir = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        Ok(StudyFile { text, source, dir })
+    }
+}
+
 /// Applies a file's `[set]` table to `base` with [`apply_set`]: section
 /// tables (`[set] friction.ct = 1`, i.e. `{ friction = { ct = 1 } }`) or
 /// quoted full keys (`"friction.ct" = 1`). Sweep and optimisation files
@@ -269,14 +292,8 @@ impl Sweep {
     /// Reads and validates a sweep file; `periods` (from the command line)
     /// overrides the file's `[metrics] periods`.
     pub fn from_file(path: &Path, periods: Option<u32>) -> Result<Sweep, Error> {
-        let source = path.display().to_string();
-        let text = read_text_bounded(path, MAX_INPUT_BYTES)
-            .map_err(|e| Error::input(format!("{source}: cannot read sweep file: {e}")))?;
-        let dir = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        Sweep::from_toml_str(&text, &source, &dir, periods)
+        let file = StudyFile::read(path, "sweep")?;
+        Sweep::from_toml_str(&file.text, &file.source, &file.dir, periods)
     }
 
     /// Parses and validates sweep text; `base` is resolved against `dir`.
