@@ -386,21 +386,27 @@ function axes(ctx, w, h, xr, yr, opts = {}) {
   return { X, Y, left, top, pw, ph };
 }
 
+/** Index of the first sample of the sorted times `t` to draw from for a
+ * window starting at `t0`: the last one before `t0` (so the line enters
+ * the plot from its left edge), or 0. */
+function firstVisible(t, t0) {
+  let lo = 0;
+  let hi = t.length;
+  while (lo < hi) {
+    const mid = (lo + hi) >> 1;
+    if (t[mid] < t0) lo = mid + 1;
+    else hi = mid;
+  }
+  return Math.max(0, lo - 1);
+}
+
 /** Forward velocity (cm/s) against time over the last `span` seconds. */
 export function drawVelocityPlot(canvas, hist, now, span) {
   const { ctx, w, h } = fitCanvas(canvas);
   ctx.clearRect(0, 0, w, h);
   const t1 = Math.max(now, span);
   const t0 = t1 - span;
-  // Histories are sorted by time: find the first visible sample.
-  let lo = 0;
-  let hi = hist.t.length;
-  while (lo < hi) {
-    const mid = (lo + hi) >> 1;
-    if (hist.t[mid] < t0) lo = mid + 1;
-    else hi = mid;
-  }
-  const from = Math.max(0, lo - 1);
+  const from = firstVisible(hist.t, t0);
   let ymin = 0;
   let ymax = 0;
   for (let i = from; i < hist.t.length; i++) {
@@ -545,14 +551,7 @@ export function drawErrorPlot(canvas, hist, now, span) {
   ctx.clearRect(0, 0, w, h);
   const t1 = Math.max(now, span);
   const t0 = t1 - span;
-  let lo = 0;
-  let hi = hist.t.length;
-  while (lo < hi) {
-    const mid = (lo + hi) >> 1;
-    if (hist.t[mid] < t0) lo = mid + 1;
-    else hi = mid;
-  }
-  const from = Math.max(0, lo - 1);
+  const from = firstVisible(hist.t, t0);
   // Zero is always in view: the line the error should settle on.
   let ymin = 0;
   let ymax = 0;
