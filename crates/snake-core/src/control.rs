@@ -87,6 +87,55 @@ impl Controller {
     }
 }
 
+/// The derivatives of a controller's torque u_i with respect to its own
+/// joint's φ_i, φ̇_i, φ_i,ref and φ̇_i,ref: constant and the same for every
+/// joint (u_i depends on no other joint's values). From
+/// [`Controller::command_derivative`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandDerivative {
+    /// ∂u_i/∂φ_i (N·m/rad).
+    pub phi: f64,
+    /// ∂u_i/∂φ̇_i (N·m·s/rad).
+    pub phi_rate: f64,
+    /// ∂u_i/∂φ_i,ref (N·m/rad).
+    pub phi_ref: f64,
+    /// ∂u_i/∂φ̇_i,ref (N·m·s/rad).
+    pub phi_ref_rate: f64,
+}
+
+impl Controller {
+    /// The derivatives of the torques of [`command`](Self::command) with
+    /// respect to φ, φ̇ and the references (before any torque limit):
+    /// (−kp, −kd, kp, 0) for [`Controller::Pd`], (−kp, −kd, kp, kd) for
+    /// [`Controller::PdReferenceRate`], zero for [`Controller::External`]
+    /// (held torques). `None` for [`Controller::FeedbackLinearizing`],
+    /// whose command is an acceleration that the model turns into torques
+    /// through its state-dependent terms.
+    pub fn command_derivative(&self) -> Option<CommandDerivative> {
+        match *self {
+            Controller::Pd { kp, kd } => Some(CommandDerivative {
+                phi: -kp,
+                phi_rate: -kd,
+                phi_ref: kp,
+                phi_ref_rate: 0.0,
+            }),
+            Controller::PdReferenceRate { kp, kd } => Some(CommandDerivative {
+                phi: -kp,
+                phi_rate: -kd,
+                phi_ref: kp,
+                phi_ref_rate: kd,
+            }),
+            Controller::External => Some(CommandDerivative {
+                phi: 0.0,
+                phi_rate: 0.0,
+                phi_ref: 0.0,
+                phi_ref_rate: 0.0,
+            }),
+            Controller::FeedbackLinearizing { .. } => None,
+        }
+    }
+}
+
 /// Clamps every torque to [−`limit`, `limit`] (N·m) when a limit is given
 /// (a limit that is not a number > 0 clamps to it as given, without panic;
 /// scenario validation only lets finite limits > 0 through).

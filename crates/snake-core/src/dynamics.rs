@@ -12,6 +12,7 @@ use crate::friction::Friction;
 use crate::gait::Serpenoid;
 use crate::guidance::{Guidance, GuidanceOutput};
 use crate::integrate::{EventAction, EventDirection, OdeSystem};
+use crate::jacobian::{JacobianWorkspace, TorqueLaw};
 use crate::robot::{Robot, RobotParams};
 
 /// Where each quantity sits in the state vector
@@ -298,6 +299,8 @@ pub struct SnakeModel {
     formulation: Formulation,
     scratch: Scratch,
     banded: BandedWorkspace,
+    /// Work space of the analytic Jacobian ([`crate::jacobian`]).
+    jacobian: JacobianWorkspace,
 }
 
 impl SnakeModel {
@@ -328,7 +331,9 @@ impl SnakeModel {
         if dense {
             robot.build_dense_matrices();
         }
+        let jacobian = JacobianWorkspace::new(&robot);
         SnakeModel {
+            jacobian,
             robot,
             friction: friction.into(),
             gait,
@@ -800,6 +805,38 @@ impl OdeSystem for SnakeModel {
             Formulation::Banded => self.rhs_banded(state, dydt),
             _ => self.rhs_reduced(state, dydt),
         }
+    }
+
+    /// The analytic Jacobian of [`crate::jacobian`] (both formulations),
+    /// up to [`crate::jacobian::ANALYTIC_JACOBIAN_MAX_LINKS`] links and for
+    /// every controller but feedback linearisation; otherwise false (the
+    /// integrator takes finite differences).
+    fn jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &[f64],
+        rows: usize,
+        jacobian: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        if !self.jacobian.is_available()
+            || self.controller.is_model_based()
+            || y.len() != self.layout().dimension()
+        {
+            return false;
+        }
+        self.compute_torques(t, y);
+        let gait = self.gait_at(y);
+        let law = TorqueLaw {
+            controller: &self.controller,
+            gait: &gait,
+            guidance: self.guidance.as_ref(),
+            torque_limit: self.torque_limit,
+            torques: &self.scratch.torques,
+        };
+        self.jacobian
+            .evaluate(&self.friction, law, t, y, dydt, rows, jacobian, dfdt)
     }
 
     /// One event function with path following: s − L_k on the active

@@ -36,6 +36,7 @@ pub mod gait;
 pub mod guidance;
 pub mod integrate;
 pub mod io;
+pub mod jacobian;
 pub mod metrics;
 pub mod record;
 pub mod robot;

@@ -129,6 +129,37 @@ pub trait OdeSystem {
         let _ = index;
         false
     }
+
+    /// An analytic Jacobian, if the system has one at (t, y): writes the
+    /// last `rows` rows of ∂f/∂y into `jacobian` by columns (column j at
+    /// `jacobian[j * rows..(j + 1) * rows]`, j < [`dimension`](Self::dimension)),
+    /// and ∂f/∂t (all `dimension` entries, 1/s × the units of f) into
+    /// `dfdt`, and returns true. `rows` is the dimension, or with a
+    /// [`kinematic_split`](Self::kinematic_split) `Some(m)` only m (the
+    /// velocity rows; the position rows are the identity on v). `dydt` is
+    /// f(t, y), already evaluated by the caller.
+    ///
+    /// Returning false means "not available here" (the default): the
+    /// integrator then builds J and ∂f/∂t by finite differences, one
+    /// right-hand-side evaluation per column and one for t, as it would
+    /// without the method. A system may decline case by case (a law it
+    /// does not differentiate, a size where differences are cheaper); it
+    /// must then leave nothing it relies on changed. Components declared
+    /// independent ([`is_independent_of`](Self::is_independent_of)) must
+    /// get zero columns. Must not allocate if the integrator is to stay
+    /// allocation-free.
+    fn jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &[f64],
+        rows: usize,
+        jacobian: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let _ = (t, y, dydt, rows, jacobian, dfdt);
+        false
+    }
 }
 
 /// Which sign changes of an event function count as events.

@@ -340,10 +340,12 @@ impl Rosenbrock {
         Ok(())
     }
 
-    /// J by forward differences and ∂f/∂t at the current point, from f0
-    /// there. With a kinematic split (m > 0) only the lower m rows are
-    /// kept, after checking that f's upper half is v there (else the
-    /// stepper falls back to the dense treatment for good).
+    /// J and ∂f/∂t at the current point, from f0 there: the system's
+    /// analytic Jacobian ([`OdeSystem::jacobian`]) when it has one (no
+    /// right-hand-side evaluation), else forward differences. With a
+    /// kinematic split (m > 0) only the lower m rows are kept, after
+    /// checking that f's upper half is v there (else the stepper falls
+    /// back to the dense treatment for good).
     fn evaluate_jacobian<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
@@ -359,6 +361,14 @@ impl Rosenbrock {
         // Rows kept: all (dense) or the lower m.
         let (first_row, rows) = if m > 0 { (m, m) } else { (0, n) };
         let (t, y) = (self.t, &mut self.y);
+        let analytic = system.jacobian(
+            t,
+            y,
+            &self.f0,
+            rows,
+            &mut self.jacobian[..n * rows],
+            &mut self.dfdt,
+        );
         let typical = self.options.atol / self.options.rtol;
         let sqrt_eps = f64::EPSILON.sqrt();
         let mut columns = 0u64;
@@ -366,6 +376,9 @@ impl Rosenbrock {
             let column = &mut self.jacobian[j * rows..(j + 1) * rows];
             if self.independent[j] || system.is_independent_of(j) {
                 column.fill(0.0);
+                continue;
+            }
+            if analytic {
                 continue;
             }
             let yj = y[j];
@@ -384,8 +397,10 @@ impl Rosenbrock {
                 column[i] = (f1[i] - f0[i]) * inv;
             }
         }
-        self.evaluate_time_derivative(system);
-        self.stats.rhs_evaluations += columns + 1;
+        if !analytic {
+            self.evaluate_time_derivative(system);
+            self.stats.rhs_evaluations += columns + 1;
+        }
         self.stats.jacobian_evaluations += 1;
         if self.jacobian[..n * rows]
             .iter()

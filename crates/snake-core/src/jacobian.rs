@@ -1,0 +1,479 @@
+//! The analytic Jacobian of the snake model (docs/model.md, "Analytic
+//! Jacobian"), for the stiff integrator: ∂f/∂y and ∂f/∂t of the state
+//! derivative f = (θ̇, ṗ, θ̈, p̈) of [`crate::SnakeModel`], through
+//! [`crate::integrate::OdeSystem::jacobian`].
+//!
+//! Derived from the reduced equations M(θ)θ̈ = r and n·m·p̈ = Σ f_i, with
+//! r_i = (Dᵀu)_i − c_θ J θ̇_i + l (sin θ_i (K f_x)_i − cos θ_i (K f_y)_i)
+//! − ml² (sin θ_i (V Cθ̇²)_i − cos θ_i (V Sθ̇²)_i):
+//!
+//! * ∂θ̈/∂v = M⁻¹ (∂r/∂v − (∂M/∂v) θ̈), where only the angles move M
+//!   (∂M/∂θ_k has only row and column k) and θ̈ is the derivative the
+//!   integrator has already evaluated; p̈ directly from the friction
+//!   forces;
+//! * the friction forces through the link velocities
+//!   Ẋ = l KᵀSθ̇ + e ṗx, Ẏ = −l KᵀCθ̇ + e ṗy and each link's angle, with
+//!   the per-link derivatives of [`crate::friction::Friction::force_derivative`];
+//!   the products K diag(g) Kᵀ of the four velocity derivatives g give
+//!   every θ and θ̇ column at once;
+//! * the torques u through the controller's constant gains
+//!   ([`crate::Controller::command_derivative`]) on φ = Dθ, φ̇ = Dθ̇ and the
+//!   references, zero where a torque limit binds; the guidance's joint
+//!   offset φ0(θ̄, px, py) by central differences of the guidance law
+//!   alone (three scalar inputs, six evaluations of a few operations);
+//! * ∂f/∂t through the references φ_ref(t), φ̇_ref(t) only.
+//!
+//! The banded formulation computes the same accelerations, so the same
+//! Jacobian serves it (a test checks both against central differences of
+//! the right-hand side). The cost is O(n³) (the four n×n products, the
+//! Cholesky factorisation of M and 2n + 2 solves), against the O(n²) of
+//! the 2n + 3 right-hand-side evaluations of the finite differences in the
+//! banded form; it is used up to [`ANALYTIC_JACOBIAN_MAX_LINKS`] links.
+//! [`crate::Controller::FeedbackLinearizing`] is not covered (its torques
+//! depend on the whole model through M⁻¹): the integrator then uses
+//! finite differences.
+
+use nalgebra::DMatrix;
+
+use crate::banded::chain_link_velocities;
+use crate::control::{CommandDerivative, Controller};
+use crate::dynamics::{cholesky_factor_lower, cholesky_solve_factored};
+use crate::friction::{ForceDerivative, Friction};
+use crate::gait::{GaitForm, Serpenoid};
+use crate::guidance::Guidance;
+use crate::robot::Robot;
+
+/// Largest number of links for which the model provides its analytic
+/// Jacobian; above it [`crate::integrate::OdeSystem::jacobian`] declines
+/// and the stiff integrator takes finite differences. Measured with
+/// `cargo bench --bench stiff -- links`: see docs/performance.md.
+pub const ANALYTIC_JACOBIAN_MAX_LINKS: usize = 40;
+
+/// What the torque law of the model is at the point of the Jacobian.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TorqueLaw<'a> {
+    /// The joint controller.
+    pub controller: &'a Controller,
+    /// The gait in force (with the guidance's offset, if on).
+    pub gait: &'a Serpenoid,
+    /// The guidance, if on.
+    pub guidance: Option<&'a Guidance>,
+    /// The torque limit (N·m), if any.
+    pub torque_limit: Option<f64>,
+    /// The torques u at the point (after the limit), n − 1 (N·m).
+    pub torques: &'a [f64],
+}
+
+/// Preallocated work space of the analytic Jacobian, made with the model
+/// (nothing is allocated when it is evaluated).
+#[derive(Debug, Clone)]
+pub struct JacobianWorkspace {
+    inner: Option<Box<Inner>>,
+}
+
+#[derive(Debug, Clone)]
+struct Inner {
+    /// A copy of the robot with its dense matrices K, Kᵀ, V built (the
+    /// model's own robot builds them only in the reduced form).
+    robot: Robot,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    link_vx: Vec<f64>,
+    link_vy: Vec<f64>,
+    /// Per-link friction force and derivatives.
+    force: Vec<ForceDerivative>,
+    /// K f_x, K f_y.
+    k_fx: Vec<f64>,
+    k_fy: Vec<f64>,
+    /// K g for g = ∂f_x/∂ẋ, ∂f_x/∂ẏ, ∂f_y/∂ẋ, ∂f_y/∂ẏ (per link).
+    k_g: [Vec<f64>; 4],
+    /// K diag(g) Kᵀ for the same four g (symmetric, both triangles).
+    q: [DMatrix<f64>; 4],
+    /// V Cθ̇², V Sθ̇².
+    v_cos_rate_sq: Vec<f64>,
+    v_sin_rate_sq: Vec<f64>,
+    /// M(θ), then its Cholesky factor (lower triangle).
+    mass: DMatrix<f64>,
+    /// Joint-sized buffers: references, their rates and accelerations,
+    /// the torque-limit mask (1 where the torque is free, 0 where the limit
+    /// binds), and one torque derivative ∂u/∂y_j.
+    phi_ref: Vec<f64>,
+    phi_ref_rate: Vec<f64>,
+    phi_ref_acceleration: Vec<f64>,
+    free: Vec<f64>,
+    du: Vec<f64>,
+}
+
+impl JacobianWorkspace {
+    /// The work space for `robot` (allocates its dense matrices in a copy
+    /// of it), or an empty one above [`ANALYTIC_JACOBIAN_MAX_LINKS`] links.
+    pub fn new(robot: &Robot) -> JacobianWorkspace {
+        let n = robot.links();
+        if n > ANALYTIC_JACOBIAN_MAX_LINKS {
+            return JacobianWorkspace { inner: None };
+        }
+        let robot = robot.clone();
+        robot.build_dense_matrices();
+        let v = || vec![0.0; n];
+        let j = || vec![0.0; n - 1];
+        let mat = || DMatrix::zeros(n, n);
+        JacobianWorkspace {
+            inner: Some(Box::new(Inner {
+                robot,
+                sin: v(),
+                cos: v(),
+                link_vx: v(),
+                link_vy: v(),
+                force: vec![ForceDerivative::default(); n],
+                k_fx: v(),
+                k_fy: v(),
+                k_g: [v(), v(), v(), v()],
+                q: [mat(), mat(), mat(), mat()],
+                v_cos_rate_sq: v(),
+                v_sin_rate_sq: v(),
+                mass: mat(),
+                phi_ref: j(),
+                phi_ref_rate: j(),
+                phi_ref_acceleration: j(),
+                free: j(),
+                du: j(),
+            })),
+        }
+    }
+
+    /// Whether the analytic Jacobian is available for this robot's size.
+    pub fn is_available(&self) -> bool {
+        self.inner.is_some()
+    }
+
+    /// Fills the Jacobian as [`crate::integrate::OdeSystem::jacobian`]
+    /// describes (the last `rows` rows by columns, and ∂f/∂t) at (t, y),
+    /// `dydt` = f(t, y); false (nothing written) when the torque law is
+    /// not covered, the robot is too long or the sizes do not fit.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn evaluate(
+        &mut self,
+        friction: &Friction,
+        law: TorqueLaw<'_>,
+        t: f64,
+        y: &[f64],
+        dydt: &[f64],
+        rows: usize,
+        jacobian: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        let Some(ws) = self.inner.as_deref_mut() else {
+            return false;
+        };
+        let Some(gains) = law.controller.command_derivative() else {
+            return false;
+        };
+        let n = ws.sin.len();
+        let m = n + 2;
+        let dim = 2 * m;
+        if y.len() != dim
+            || dydt.len() != dim
+            || dfdt.len() != dim
+            || !(rows == m || rows == dim)
+            || jacobian.len() != dim * rows
+            || law.torques.len() != n - 1
+        {
+            return false;
+        }
+        ws.fill(friction, law, gains, t, y, dydt, rows, jacobian, dfdt);
+        true
+    }
+}
+
+impl Inner {
+    /// The work of [`JacobianWorkspace::evaluate`], sizes checked.
+    #[allow(clippy::too_many_arguments)]
+    fn fill(
+        &mut self,
+        friction: &Friction,
+        law: TorqueLaw<'_>,
+        gains: CommandDerivative,
+        t: f64,
+        y: &[f64],
+        dydt: &[f64],
+        rows: usize,
+        jacobian: &mut [f64],
+        dfdt: &mut [f64],
+    ) {
+        let n = self.sin.len();
+        let m = n + 2;
+        let dim = 2 * m;
+        let p = *self.robot.params();
+        let (l, mass, inertia) = (p.half_length, p.mass, p.inertia);
+        let ml2 = mass * l * l;
+        let inv_total_mass = 1.0 / (n as f64 * mass);
+        let theta = &y[..n];
+        let rate = &y[m..m + n];
+        let accel = &dydt[m..m + n];
+        let c_theta = friction.link_torque_coefficient();
+
+        // Per-link terms: sines, link velocities, friction and derivatives.
+        for i in 0..n {
+            let (s, c) = theta[i].sin_cos();
+            self.sin[i] = s;
+            self.cos[i] = c;
+        }
+        chain_link_velocities(
+            l,
+            theta,
+            rate,
+            (y[m + n], y[m + n + 1]),
+            &mut self.link_vx,
+            &mut self.link_vy,
+        );
+        let (mut sum_xx, mut sum_xy, mut sum_yx, mut sum_yy) = (0.0, 0.0, 0.0, 0.0);
+        for i in 0..n {
+            let d = friction.force_derivative(
+                mass,
+                self.sin[i],
+                self.cos[i],
+                self.link_vx[i],
+                self.link_vy[i],
+            );
+            sum_xx += d.fx_vx;
+            sum_xy += d.fx_vy;
+            sum_yx += d.fy_vx;
+            sum_yy += d.fy_vy;
+            self.force[i] = d;
+        }
+
+        // The products with K (rows of K are the columns of Kᵀ, contiguous)
+        // and V, and M(θ).
+        let kt = self.robot.k_transpose().as_slice();
+        let v = self.robot.v();
+        let k_row = |i: usize| &kt[i * n..(i + 1) * n];
+        for i in 0..n {
+            let ki = k_row(i);
+            let (mut fx, mut fy) = (0.0, 0.0);
+            let mut g = [0.0; 4];
+            for (a, d) in self.force.iter().enumerate() {
+                fx += ki[a] * d.fx;
+                fy += ki[a] * d.fy;
+                g[0] += ki[a] * d.fx_vx;
+                g[1] += ki[a] * d.fx_vy;
+                g[2] += ki[a] * d.fy_vx;
+                g[3] += ki[a] * d.fy_vy;
+            }
+            self.k_fx[i] = fx;
+            self.k_fy[i] = fy;
+            for (kg, g) in self.k_g.iter_mut().zip(g) {
+                kg[i] = g;
+            }
+            for k in 0..=i {
+                let kk = k_row(k);
+                let mut q = [0.0; 4];
+                for (a, d) in self.force.iter().enumerate() {
+                    let w = ki[a] * kk[a];
+                    q[0] += w * d.fx_vx;
+                    q[1] += w * d.fx_vy;
+                    q[2] += w * d.fy_vx;
+                    q[3] += w * d.fy_vy;
+                }
+                for (qm, q) in self.q.iter_mut().zip(q) {
+                    qm[(i, k)] = q;
+                    qm[(k, i)] = q;
+                }
+            }
+            let (mut vc, mut vs) = (0.0, 0.0);
+            for b in 0..n {
+                let w2 = rate[b] * rate[b];
+                vc += v[(i, b)] * self.cos[b] * w2;
+                vs += v[(i, b)] * self.sin[b] * w2;
+            }
+            self.v_cos_rate_sq[i] = vc;
+            self.v_sin_rate_sq[i] = vs;
+        }
+        for col in 0..n {
+            for row in col..n {
+                let cos_diff = self.cos[row] * self.cos[col] + self.sin[row] * self.sin[col];
+                self.mass[(row, col)] = ml2 * v[(row, col)] * cos_diff;
+            }
+            self.mass[(col, col)] += inertia;
+        }
+        cholesky_factor_lower(&mut self.mass);
+
+        // The torque law: which torques are free of the limit, the
+        // references' time derivatives, and the guidance's gradient.
+        let joints = n - 1;
+        for q in 0..joints {
+            self.free[q] = match law.torque_limit {
+                Some(limit) if law.torques[q].abs() >= limit => 0.0,
+                _ => 1.0,
+            };
+        }
+        law.gait.joint_references_with_acceleration(
+            t,
+            &mut self.phi_ref,
+            &mut self.phi_ref_rate,
+            &mut self.phi_ref_acceleration,
+        );
+        // ∂φ_ref,i/∂φ0: 1 in the joint form (the offset is added to each
+        // joint), 0 in the link form (it cancels).
+        let offset_gain = match law.gait.form {
+            GaitForm::Joints => gains.phi_ref,
+            GaitForm::Links => 0.0,
+        };
+        let (g_heading, g_px, g_py) = match law.guidance {
+            Some(guidance) if offset_gain != 0.0 => {
+                let heading = theta.iter().sum::<f64>() / n as f64;
+                let (dh, dx, dy) = offset_gradient(guidance, heading, y[n], y[n + 1]);
+                (
+                    offset_gain * dh / n as f64,
+                    offset_gain * dx,
+                    offset_gain * dy,
+                )
+            }
+            _ => (0.0, 0.0, 0.0),
+        };
+
+        // Column j of the Jacobian; rows [off, off + n) are θ̈, then p̈.
+        let off = rows - m;
+        for j in 0..dim {
+            let col = &mut jacobian[j * rows..(j + 1) * rows];
+            if off > 0 {
+                // The position rows: d(θ̇, ṗ)/dy is the identity on v.
+                col[..m].fill(0.0);
+                if j >= m {
+                    col[j - m] = 1.0;
+                }
+            }
+            let (acc, cm) = col[off..].split_at_mut(n);
+            // ∂u/∂y_j (before Dᵀ), the free torques only.
+            let du = &mut self.du;
+            if j < n {
+                let k = j;
+                for q in 0..joints {
+                    let dphi = if q == k {
+                        1.0
+                    } else if q + 1 == k {
+                        -1.0
+                    } else {
+                        0.0
+                    };
+                    du[q] = self.free[q] * (gains.phi * dphi + g_heading);
+                }
+            } else if j == n || j == n + 1 {
+                let g = if j == n { g_px } else { g_py };
+                for q in 0..joints {
+                    du[q] = self.free[q] * g;
+                }
+            } else if j < m + n {
+                let k = j - m;
+                for q in 0..joints {
+                    let dphi = if q == k {
+                        1.0
+                    } else if q + 1 == k {
+                        -1.0
+                    } else {
+                        0.0
+                    };
+                    du[q] = self.free[q] * gains.phi_rate * dphi;
+                }
+            } else {
+                du.fill(0.0);
+            }
+            // Dᵀ ∂u/∂y_j.
+            for i in 0..n {
+                acc[i] = if i < joints { du[i] } else { 0.0 } - if i > 0 { du[i - 1] } else { 0.0 };
+            }
+            let (s, c) = (&self.sin, &self.cos);
+            if j < n {
+                // Column θ_k.
+                let k = j;
+                let (sk, ck, wk) = (s[k], c[k], rate[k]);
+                let dk = self.force[k];
+                let [qxx, qxy, qyx, qyy] = &self.q;
+                let mut diag_mass = 0.0;
+                for i in 0..n {
+                    let cos_diff = c[i] * ck + s[i] * sk;
+                    let sin_diff = s[i] * ck - c[i] * sk;
+                    let kik = kt[i * n + k];
+                    let kdfx = l * wk * (ck * qxx[(i, k)] + sk * qxy[(i, k)]) + kik * dk.fx_theta;
+                    let kdfy = l * wk * (ck * qyx[(i, k)] + sk * qyy[(i, k)]) + kik * dk.fy_theta;
+                    let vik = v[(i, k)];
+                    acc[i] += l * (s[i] * kdfx - c[i] * kdfy) + ml2 * vik * wk * wk * cos_diff
+                        - ml2 * vik * sin_diff * accel[k];
+                    // ∂M/∂θ_k's row k: ml² V_ki sin(θ_k − θ_i) θ̈_i.
+                    diag_mass -= vik * sin_diff * accel[i];
+                }
+                acc[k] += l * (ck * self.k_fx[k] + sk * self.k_fy[k])
+                    - ml2 * (ck * self.v_cos_rate_sq[k] + sk * self.v_sin_rate_sq[k])
+                    + ml2 * diag_mass;
+                let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
+                cm[0] = (l * wk * (ck * kgxx[k] + sk * kgxy[k]) + dk.fx_theta) * inv_total_mass;
+                cm[1] = (l * wk * (ck * kgyx[k] + sk * kgyy[k]) + dk.fy_theta) * inv_total_mass;
+            } else if j < m {
+                // Columns px, py: the torques only.
+                cm[0] = 0.0;
+                cm[1] = 0.0;
+            } else if j < m + n {
+                // Column θ̇_k.
+                let k = j - m;
+                let (sk, ck, wk) = (s[k], c[k], rate[k]);
+                let [qxx, qxy, qyx, qyy] = &self.q;
+                for i in 0..n {
+                    let sin_diff = s[i] * ck - c[i] * sk;
+                    let kdfx = l * (sk * qxx[(i, k)] - ck * qxy[(i, k)]);
+                    let kdfy = l * (sk * qyx[(i, k)] - ck * qyy[(i, k)]);
+                    acc[i] +=
+                        l * (s[i] * kdfx - c[i] * kdfy) - 2.0 * ml2 * wk * v[(i, k)] * sin_diff;
+                }
+                acc[k] -= c_theta * inertia;
+                let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
+                cm[0] = l * (sk * kgxx[k] - ck * kgxy[k]) * inv_total_mass;
+                cm[1] = l * (sk * kgyx[k] - ck * kgyy[k]) * inv_total_mass;
+            } else {
+                // Columns ṗx (g = ∂f/∂ẋ) and ṗy (∂f/∂ẏ).
+                let (kgx, kgy, sx, sy) = if j == m + n {
+                    (&self.k_g[0], &self.k_g[2], sum_xx, sum_yx)
+                } else {
+                    (&self.k_g[1], &self.k_g[3], sum_xy, sum_yy)
+                };
+                for i in 0..n {
+                    acc[i] += l * (s[i] * kgx[i] - c[i] * kgy[i]);
+                }
+                cm[0] = sx * inv_total_mass;
+                cm[1] = sy * inv_total_mass;
+            }
+            cholesky_solve_factored(&self.mass, acc);
+        }
+
+        // ∂f/∂t = (0, 0, M⁻¹ Dᵀ ∂u/∂t, 0): the references only.
+        for q in 0..joints {
+            self.du[q] = self.free[q]
+                * (gains.phi_ref * self.phi_ref_rate[q]
+                    + gains.phi_ref_rate * self.phi_ref_acceleration[q]);
+        }
+        dfdt.fill(0.0);
+        let acc = &mut dfdt[m..m + n];
+        for i in 0..n {
+            acc[i] = if i < joints { self.du[i] } else { 0.0 }
+                - if i > 0 { self.du[i - 1] } else { 0.0 };
+        }
+        cholesky_solve_factored(&self.mass, acc);
+    }
+}
+
+/// ∂φ0/∂(θ̄, px, py) of the guidance's joint offset at (θ̄, px, py), by
+/// central differences of the guidance law alone (increments 1e-6 rad and
+/// 1e-6·max(1, |p|) m: truncation ~1e-12, rounding ~1e-10 relative).
+/// Where the offset saturates at ±φ0_max the law is flat and the
+/// difference zero (within an increment of the corner).
+fn offset_gradient(guidance: &Guidance, heading: f64, px: f64, py: f64) -> (f64, f64, f64) {
+    let offset = |h: f64, x: f64, y: f64| guidance.evaluate(h, x, y).offset;
+    let central = |x: f64, f: &dyn Fn(f64) -> f64| {
+        let d = 1e-6 * x.abs().max(1.0);
+        let (lo, hi) = (x - d, x + d);
+        (f(hi) - f(lo)) / (hi - lo)
+    };
+    (
+        central(heading, &|h| offset(h, px, py)),
+        central(px, &|x| offset(heading, x, py)),
+        central(py, &|y| offset(heading, px, y)),
+    )
+}
