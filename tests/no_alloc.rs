@@ -169,3 +169,64 @@ fn the_book_model_options_do_not_allocate() {
         }
     }
 }
+
+/// The stiff method with the model's analytic Jacobian (up to
+/// `ANALYTIC_JACOBIAN_MAX_LINKS` links; finite differences above, and for
+/// feedback linearisation): no allocation in a step, nor in a Jacobian
+/// evaluated directly.
+#[test]
+fn a_stiff_step_with_the_analytic_jacobian_does_not_allocate() {
+    let options: &[&[&str]] = &[
+        &[],
+        &["friction.model=coulomb", "controller.max_torque=0.5"],
+        &[
+            "gait.applied_to=joints",
+            "guidance.kind=path",
+            "guidance.waypoints=[[0.0, 0.0], [3.0, 1.0]]",
+            "controller.kind=pd_reference_rate",
+        ],
+        &[
+            "controller.kind=feedback_linearizing",
+            "controller.kp=20",
+            "controller.kd=5",
+        ],
+    ];
+    for set in options {
+        for form in ["reduced", "banded"] {
+            for links in [5usize, 20, 50] {
+                let s = scenario(links, form)
+                    .with_overrides_str(set, "test")
+                    .unwrap()
+                    .with_override_str("solver.method=stiff", "test")
+                    .unwrap();
+                let mut model = s.to_valid("test").unwrap().build_model();
+                let n = links;
+                let dim = 2 * n + 4;
+                let mut state = vec![0.0; dim];
+                for i in 0..n {
+                    state[i] = 0.4 * (i as f64).sin();
+                    state[n + 2 + i] = 0.3 * (i as f64).cos();
+                }
+                let mut dydt = vec![0.0; dim];
+                model.rhs(0.3, &state, &mut dydt);
+                let (mut jac, mut dfdt) = (vec![0.0; dim * (n + 2)], vec![0.0; dim]);
+                let (count, analytic) = allocations_in(|| {
+                    model.jacobian(0.3, &state, &dydt, n + 2, &mut jac, &mut dfdt)
+                });
+                assert_eq!(count, 0, "{set:?}, {form}, n = {links}: a Jacobian allocated");
+                let covered = links <= snake_core::jacobian::ANALYTIC_JACOBIAN_MAX_LINKS
+                    && !model.controller().is_model_based();
+                assert_eq!(analytic, covered, "{set:?}, {form}, n = {links}");
+                let mut sim = Simulation::from_scenario(&s.to_valid("test").unwrap()).unwrap();
+                let (count, _) = allocations_in(|| {
+                    for _ in 0..30 {
+                        sim.step().unwrap();
+                    }
+                    sim.observe().power
+                });
+                assert_eq!(count, 0, "{set:?}, {form}, n = {links}: a stiff step allocated");
+                assert!(sim.stats().jacobian_evaluations > 0);
+            }
+        }
+    }
+}
