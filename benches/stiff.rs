@@ -38,12 +38,15 @@ enum Method {
     /// Rodas5P with one Jacobian for up to `reuse` steps. `structured`:
     /// the model as the CLI runs it, declaring its structure (q' = v: a
     /// half Jacobian and (n+2)×(n+2) solves; the CM position's zero
-    /// columns skipped); otherwise the model seen as an opaque system
-    /// (every row, 2n+4 dense solves) with only the CM columns declared,
-    /// the best of the earlier implementation.
+    /// columns skipped) and its analytic Jacobian; otherwise the model seen
+    /// as an opaque system (every row, 2n+4 dense solves, finite
+    /// differences) with only the CM columns declared, the best of the
+    /// earlier implementation. `fd`: the structured model with its
+    /// analytic Jacobian hidden (finite differences, as before it existed).
     Rodas5p {
         reuse: u32,
         structured: bool,
+        fd: bool,
     },
     /// `solver.method = "auto"`: Dormand–Prince switching to Rodas5P.
     Auto,
@@ -53,9 +56,14 @@ impl Method {
     fn label(self) -> String {
         match self {
             Method::Dopri5 => "dopri5".into(),
-            Method::Rodas5p { reuse, structured } => format!(
-                "rodas5p{}{}",
+            Method::Rodas5p {
+                reuse,
+                structured,
+                fd,
+            } => format!(
+                "rodas5p{}{}{}",
                 if structured { "" } else { " dense" },
+                if structured && fd { " fd" } else { "" },
                 if reuse > 1 {
                     format!(" J×{reuse}")
                 } else {
@@ -76,6 +84,25 @@ impl OdeSystem for Opaque<'_> {
     }
     fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
         self.0.rhs(t, y, dydt)
+    }
+}
+
+/// The model with its structure declared but its analytic Jacobian
+/// hidden: Rodas5P takes finite differences.
+struct FdOnly<'a>(&'a mut snake_core::SnakeModel);
+
+impl OdeSystem for FdOnly<'_> {
+    fn dimension(&self) -> usize {
+        self.0.dimension()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        self.0.rhs(t, y, dydt)
+    }
+    fn kinematic_split(&self) -> Option<usize> {
+        self.0.kinematic_split()
+    }
+    fn is_independent_of(&self, index: usize) -> bool {
+        self.0.is_independent_of(index)
     }
 }
 
@@ -121,8 +148,21 @@ fn run(scenario: &Scenario, method: Method, options: SolverOptions, dt: f64) -> 
                 .interpolate(t, out)
                 .unwrap())
         }
-        Method::Rodas5p { reuse, structured } => {
-            if structured {
+        Method::Rodas5p {
+            reuse,
+            structured,
+            fd,
+        } => {
+            if structured && fd {
+                let mut system = FdOnly(&mut model);
+                let mut s = Rosenbrock::new(&system, 0.0, &y0, options).unwrap();
+                s.set_jacobian_reuse(reuse).unwrap();
+                drive!(
+                    s,
+                    |s: &mut Rosenbrock, t, out: &mut [f64]| s.interpolate(t, out).unwrap(),
+                    system
+                )
+            } else if structured {
                 let mut s = Rosenbrock::new(&model, 0.0, &y0, options).unwrap();
                 s.set_jacobian_reuse(reuse).unwrap();
                 drive!(s, |s: &mut Rosenbrock, t, out: &mut [f64]| s
@@ -184,6 +224,39 @@ fn rhs_ns(scenario: &Scenario) -> f64 {
         times.push((thread_cpu_seconds() - t0) / calls as f64 * 1e9);
     }
     median(&mut times)
+}
+
+/// Nanoseconds per analytic Jacobian of the scenario's model (lower half,
+/// as Rodas5P asks for it), or `None` where the model declines.
+fn jacobian_ns(scenario: &Scenario) -> Option<f64> {
+    let mut model = scenario.to_valid("bench").unwrap().build_model();
+    let y = moving_state(model.links());
+    let dim = y.len();
+    let rows = dim / 2;
+    let mut dydt = vec![0.0; dim];
+    model.rhs(0.1, &y, &mut dydt);
+    let (mut jac, mut dfdt) = (vec![0.0; dim * rows], vec![0.0; dim]);
+    if !model.jacobian(0.1, &y, &dydt, rows, &mut jac, &mut dfdt) {
+        return None;
+    }
+    let calls = (2_000_000 / (dim * dim)).max(200);
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t0 = thread_cpu_seconds();
+        for k in 0..calls {
+            model.jacobian(
+                black_box(0.1 + 1e-6 * k as f64),
+                black_box(&y),
+                &dydt,
+                rows,
+                &mut jac,
+                &mut dfdt,
+            );
+            black_box(jac[0]);
+        }
+        times.push((thread_cpu_seconds() - t0) / calls as f64 * 1e9);
+    }
+    Some(median(&mut times))
 }
 
 /// What the proposed `"auto"` rule sees on the scenario: when Hairer's
@@ -290,10 +363,17 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     let plain = Method::Rodas5p {
         reuse: 1,
         structured: false,
+        fd: true,
     };
     let skip = Method::Rodas5p {
         reuse: 1,
         structured: true,
+        fd: false,
+    };
+    let fd = Method::Rodas5p {
+        reuse: 1,
+        structured: true,
+        fd: true,
     };
     let auto = Method::Auto;
     let mut configs: Vec<(Method, SolverOptions)> = vec![
@@ -301,6 +381,7 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
         (plain, loose),
         (skip, loose),
         (auto, loose),
+        (fd, loose),
     ];
     for rtol in tolerances {
         configs.push((skip, with_rtol(*rtol)));
@@ -313,6 +394,7 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
             Method::Rodas5p {
                 reuse,
                 structured: true,
+                fd: false,
             },
             loose,
         ));
@@ -329,9 +411,18 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
         }
     }
     let ns = rhs_ns(scenario);
+    let jac_ns = jacobian_ns(scenario);
     let dp_time = median(&mut times[0].clone());
     let dp_err = max_distance(&reference.track, &runs[0].as_ref().unwrap().track);
     println!("RHS evaluation: {ns:.0} ns (median of 5 × 200,000 calls)");
+    match jac_ns {
+        Some(j) => println!(
+            "analytic Jacobian: {j:.0} ns = {:.1} RHS evaluations (finite differences: {} + 1)",
+            j / ns,
+            y_dim(scenario) - 2
+        ),
+        None => println!("analytic Jacobian: declined (finite differences)"),
+    }
     println!(
         "{:<18} {:>7} {:>9} {:>6} {:>9} {:>6} {:>6} {:>10} {:>10} {:>7} {:>9} {:>9}",
         "method",
@@ -395,36 +486,57 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
     let ratio_of = |i: usize| dp_time / median(&mut times[i].clone());
     println!(
         "at rtol {:e}: stiff (rodas5p, as the CLI runs it) {:.2}× dopri5's speed, auto {:.2}×; \
-         the dense solve with every row of J {:.2}×",
+         with finite-difference Jacobians {:.2}×, the dense solve with every row of J {:.2}×; \
+         analytic against finite-difference Jacobians {:.2}×",
         loose.rtol,
         ratio_of(2),
         ratio_of(3),
-        ratio_of(1)
+        ratio_of(4),
+        ratio_of(1),
+        ratio_of(2) / ratio_of(4)
     );
     stiffness(scenario);
-    // Where a Rosenbrock step's time goes, from the counts.
-    let r = runs[2].as_ref().unwrap().stats;
-    let t = median(&mut times[2]);
-    let attempts = (r.accepted_steps + r.rejected_steps) as f64;
-    let n = scenario
+    // Where a Rosenbrock step's time goes, from the counts: the analytic
+    // path (its Jacobians timed alone) and the finite differences.
+    let n = y_dim(scenario) as f64;
+    for (i, analytic) in [(2usize, jac_ns.is_some()), (4, false)] {
+        let r = runs[i].as_ref().unwrap().stats;
+        let t = median(&mut times[i]);
+        let attempts = (r.accepted_steps + r.rejected_steps) as f64;
+        let jacobians = r.jacobian_evaluations as f64;
+        // Finite differences: two columns (px, py) skipped, plus ∂f/∂t.
+        let (jac_rhs, jac_time, how) = if analytic {
+            (
+                0.0,
+                jacobians * jac_ns.unwrap() * 1e-9,
+                "analytic".to_string(),
+            )
+        } else {
+            let e = jacobians * (n - 1.0);
+            (e, e * ns * 1e-9, format!("{} − 2 + 1 RHS", n))
+        };
+        let stage_rhs = r.rhs_evaluations as f64 - jac_rhs;
+        println!(
+            "{} at rtol {:e}: per attempted step {:.2} µs = Jacobian {:.2} µs ({how}) \
+             + stages {:.2} µs ({:.1} RHS) + LU, solves and the rest {:.2} µs",
+            configs[i].0.label(),
+            loose.rtol,
+            t / attempts * 1e6,
+            jac_time * 1e6 / attempts,
+            stage_rhs * ns * 1e-3 / attempts,
+            stage_rhs / attempts,
+            (t - stage_rhs * ns * 1e-9 - jac_time) / attempts * 1e6,
+        );
+    }
+}
+
+/// The state dimension of the scenario's model.
+fn y_dim(scenario: &Scenario) -> usize {
+    scenario
         .to_valid("bench")
         .unwrap()
         .build_model()
-        .dimension() as f64;
-    // Two columns (px, py) skipped, plus ∂f/∂t.
-    let jac_rhs = r.jacobian_evaluations as f64 * (n - 1.0);
-    let stage_rhs = r.rhs_evaluations as f64 - jac_rhs;
-    println!(
-        "rodas5p at rtol {:e}: per attempted step {:.2} µs = Jacobian {:.2} µs ({} − 2 + 1 RHS) \
-         + stages {:.2} µs ({:.1} RHS) + LU, solves and the rest {:.2} µs",
-        loose.rtol,
-        t / attempts * 1e6,
-        jac_rhs * ns * 1e-3 / attempts,
-        n,
-        stage_rhs * ns * 1e-3 / attempts,
-        stage_rhs / attempts,
-        (t - r.rhs_evaluations as f64 * ns * 1e-9) / attempts * 1e6,
-    );
+        .dimension()
 }
 
 /// Long snakes: Dormand–Prince against Rodas5P (and `"auto"`) on the paper
@@ -434,10 +546,23 @@ fn case(name: &str, scenario: &Scenario, repeats: usize, tolerances: &[f64]) {
 fn long_snakes(repeats: usize) {
     println!("\n== long snakes: paper scenario with n links, 10 s, rtol 1e-3 ==");
     println!(
-        "{:>5} {:>4} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8} {:>7} {:>7}",
-        "links", "dim", "dp ms", "dp st", "ro ms", "ro st", "auto ms", "sw", "dp/ro", "µs/st ro"
+        "{:>5} {:>4} {:>9} {:>8} {:>9} {:>8} {:>9} {:>8} {:>7} {:>8} {:>9} {:>7} {:>8} {:>8}",
+        "links",
+        "dim",
+        "dp ms",
+        "dp st",
+        "ro ms",
+        "ro st",
+        "auto ms",
+        "sw",
+        "dp/ro",
+        "µs/st ro",
+        "ro fd ms",
+        "fd/ro",
+        "J µs",
+        "FD J µs"
     );
-    for links in [5usize, 6, 7, 8, 10, 15, 20, 30, 40] {
+    for links in [5usize, 6, 7, 8, 10, 15, 20, 30, 40, 50, 60] {
         let mut scenario = Scenario::paper()
             .with_overrides_str(&[format!("robot.links={links}")], "bench")
             .unwrap();
@@ -449,11 +574,17 @@ fn long_snakes(repeats: usize) {
             Method::Rodas5p {
                 reuse: 1,
                 structured: true,
+                fd: false,
             },
             Method::Auto,
+            Method::Rodas5p {
+                reuse: 1,
+                structured: true,
+                fd: true,
+            },
         ];
         let mut times = vec![Vec::new(); configs.len()];
-        let mut stats = [SolverStats::default(); 3];
+        let mut stats = [SolverStats::default(); 4];
         for _ in 0..repeats {
             for (i, &method) in configs.iter().enumerate() {
                 let t0 = thread_cpu_seconds();
@@ -464,8 +595,12 @@ fn long_snakes(repeats: usize) {
         }
         let t: Vec<f64> = times.iter_mut().map(|v| median(v)).collect();
         let attempts = |s: SolverStats| (s.accepted_steps + s.rejected_steps) as f64;
+        // The Jacobian alone: analytic, and by finite differences
+        // (2n + 1 columns and ∂f/∂t, each one RHS evaluation).
+        let jac = jacobian_ns(&scenario).map_or("—".to_string(), |j| format!("{:.2}", j * 1e-3));
+        let fd_jac = (2 * links + 3) as f64 * rhs_ns(&scenario) * 1e-3;
         println!(
-            "{:>5} {:>4} {:>9.2} {:>8} {:>9.2} {:>8} {:>9.2} {:>8} {:>7.2} {:>7.2}",
+            "{:>5} {:>4} {:>9.2} {:>8} {:>9.2} {:>8} {:>9.2} {:>8} {:>7.2} {:>8.2} {:>9.2} {:>7.2} {:>8} {:>8.2}",
             links,
             2 * links + 4,
             t[0] * 1e3,
@@ -476,6 +611,10 @@ fn long_snakes(repeats: usize) {
             stats[2].method_switches,
             t[0] / t[1],
             t[1] / attempts(stats[1]) * 1e6,
+            t[3] * 1e3,
+            t[3] / t[1],
+            jac,
+            fd_jac,
         );
     }
 }
@@ -494,10 +633,20 @@ fn main() {
         let method = Method::Rodas5p {
             reuse: 1,
             structured: true,
+            fd: false,
         };
         for _ in 0..repeats {
             black_box(run(&paper, method, paper.solver_options(), 0.01).stats);
         }
+        return;
+    }
+    if only == Some("jacobian") {
+        // For `perf record`: the analytic Jacobian alone, and its cost in
+        // right-hand-side evaluations.
+        let j: Vec<f64> = (0..repeats)
+            .map(|_| jacobian_ns(&paper).unwrap_or(f64::NAN))
+            .collect();
+        println!("analytic Jacobian {j:.0?} ns, RHS {:.0} ns", rhs_ns(&paper));
         return;
     }
     if only.is_none_or(|o| o == "links") {

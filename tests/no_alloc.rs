@@ -213,7 +213,10 @@ fn a_stiff_step_with_the_analytic_jacobian_does_not_allocate() {
                 let (count, analytic) = allocations_in(|| {
                     model.jacobian(0.3, &state, &dydt, n + 2, &mut jac, &mut dfdt)
                 });
-                assert_eq!(count, 0, "{set:?}, {form}, n = {links}: a Jacobian allocated");
+                assert_eq!(
+                    count, 0,
+                    "{set:?}, {form}, n = {links}: a Jacobian allocated"
+                );
                 let covered = links <= snake_core::jacobian::ANALYTIC_JACOBIAN_MAX_LINKS
                     && !model.controller().is_model_based();
                 assert_eq!(analytic, covered, "{set:?}, {form}, n = {links}");
@@ -224,7 +227,10 @@ fn a_stiff_step_with_the_analytic_jacobian_does_not_allocate() {
                     }
                     sim.observe().power
                 });
-                assert_eq!(count, 0, "{set:?}, {form}, n = {links}: a stiff step allocated");
+                assert_eq!(
+                    count, 0,
+                    "{set:?}, {form}, n = {links}: a stiff step allocated"
+                );
                 assert!(sim.stats().jacobian_evaluations > 0);
             }
         }

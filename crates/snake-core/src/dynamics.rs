@@ -826,7 +826,10 @@ impl OdeSystem for SnakeModel {
         {
             return false;
         }
-        self.compute_torques(t, y);
+        if self.torque_limit.is_some() {
+            // (The torques only tell which ones the limit clamps.)
+            self.compute_torques(t, y);
+        }
         let gait = self.gait_at(y);
         let law = TorqueLaw {
             controller: &self.controller,

@@ -37,7 +37,7 @@ use nalgebra::DMatrix;
 
 use crate::banded::chain_link_velocities;
 use crate::control::{CommandDerivative, Controller};
-use crate::dynamics::{cholesky_factor_lower, cholesky_solve_factored};
+use crate::dynamics::cholesky_factor_lower;
 use crate::friction::{ForceDerivative, Friction};
 use crate::gait::{GaitForm, Serpenoid};
 use crate::guidance::Guidance;
@@ -60,7 +60,8 @@ pub(crate) struct TorqueLaw<'a> {
     pub guidance: Option<&'a Guidance>,
     /// The torque limit (N·m), if any.
     pub torque_limit: Option<f64>,
-    /// The torques u at the point (after the limit), n − 1 (N·m).
+    /// The torques u at the point (after the limit), n − 1 (N·m); read
+    /// only with a torque limit.
     pub torques: &'a [f64],
 }
 
@@ -87,13 +88,20 @@ struct Inner {
     k_fy: Vec<f64>,
     /// K g for g = ∂f_x/∂ẋ, ∂f_x/∂ẏ, ∂f_y/∂ẋ, ∂f_y/∂ẏ (per link).
     k_g: [Vec<f64>; 4],
-    /// K diag(g) Kᵀ for the same four g (symmetric, both triangles).
-    q: [DMatrix<f64>; 4],
+    /// K diag(g) Kᵀ for the same four g (symmetric, both triangles; n×n
+    /// by columns).
+    q: [Vec<f64>; 4],
     /// V Cθ̇², V Sθ̇².
     v_cos_rate_sq: Vec<f64>,
     v_sin_rate_sq: Vec<f64>,
-    /// M(θ), then its Cholesky factor (lower triangle).
+    /// M(θ), then its Cholesky factor L (lower triangle).
     mass: DMatrix<f64>,
+    /// L⁻¹ (lower triangle), then M⁻¹ = L⁻ᵀL⁻¹ (n×n by columns): one
+    /// matrix-vector product per column instead of two triangular solves.
+    l_inv: Vec<f64>,
+    m_inv: Vec<f64>,
+    /// One column of ∂r/∂y before M⁻¹.
+    column: Vec<f64>,
     /// Joint-sized buffers: references, their rates and accelerations,
     /// the torque-limit mask (1 where the torque is free, 0 where the limit
     /// binds), and one torque derivative ∂u/∂y_j.
@@ -102,6 +110,9 @@ struct Inner {
     phi_ref_acceleration: Vec<f64>,
     free: Vec<f64>,
     du: Vec<f64>,
+    /// Dᵀ·free and the diagonal of Dᵀ diag(free) D (n each).
+    dt_free: Vec<f64>,
+    dtd_diag: Vec<f64>,
 }
 
 impl JacobianWorkspace {
@@ -116,7 +127,7 @@ impl JacobianWorkspace {
         robot.build_dense_matrices();
         let v = || vec![0.0; n];
         let j = || vec![0.0; n - 1];
-        let mat = || DMatrix::zeros(n, n);
+        let sq = || vec![0.0; n * n];
         JacobianWorkspace {
             inner: Some(Box::new(Inner {
                 robot,
@@ -128,15 +139,20 @@ impl JacobianWorkspace {
                 k_fx: v(),
                 k_fy: v(),
                 k_g: [v(), v(), v(), v()],
-                q: [mat(), mat(), mat(), mat()],
+                q: [sq(), sq(), sq(), sq()],
                 v_cos_rate_sq: v(),
                 v_sin_rate_sq: v(),
-                mass: mat(),
+                mass: DMatrix::zeros(n, n),
+                l_inv: sq(),
+                m_inv: sq(),
+                column: v(),
                 phi_ref: j(),
                 phi_ref_rate: j(),
                 phi_ref_acceleration: j(),
                 free: j(),
                 du: j(),
+                dt_free: v(),
+                dtd_diag: v(),
             })),
         }
     }
@@ -245,7 +261,8 @@ impl Inner {
         // The products with K (rows of K are the columns of Kᵀ, contiguous)
         // and V, and M(θ).
         let kt = self.robot.k_transpose().as_slice();
-        let v = self.robot.v();
+        // V by columns (symmetric: V_ik = v[k·n + i] = v[i·n + k]).
+        let v = self.robot.v().as_slice();
         let k_row = |i: usize| &kt[i * n..(i + 1) * n];
         for i in 0..n {
             let ki = k_row(i);
@@ -275,15 +292,15 @@ impl Inner {
                     q[3] += w * d.fy_vy;
                 }
                 for (qm, q) in self.q.iter_mut().zip(q) {
-                    qm[(i, k)] = q;
-                    qm[(k, i)] = q;
+                    qm[k * n + i] = q;
+                    qm[i * n + k] = q;
                 }
             }
             let (mut vc, mut vs) = (0.0, 0.0);
             for b in 0..n {
                 let w2 = rate[b] * rate[b];
-                vc += v[(i, b)] * self.cos[b] * w2;
-                vs += v[(i, b)] * self.sin[b] * w2;
+                vc += v[b * n + i] * self.cos[b] * w2;
+                vs += v[b * n + i] * self.sin[b] * w2;
             }
             self.v_cos_rate_sq[i] = vc;
             self.v_sin_rate_sq[i] = vs;
@@ -291,11 +308,12 @@ impl Inner {
         for col in 0..n {
             for row in col..n {
                 let cos_diff = self.cos[row] * self.cos[col] + self.sin[row] * self.sin[col];
-                self.mass[(row, col)] = ml2 * v[(row, col)] * cos_diff;
+                self.mass[(row, col)] = ml2 * v[col * n + row] * cos_diff;
             }
             self.mass[(col, col)] += inertia;
         }
         cholesky_factor_lower(&mut self.mass);
+        inverse_from_cholesky(self.mass.as_slice(), n, &mut self.l_inv, &mut self.m_inv);
 
         // The torque law: which torques are free of the limit, the
         // references' time derivatives, and the guidance's gradient.
@@ -305,6 +323,15 @@ impl Inner {
                 Some(limit) if law.torques[q].abs() >= limit => 0.0,
                 _ => 1.0,
             };
+        }
+        // Dᵀ·free (n) and the diagonal of Dᵀ diag(free) D (n).
+        for i in 0..n {
+            let (this, before) = (
+                if i < joints { self.free[i] } else { 0.0 },
+                if i > 0 { self.free[i - 1] } else { 0.0 },
+            );
+            self.dt_free[i] = this - before;
+            self.dtd_diag[i] = this + before;
         }
         law.gait.joint_references_with_acceleration(
             t,
@@ -342,44 +369,34 @@ impl Inner {
                     col[j - m] = 1.0;
                 }
             }
-            let (acc, cm) = col[off..].split_at_mut(n);
-            // ∂u/∂y_j (before Dᵀ), the free torques only.
-            let du = &mut self.du;
-            if j < n {
-                let k = j;
-                for q in 0..joints {
-                    let dphi = if q == k {
-                        1.0
-                    } else if q + 1 == k {
-                        -1.0
-                    } else {
-                        0.0
-                    };
-                    du[q] = self.free[q] * (gains.phi * dphi + g_heading);
+            let (out, cm) = col[off..].split_at_mut(n);
+            let acc = &mut self.column;
+            // Dᵀ ∂u/∂y_j: the tridiagonal Dᵀ diag(free) D times the gain for
+            // the θ and θ̇ columns, the guidance's Dᵀ·free·∂φ0/∂y_j.
+            let band = |acc: &mut [f64], k: usize, gain: f64, diag: &[f64], free: &[f64]| {
+                acc[k] += gain * diag[k];
+                if k > 0 {
+                    acc[k - 1] -= gain * free[k - 1];
                 }
-            } else if j == n || j == n + 1 {
+                if k + 1 < n {
+                    acc[k + 1] -= gain * free[k];
+                }
+            };
+            if j < n {
+                for i in 0..n {
+                    acc[i] = g_heading * self.dt_free[i];
+                }
+                band(acc, j, gains.phi, &self.dtd_diag, &self.free);
+            } else if j < m {
                 let g = if j == n { g_px } else { g_py };
-                for q in 0..joints {
-                    du[q] = self.free[q] * g;
+                for i in 0..n {
+                    acc[i] = g * self.dt_free[i];
                 }
             } else if j < m + n {
-                let k = j - m;
-                for q in 0..joints {
-                    let dphi = if q == k {
-                        1.0
-                    } else if q + 1 == k {
-                        -1.0
-                    } else {
-                        0.0
-                    };
-                    du[q] = self.free[q] * gains.phi_rate * dphi;
-                }
+                acc.fill(0.0);
+                band(acc, j - m, gains.phi_rate, &self.dtd_diag, &self.free);
             } else {
-                du.fill(0.0);
-            }
-            // Dᵀ ∂u/∂y_j.
-            for i in 0..n {
-                acc[i] = if i < joints { du[i] } else { 0.0 } - if i > 0 { du[i - 1] } else { 0.0 };
+                acc.fill(0.0);
             }
             let (s, c) = (&self.sin, &self.cos);
             if j < n {
@@ -387,15 +404,16 @@ impl Inner {
                 let k = j;
                 let (sk, ck, wk) = (s[k], c[k], rate[k]);
                 let dk = self.force[k];
-                let [qxx, qxy, qyx, qyy] = &self.q;
+                let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
+                let vk = column(v, k, n);
                 let mut diag_mass = 0.0;
                 for i in 0..n {
                     let cos_diff = c[i] * ck + s[i] * sk;
                     let sin_diff = s[i] * ck - c[i] * sk;
                     let kik = kt[i * n + k];
-                    let kdfx = l * wk * (ck * qxx[(i, k)] + sk * qxy[(i, k)]) + kik * dk.fx_theta;
-                    let kdfy = l * wk * (ck * qyx[(i, k)] + sk * qyy[(i, k)]) + kik * dk.fy_theta;
-                    let vik = v[(i, k)];
+                    let kdfx = l * wk * (ck * qxx[i] + sk * qxy[i]) + kik * dk.fx_theta;
+                    let kdfy = l * wk * (ck * qyx[i] + sk * qyy[i]) + kik * dk.fy_theta;
+                    let vik = vk[i];
                     acc[i] += l * (s[i] * kdfx - c[i] * kdfy) + ml2 * vik * wk * wk * cos_diff
                         - ml2 * vik * sin_diff * accel[k];
                     // ∂M/∂θ_k's row k: ml² V_ki sin(θ_k − θ_i) θ̈_i.
@@ -415,13 +433,13 @@ impl Inner {
                 // Column θ̇_k.
                 let k = j - m;
                 let (sk, ck, wk) = (s[k], c[k], rate[k]);
-                let [qxx, qxy, qyx, qyy] = &self.q;
+                let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
+                let vk = column(v, k, n);
                 for i in 0..n {
                     let sin_diff = s[i] * ck - c[i] * sk;
-                    let kdfx = l * (sk * qxx[(i, k)] - ck * qxy[(i, k)]);
-                    let kdfy = l * (sk * qyx[(i, k)] - ck * qyy[(i, k)]);
-                    acc[i] +=
-                        l * (s[i] * kdfx - c[i] * kdfy) - 2.0 * ml2 * wk * v[(i, k)] * sin_diff;
+                    let kdfx = l * (sk * qxx[i] - ck * qxy[i]);
+                    let kdfy = l * (sk * qyx[i] - ck * qyy[i]);
+                    acc[i] += l * (s[i] * kdfx - c[i] * kdfy) - 2.0 * ml2 * wk * vk[i] * sin_diff;
                 }
                 acc[k] -= c_theta * inertia;
                 let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
@@ -440,7 +458,11 @@ impl Inner {
                 cm[0] = sx * inv_total_mass;
                 cm[1] = sy * inv_total_mass;
             }
-            cholesky_solve_factored(&self.mass, acc);
+            if j >= n && j < m && law.guidance.is_none() {
+                out.fill(0.0);
+            } else {
+                mat_vec(&self.m_inv, acc, out);
+            }
         }
 
         // ∂f/∂t = (0, 0, M⁻¹ Dᵀ ∂u/∂t, 0): the references only.
@@ -450,12 +472,12 @@ impl Inner {
                     + gains.phi_ref_rate * self.phi_ref_acceleration[q]);
         }
         dfdt.fill(0.0);
-        let acc = &mut dfdt[m..m + n];
+        let acc = &mut self.column;
         for i in 0..n {
             acc[i] = if i < joints { self.du[i] } else { 0.0 }
                 - if i > 0 { self.du[i - 1] } else { 0.0 };
         }
-        cholesky_solve_factored(&self.mass, acc);
+        mat_vec(&self.m_inv, acc, &mut dfdt[m..m + n]);
     }
 }
 
@@ -476,4 +498,55 @@ fn offset_gradient(guidance: &Guidance, heading: f64, px: f64, py: f64) -> (f64,
         central(px, &|x| offset(heading, x, py)),
         central(py, &|y| offset(heading, px, y)),
     )
+}
+
+/// M⁻¹ = L⁻ᵀL⁻¹ from the Cholesky factor L (the lower triangle of the
+/// n×n `factor`, by columns, from [`cholesky_factor_lower`]): L⁻¹ by
+/// forward substitution into `l_inv`, then the symmetric product into
+/// `m_inv` (both n×n by columns). n³/3 + n³/6 multiplications.
+fn inverse_from_cholesky(factor: &[f64], n: usize, l_inv: &mut [f64], m_inv: &mut [f64]) {
+    // Column j of X = L⁻¹: X_jj = 1/L_jj, X_ij = −(Σ_{j≤k<i} L_ik X_kj)/L_ii.
+    for j in 0..n {
+        let (done, _) = l_inv.split_at_mut((j + 1) * n);
+        let x = &mut done[j * n..];
+        x[..j].fill(0.0);
+        x[j] = 1.0 / factor[j * n + j];
+        for i in j + 1..n {
+            let mut sum = 0.0;
+            for k in j..i {
+                sum += factor[k * n + i] * x[k];
+            }
+            x[i] = -sum / factor[i * n + i];
+        }
+    }
+    // (M⁻¹)_ij = Σ_{k ≥ max(i, j)} X_ki X_kj.
+    for j in 0..n {
+        let xj = &l_inv[j * n..(j + 1) * n];
+        for i in j..n {
+            let xi = &l_inv[i * n..(i + 1) * n];
+            let mut sum = 0.0;
+            for k in i..n {
+                sum += xi[k] * xj[k];
+            }
+            m_inv[j * n + i] = sum;
+            m_inv[i * n + j] = sum;
+        }
+    }
+}
+
+/// out = A x for the n×n `a` by columns (axpy form, columns contiguous).
+fn mat_vec(a: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    out.fill(0.0);
+    for (column, &xa) in a.chunks_exact(n).zip(x) {
+        for (o, &c) in out.iter_mut().zip(column) {
+            *o += c * xa;
+        }
+    }
+}
+
+/// Column `k` of the n×n matrix `a` stored by columns.
+#[inline]
+fn column(a: &[f64], k: usize, n: usize) -> &[f64] {
+    &a[k * n..(k + 1) * n]
 }
