@@ -35,7 +35,6 @@
 
 use nalgebra::DMatrix;
 
-use crate::banded::chain_link_velocities;
 use crate::control::{CommandDerivative, Controller};
 use crate::dynamics::cholesky_factor_lower;
 use crate::friction::{ForceDerivative, Friction};
@@ -100,8 +99,9 @@ struct Inner {
     /// matrix-vector product per column instead of two triangular solves.
     l_inv: Vec<f64>,
     m_inv: Vec<f64>,
-    /// One column of ∂r/∂y before M⁻¹.
+    /// One column of ∂r/∂y before M⁻¹ (two: θ_k and θ̇_k).
     column: Vec<f64>,
+    column_rate: Vec<f64>,
     /// Joint-sized buffers: references, their rates and accelerations,
     /// the torque-limit mask (1 where the torque is free, 0 where the limit
     /// binds), and one torque derivative ∂u/∂y_j.
@@ -146,6 +146,7 @@ impl JacobianWorkspace {
                 l_inv: sq(),
                 m_inv: sq(),
                 column: v(),
+                column_rate: v(),
                 phi_ref: j(),
                 phi_ref_rate: j(),
                 phi_ref_acceleration: j(),
@@ -234,14 +235,19 @@ impl Inner {
             self.sin[i] = s;
             self.cos[i] = c;
         }
-        chain_link_velocities(
-            l,
-            theta,
-            rate,
-            (y[m + n], y[m + n + 1]),
-            &mut self.link_vx,
-            &mut self.link_vy,
-        );
+        // Link velocities Ẋ = l KᵀSθ̇ + e ṗx, Ẏ = −l KᵀCθ̇ + e ṗy, with the
+        // sines at hand (column b of Kᵀ is contiguous).
+        let kt = self.robot.k_transpose().as_slice();
+        self.link_vx.fill(y[m + n]);
+        self.link_vy.fill(y[m + n + 1]);
+        for b in 0..n {
+            let (sw, cw) = (l * self.sin[b] * rate[b], l * self.cos[b] * rate[b]);
+            let kt_b = &kt[b * n..(b + 1) * n];
+            for a in 0..n {
+                self.link_vx[a] += kt_b[a] * sw;
+                self.link_vy[a] -= kt_b[a] * cw;
+            }
+        }
         let (mut sum_xx, mut sum_xy, mut sum_yx, mut sum_yy) = (0.0, 0.0, 0.0, 0.0);
         for i in 0..n {
             let d = friction.force_derivative(
@@ -260,7 +266,6 @@ impl Inner {
 
         // The products with K (rows of K are the columns of Kᵀ, contiguous)
         // and V, and M(θ).
-        let kt = self.robot.k_transpose().as_slice();
         // V by columns (symmetric: V_ik = v[k·n + i] = v[i·n + k]).
         let v = self.robot.v().as_slice();
         let k_row = |i: usize| &kt[i * n..(i + 1) * n];
@@ -313,7 +318,13 @@ impl Inner {
             self.mass[(col, col)] += inertia;
         }
         cholesky_factor_lower(&mut self.mass);
-        inverse_from_cholesky(self.mass.as_slice(), n, &mut self.l_inv, &mut self.m_inv);
+        inverse_from_cholesky(
+            self.mass.as_slice(),
+            n,
+            &mut self.column,
+            &mut self.l_inv,
+            &mut self.m_inv,
+        );
 
         // The torque law: which torques are free of the limit, the
         // references' time derivatives, and the guidance's gradient.
@@ -360,109 +371,100 @@ impl Inner {
 
         // Column j of the Jacobian; rows [off, off + n) are θ̈, then p̈.
         let off = rows - m;
-        for j in 0..dim {
-            let col = &mut jacobian[j * rows..(j + 1) * rows];
-            if off > 0 {
-                // The position rows: d(θ̇, ṗ)/dy is the identity on v.
-                col[..m].fill(0.0);
+        if off > 0 {
+            // The position rows: d(θ̇, ṗ)/dy is the identity on v.
+            for j in 0..dim {
+                let col = &mut jacobian[j * rows..j * rows + m];
+                col.fill(0.0);
                 if j >= m {
                     col[j - m] = 1.0;
                 }
             }
-            let (out, cm) = col[off..].split_at_mut(n);
-            let acc = &mut self.column;
-            // Dᵀ ∂u/∂y_j: the tridiagonal Dᵀ diag(free) D times the gain for
-            // the θ and θ̇ columns, the guidance's Dᵀ·free·∂φ0/∂y_j.
-            let band = |acc: &mut [f64], k: usize, gain: f64, diag: &[f64], free: &[f64]| {
-                acc[k] += gain * diag[k];
-                if k > 0 {
-                    acc[k - 1] -= gain * free[k - 1];
-                }
-                if k + 1 < n {
-                    acc[k + 1] -= gain * free[k];
-                }
-            };
-            if j < n {
-                for i in 0..n {
-                    acc[i] = g_heading * self.dt_free[i];
-                }
-                band(acc, j, gains.phi, &self.dtd_diag, &self.free);
-            } else if j < m {
-                let g = if j == n { g_px } else { g_py };
-                for i in 0..n {
-                    acc[i] = g * self.dt_free[i];
-                }
-            } else if j < m + n {
-                acc.fill(0.0);
-                band(acc, j - m, gains.phi_rate, &self.dtd_diag, &self.free);
-            } else {
-                acc.fill(0.0);
+        }
+        // The tridiagonal Dᵀ diag(free) D (times a gain) added to column k.
+        let band = |acc: &mut [f64], k: usize, gain: f64, diag: &[f64], free: &[f64]| {
+            acc[k] += gain * diag[k];
+            if k > 0 {
+                acc[k - 1] -= gain * free[k - 1];
             }
-            let (s, c) = (&self.sin, &self.cos);
-            if j < n {
-                // Column θ_k.
-                let k = j;
-                let (sk, ck, wk) = (s[k], c[k], rate[k]);
-                let dk = self.force[k];
-                let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
-                let vk = column(v, k, n);
-                let mut diag_mass = 0.0;
-                for i in 0..n {
-                    let cos_diff = c[i] * ck + s[i] * sk;
-                    let sin_diff = s[i] * ck - c[i] * sk;
-                    let kik = kt[i * n + k];
-                    let kdfx = l * wk * (ck * qxx[i] + sk * qxy[i]) + kik * dk.fx_theta;
-                    let kdfy = l * wk * (ck * qyx[i] + sk * qyy[i]) + kik * dk.fy_theta;
-                    let vik = vk[i];
-                    acc[i] += l * (s[i] * kdfx - c[i] * kdfy) + ml2 * vik * wk * wk * cos_diff
-                        - ml2 * vik * sin_diff * accel[k];
-                    // ∂M/∂θ_k's row k: ml² V_ki sin(θ_k − θ_i) θ̈_i.
-                    diag_mass -= vik * sin_diff * accel[i];
-                }
-                acc[k] += l * (ck * self.k_fx[k] + sk * self.k_fy[k])
-                    - ml2 * (ck * self.v_cos_rate_sq[k] + sk * self.v_sin_rate_sq[k])
-                    + ml2 * diag_mass;
-                let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
-                cm[0] = (l * wk * (ck * kgxx[k] + sk * kgxy[k]) + dk.fx_theta) * inv_total_mass;
-                cm[1] = (l * wk * (ck * kgyx[k] + sk * kgyy[k]) + dk.fy_theta) * inv_total_mass;
-            } else if j < m {
-                // Columns px, py: the torques only.
-                cm[0] = 0.0;
-                cm[1] = 0.0;
-            } else if j < m + n {
-                // Column θ̇_k.
-                let k = j - m;
-                let (sk, ck, wk) = (s[k], c[k], rate[k]);
-                let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
-                let vk = column(v, k, n);
-                for i in 0..n {
-                    let sin_diff = s[i] * ck - c[i] * sk;
-                    let kdfx = l * (sk * qxx[i] - ck * qxy[i]);
-                    let kdfy = l * (sk * qyx[i] - ck * qyy[i]);
-                    acc[i] += l * (s[i] * kdfx - c[i] * kdfy) - 2.0 * ml2 * wk * vk[i] * sin_diff;
-                }
-                acc[k] -= c_theta * inertia;
-                let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
-                cm[0] = l * (sk * kgxx[k] - ck * kgxy[k]) * inv_total_mass;
-                cm[1] = l * (sk * kgyx[k] - ck * kgyy[k]) * inv_total_mass;
-            } else {
-                // Columns ṗx (g = ∂f/∂ẋ) and ṗy (∂f/∂ẏ).
-                let (kgx, kgy, sx, sy) = if j == m + n {
-                    (&self.k_g[0], &self.k_g[2], sum_xx, sum_yx)
-                } else {
-                    (&self.k_g[1], &self.k_g[3], sum_xy, sum_yy)
-                };
-                for i in 0..n {
-                    acc[i] += l * (s[i] * kgx[i] - c[i] * kgy[i]);
-                }
-                cm[0] = sx * inv_total_mass;
-                cm[1] = sy * inv_total_mass;
+            if k + 1 < n {
+                acc[k + 1] -= gain * free[k];
             }
-            if j >= n && j < m && law.guidance.is_none() {
-                out.fill(0.0);
-            } else {
-                mat_vec(&self.m_inv, acc, out);
+        };
+        let (s, c) = (&self.sin, &self.cos);
+        let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
+        let l2 = l * l;
+        // Columns θ_k and θ̇_k together: they share
+        // A_ik = s_i Qxx_ik − c_i Qyx_ik and B_ik = s_i Qxy_ik − c_i Qyy_ik.
+        for k in 0..n {
+            let (at, aw) = (&mut self.column, &mut self.column_rate);
+            // Dᵀ ∂u/∂θ_k (with the guidance's Dᵀ·free·∂φ0/∂θ_k) and Dᵀ ∂u/∂θ̇_k.
+            for i in 0..n {
+                at[i] = g_heading * self.dt_free[i];
             }
+            aw.fill(0.0);
+            band(at, k, gains.phi, &self.dtd_diag, &self.free);
+            band(aw, k, gains.phi_rate, &self.dtd_diag, &self.free);
+            let (sk, ck, wk) = (s[k], c[k], rate[k]);
+            let dk = self.force[k];
+            let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
+            let vk = column(v, k, n);
+            let mut diag_mass = 0.0;
+            for i in 0..n {
+                let cos_diff = c[i] * ck + s[i] * sk;
+                let sin_diff = s[i] * ck - c[i] * sk;
+                let a_ik = s[i] * qxx[i] - c[i] * qyx[i];
+                let b_ik = s[i] * qxy[i] - c[i] * qyy[i];
+                let kik = kt[i * n + k];
+                let vik = vk[i];
+                at[i] += l2 * wk * (ck * a_ik + sk * b_ik)
+                    + l * kik * (s[i] * dk.fx_theta - c[i] * dk.fy_theta)
+                    + ml2 * vik * (wk * wk * cos_diff - sin_diff * accel[k]);
+                aw[i] += l2 * (sk * a_ik - ck * b_ik) - 2.0 * ml2 * wk * vik * sin_diff;
+                // ∂M/∂θ_k's row k: ml² V_ki sin(θ_k − θ_i) θ̈_i.
+                diag_mass -= vik * sin_diff * accel[i];
+            }
+            at[k] += l * (ck * self.k_fx[k] + sk * self.k_fy[k])
+                - ml2 * (ck * self.v_cos_rate_sq[k] + sk * self.v_sin_rate_sq[k])
+                + ml2 * diag_mass;
+            aw[k] -= c_theta * inertia;
+            let col = &mut jacobian[k * rows + off..(k + 1) * rows];
+            mat_vec(&self.m_inv, at, &mut col[..n]);
+            col[n] = (l * wk * (ck * kgxx[k] + sk * kgxy[k]) + dk.fx_theta) * inv_total_mass;
+            col[n + 1] = (l * wk * (ck * kgyx[k] + sk * kgyy[k]) + dk.fy_theta) * inv_total_mass;
+            let col = &mut jacobian[(m + k) * rows + off..(m + k + 1) * rows];
+            mat_vec(&self.m_inv, aw, &mut col[..n]);
+            col[n] = l * (sk * kgxx[k] - ck * kgxy[k]) * inv_total_mass;
+            col[n + 1] = l * (sk * kgyx[k] - ck * kgyy[k]) * inv_total_mass;
+        }
+        // Columns px, py: the torques only (through the guidance).
+        for (j, g) in [(n, g_px), (n + 1, g_py)] {
+            let col = &mut jacobian[j * rows + off..(j + 1) * rows];
+            if g == 0.0 {
+                col.fill(0.0);
+            } else {
+                let at = &mut self.column;
+                for i in 0..n {
+                    at[i] = g * self.dt_free[i];
+                }
+                mat_vec(&self.m_inv, at, &mut col[..n]);
+                col[n] = 0.0;
+                col[n + 1] = 0.0;
+            }
+        }
+        // Columns ṗx (g = ∂f/∂ẋ) and ṗy (∂f/∂ẏ).
+        for (j, kgx, kgy, sx, sy) in [
+            (m + n, kgxx, kgyx, sum_xx, sum_yx),
+            (m + n + 1, kgxy, kgyy, sum_xy, sum_yy),
+        ] {
+            let at = &mut self.column;
+            for i in 0..n {
+                at[i] = l * (s[i] * kgx[i] - c[i] * kgy[i]);
+            }
+            let col = &mut jacobian[j * rows + off..(j + 1) * rows];
+            mat_vec(&self.m_inv, at, &mut col[..n]);
+            col[n] = sx * inv_total_mass;
+            col[n + 1] = sy * inv_total_mass;
         }
 
         // ∂f/∂t = (0, 0, M⁻¹ Dᵀ ∂u/∂t, 0): the references only.
@@ -503,20 +505,29 @@ fn offset_gradient(guidance: &Guidance, heading: f64, px: f64, py: f64) -> (f64,
 /// M⁻¹ = L⁻ᵀL⁻¹ from the Cholesky factor L (the lower triangle of the
 /// n×n `factor`, by columns, from [`cholesky_factor_lower`]): L⁻¹ by
 /// forward substitution into `l_inv`, then the symmetric product into
-/// `m_inv` (both n×n by columns). n³/3 + n³/6 multiplications.
-fn inverse_from_cholesky(factor: &[f64], n: usize, l_inv: &mut [f64], m_inv: &mut [f64]) {
+/// `m_inv` (both n×n by columns), with 1/L_ii in `inv_diag`. n³/3 + n³/6
+/// multiplications.
+fn inverse_from_cholesky(
+    factor: &[f64],
+    n: usize,
+    inv_diag: &mut [f64],
+    l_inv: &mut [f64],
+    m_inv: &mut [f64],
+) {
     // Column j of X = L⁻¹: X_jj = 1/L_jj, X_ij = −(Σ_{j≤k<i} L_ik X_kj)/L_ii.
+    // (Only the lower triangle of X is written and read.)
+    for i in 0..n {
+        inv_diag[i] = 1.0 / factor[i * n + i];
+    }
     for j in 0..n {
-        let (done, _) = l_inv.split_at_mut((j + 1) * n);
-        let x = &mut done[j * n..];
-        x[..j].fill(0.0);
-        x[j] = 1.0 / factor[j * n + j];
+        let x = &mut l_inv[j * n..(j + 1) * n];
+        x[j] = inv_diag[j];
         for i in j + 1..n {
             let mut sum = 0.0;
             for k in j..i {
                 sum += factor[k * n + i] * x[k];
             }
-            x[i] = -sum / factor[i * n + i];
+            x[i] = -sum * inv_diag[i];
         }
     }
     // (M⁻¹)_ij = Σ_{k ≥ max(i, j)} X_ki X_kj.
@@ -534,14 +545,13 @@ fn inverse_from_cholesky(factor: &[f64], n: usize, l_inv: &mut [f64], m_inv: &mu
     }
 }
 
-/// out = A x for the n×n `a` by columns (axpy form, columns contiguous).
+/// out = A x for the symmetric n×n `a` (row i = column i, contiguous):
+/// n independent dot products.
+#[inline]
 fn mat_vec(a: &[f64], x: &[f64], out: &mut [f64]) {
     let n = x.len();
-    out.fill(0.0);
-    for (column, &xa) in a.chunks_exact(n).zip(x) {
-        for (o, &c) in out.iter_mut().zip(column) {
-            *o += c * xa;
-        }
+    for (o, row) in out.iter_mut().zip(a.chunks_exact(n)) {
+        *o = row.iter().zip(x).map(|(r, x)| r * x).sum();
     }
 }
 
