@@ -45,7 +45,11 @@ use crate::robot::Robot;
 /// Largest number of links for which the model provides its analytic
 /// Jacobian; above it [`crate::integrate::OdeSystem::jacobian`] declines
 /// and the stiff integrator takes finite differences. Measured with
-/// `cargo bench --bench stiff -- links`: see docs/performance.md.
+/// `cargo bench --bench stiff -- links` (the Jacobian alone, analytic
+/// against 2n + 3 banded right-hand sides, under load): 1.3 against 3.9 µs
+/// at n = 5, 22 against 44 µs at 20, 65 against 90 µs at 30, 147 against
+/// 163 µs at 40; the O(n³) analytic cost overtakes the O(n²) differences
+/// between 40 and 50 links.
 pub const ANALYTIC_JACOBIAN_MAX_LINKS: usize = 40;
 
 /// What the torque law of the model is at the point of the Jacobian.
