@@ -521,6 +521,20 @@ fn rodas5p_with_the_analytic_jacobian_follows_finite_differences_with_fewer_eval
             ],
             3.0,
         ),
+        (
+            // Guidance (the CM columns are not zero), the reference-rate
+            // PD and a torque limit that binds at the peaks.
+            [
+                "gait.applied_to=joints",
+                "guidance.kind=path",
+                "guidance.waypoints=[[0.0, 0.3], [10.0, 1.0]]",
+                "controller.kind=pd_reference_rate",
+                "controller.max_torque=0.35",
+            ]
+            .map(String::from)
+            .to_vec(),
+            10.0,
+        ),
     ] {
         let options = SolverOptions {
             rtol: 1e-6,
