@@ -277,13 +277,13 @@ impl Inner {
             let ki = k_row(i);
             let (mut fx, mut fy) = (0.0, 0.0);
             let mut g = [0.0; 4];
-            for (a, d) in self.force.iter().enumerate() {
-                fx += ki[a] * d.fx;
-                fy += ki[a] * d.fy;
-                g[0] += ki[a] * d.fx_vx;
-                g[1] += ki[a] * d.fx_vy;
-                g[2] += ki[a] * d.fy_vx;
-                g[3] += ki[a] * d.fy_vy;
+            for (d, &kia) in self.force.iter().zip(ki) {
+                fx += kia * d.fx;
+                fy += kia * d.fy;
+                g[0] += kia * d.fx_vx;
+                g[1] += kia * d.fx_vy;
+                g[2] += kia * d.fy_vx;
+                g[3] += kia * d.fy_vy;
             }
             self.k_fx[i] = fx;
             self.k_fy[i] = fy;
@@ -293,8 +293,8 @@ impl Inner {
             for k in 0..=i {
                 let kk = k_row(k);
                 let mut q = [0.0; 4];
-                for (a, d) in self.force.iter().enumerate() {
-                    let w = ki[a] * kk[a];
+                for (d, (&kia, &kka)) in self.force.iter().zip(ki.iter().zip(kk)) {
+                    let w = kia * kka;
                     q[0] += w * d.fx_vx;
                     q[1] += w * d.fx_vy;
                     q[2] += w * d.fy_vx;
@@ -395,7 +395,9 @@ impl Inner {
                 acc[k + 1] -= gain * free[k];
             }
         };
-        let (s, c) = (&self.sin, &self.cos);
+        let (s, c) = (&self.sin[..n], &self.cos[..n]);
+        let accel = &accel[..n];
+        let k_matrix = self.robot.k().as_slice();
         let [kgxx, kgxy, kgyx, kgyy] = &self.k_g;
         let l2 = l * l;
         // Columns θ_k and θ̇_k together: they share
@@ -411,15 +413,19 @@ impl Inner {
             band(aw, k, gains.phi_rate, &self.dtd_diag, &self.free);
             let (sk, ck, wk) = (s[k], c[k], rate[k]);
             let dk = self.force[k];
-            let [qxx, qxy, qyx, qyy] = self.q.each_ref().map(|q| column(q, k, n));
-            let vk = column(v, k, n);
+            let [qxx, qxy, qyx, qyy] = &self.q;
+            let (qxx, qxy) = (column(qxx, k, n), column(qxy, k, n));
+            let (qyx, qyy) = (column(qyx, k, n), column(qyy, k, n));
+            // Column k of V and of K (K_ik, i = 0 … n − 1).
+            let (vk, kk) = (column(v, k, n), column(k_matrix, k, n));
+            let (at, aw) = (&mut at[..n], &mut aw[..n]);
             let mut diag_mass = 0.0;
             for i in 0..n {
                 let cos_diff = c[i] * ck + s[i] * sk;
                 let sin_diff = s[i] * ck - c[i] * sk;
                 let a_ik = s[i] * qxx[i] - c[i] * qyx[i];
                 let b_ik = s[i] * qxy[i] - c[i] * qyy[i];
-                let kik = kt[i * n + k];
+                let kik = kk[i];
                 let vik = vk[i];
                 at[i] += l2 * wk * (ck * a_ik + sk * b_ik)
                     + l * kik * (s[i] * dk.fx_theta - c[i] * dk.fy_theta)
