@@ -169,3 +169,33 @@ fn the_book_model_options_do_not_allocate() {
         }
     }
 }
+
+/// The stiff method and `"auto"` in both forms, at sizes with the
+/// Rosenbrock step's compile-time specialised linear algebra (5 links,
+/// m = 7) and without it (12 links, m = 14): no allocation in a step,
+/// a rejected retry or the dense output.
+#[test]
+fn a_stiff_step_does_not_allocate() {
+    for method in ["stiff", "auto"] {
+        for form in ["reduced", "banded"] {
+            for links in [5usize, 12] {
+                let scenario = scenario(links, form)
+                    .with_override_str(&format!("solver.method={method}"), "test")
+                    .unwrap();
+                let mut sim =
+                    Simulation::from_scenario(&scenario.to_valid("test").unwrap()).unwrap();
+                let (count, _) = allocations_in(|| {
+                    for _ in 0..100 {
+                        sim.step().unwrap();
+                    }
+                    sim.advance_to(sim.time() + 0.5).unwrap();
+                    sim.observe().px
+                });
+                assert_eq!(
+                    count, 0,
+                    "{method}, {form}, n = {links}: {count} allocations"
+                );
+            }
+        }
+    }
+}

@@ -140,8 +140,9 @@ pub struct Rosenbrock {
     split: usize,
     /// h·γ of the matrix in `lu`.
     h_gamma: f64,
-    /// The stages u_i of the current attempt.
-    u: [Vec<f64>; STAGES],
+    /// The stages u_i of the current attempt, one after the other
+    /// (u_i = `u[i·dim..(i + 1)·dim]`).
+    u: Vec<f64>,
     /// Stage argument U_i, then the candidate solution.
     y_stage: Vec<f64>,
     /// Stage derivative / right-hand side of the stage equation.
@@ -160,6 +161,9 @@ pub struct Rosenbrock {
     err_accepted: f64,
     accepted_once: bool,
     last_rejected: bool,
+    /// Use the compile-time sized copies of the step (false only in the
+    /// unit test that compares them with the run-time sized code).
+    sized_kernels: bool,
 }
 
 impl Rosenbrock {
@@ -199,7 +203,7 @@ impl Rosenbrock {
                 _ => 0,
             },
             h_gamma: 0.0,
-            u: std::array::from_fn(|_| zeros()),
+            u: vec![0.0; STAGES * dim],
             y_stage: zeros(),
             rhs: zeros(),
             dense_y0: y0.to_vec(),
@@ -212,6 +216,7 @@ impl Rosenbrock {
             err_accepted: 1e-2,
             accepted_once: false,
             last_rejected: false,
+            sized_kernels: true,
         })
     }
 
@@ -292,19 +297,11 @@ impl Rosenbrock {
         h_new
     }
 
-    /// Commits the candidate in `y_stage` and the stages `u` as the step
-    /// (t, t_new] of size `h`, and builds its continuous extension.
+    /// Commits the candidate in `y_stage` as the step (t, t_new] of size
+    /// `h`, whose continuous extension [`attempt`](Self::attempt) built in
+    /// `dense_dy` and `dense_k` when it found the error acceptable.
     fn accept(&mut self, t_new: f64, h: f64) {
         self.dense_y0.copy_from_slice(&self.y);
-        for i in 0..self.dim {
-            self.dense_dy[i] = self.y_stage[i] - self.y[i];
-        }
-        for (k, row) in self.dense_k.iter_mut().zip(&H) {
-            k.fill(0.0);
-            for (weight, us) in row.iter().zip(&self.u) {
-                axpy(*weight, us, k);
-            }
-        }
         self.dense_t0 = self.t;
         self.dense_h = h;
         self.stats.stiff_time += t_new - self.t;
@@ -415,52 +412,95 @@ impl Rosenbrock {
 
     /// One trial step of size `h` from `(t, y)` with f, J and ∂f/∂t valid
     /// there. Leaves the candidate in `y_stage` and returns the scaled RMS
-    /// error norm (infinite for a singular W or a non-finite stage).
+    /// error norm (infinite for a singular W or a non-finite stage); when
+    /// the error is acceptable (≤ 1) it also builds the step's continuous
+    /// extension in `dense_dy` and `dense_k` for [`accept`](Self::accept).
+    ///
+    /// The work is [`attempt_sized`](Self::attempt_sized) with the split m
+    /// and the dimension as compile-time constants for the snakes of 1 to
+    /// 10 links (m = 3…12): every loop over the state then has a known
+    /// length, unrolls and loses its bounds checks. Other sizes and the
+    /// dense treatment run the same code with run-time sizes.
     fn attempt<S: OdeSystem + ?Sized>(&mut self, system: &mut S, h: f64) -> f64 {
-        let n = self.dim;
+        macro_rules! sized {
+            ($($m:literal)*) => {
+                match self.split {
+                    $($m if self.sized_kernels => self.attempt_sized(system, h, $m, 2 * $m),)*
+                    m => self.attempt_sized(system, h, m, self.dim),
+                }
+            };
+        }
+        sized!(3 4 5 6 7 8 9 10 11 12)
+    }
+
+    /// [`attempt`](Self::attempt) for the split `m` (0: dense) and the
+    /// dimension `n` (2m with the split); inlined into each arm of
+    /// `attempt`'s dispatch so that constant sizes propagate.
+    ///
+    /// Floating-point operations and their order are those of the
+    /// unspecialised loops (no fused multiply–add, zero terms included:
+    /// they add exactly zero), so every size gives the same numbers.
+    #[inline(always)]
+    fn attempt_sized<S: OdeSystem + ?Sized>(
+        &mut self,
+        system: &mut S,
+        h: f64,
+        m: usize,
+        n: usize,
+    ) -> f64 {
         let t = self.t;
         // W = I/(hγ) − J, or with the kinematic split its reduced form
-        // S = I/(hγ) − ∂v'/∂v − hγ ∂v'/∂q (see `solve_w`).
+        // S = I/(hγ) − ∂v'/∂v − hγ ∂v'/∂q (see `solve_split`).
         let diag = 1.0 / (h * GAMMA);
-        self.h_gamma = h * GAMMA;
-        let m = self.split;
+        let hg = h * GAMMA;
+        self.h_gamma = hg;
         let size = if m > 0 { m } else { n };
+        let rows = if m > 0 { m } else { n };
+        let jacobian = &self.jacobian[..n * rows];
+        let lu = &mut self.lu[..size * size];
         if m > 0 {
-            let (j_q, j_v) = self.jacobian[..n * m].split_at(m * m);
-            for ((w, a), b) in self.lu[..m * m].iter_mut().zip(j_v).zip(j_q) {
-                *w = -a - self.h_gamma * b;
+            let (j_q, j_v) = jacobian.split_at(m * m);
+            for ((w, a), b) in lu.iter_mut().zip(j_v).zip(j_q) {
+                *w = -a - hg * b;
             }
         } else {
-            for (w, j) in self.lu.iter_mut().zip(&self.jacobian) {
+            for (w, j) in lu.iter_mut().zip(jacobian) {
                 *w = -j;
             }
         }
         for i in 0..size {
-            self.lu[i * size + i] += diag;
+            lu[i * size + i] += diag;
         }
         // (J, W and S are stored by columns.)
         self.stats.lu_decompositions += 1;
-        if !lu_factor(
-            &mut self.lu[..size * size],
-            size,
-            &mut self.pivots[..size],
-            &mut self.u_diag_inv[..size],
-        ) {
+        let pivots = &mut self.pivots[..size];
+        let diag_inv = &mut self.u_diag_inv[..size];
+        if !lu_factor(lu, size, pivots, diag_inv) {
             return f64::INFINITY;
         }
+        let (lu, pivots, diag_inv) = (&*lu, &*pivots, &*diag_inv);
+        let y = &self.y[..n];
+        let f0 = &self.f0[..n];
+        let dfdt = &self.dfdt[..n];
+        let y_stage = &mut self.y_stage[..n];
+        let rhs = &mut self.rhs[..n];
+        let u_all = &mut self.u[..STAGES * n];
         let inv_h = 1.0 / h;
         for stage in 0..STAGES {
-            let (done, rest) = self.u.split_at_mut(stage);
+            let (done, rest) = u_all.split_at_mut(stage * n);
             // Every loop below runs over the state index innermost (axpy
             // form), so that no loop carries a long dependency chain.
             if stage == 0 {
-                self.rhs.copy_from_slice(&self.f0);
+                rhs.copy_from_slice(f0);
             } else {
-                let row = &A[stage];
-                self.y_stage.copy_from_slice(&self.y);
-                for (a, uj) in row.iter().zip(done.iter()) {
-                    if *a != 0.0 {
-                        axpy(*a, uj, &mut self.y_stage);
+                if EXTENDS_PREVIOUS_ROW[stage] {
+                    // U_i = U_{i−1} + u_{i−1} (rows 7 and 8 of Rodas5P's
+                    // A): the same sum, term for term, as the full row.
+                    axpy(A[stage][stage - 1], &done[(stage - 1) * n..], y_stage);
+                } else {
+                    y_stage.copy_from_slice(y);
+                    for (a, uj) in A[stage].iter().zip(done.chunks_exact(n)) {
+                        axpy(*a, uj, y_stage);
                     }
                 }
                 // c = 1 exactly for the last three stages.
@@ -469,46 +509,60 @@ impl Rosenbrock {
                 } else {
                     t + NODES[stage] * h
                 };
-                system.rhs(t_stage, &self.y_stage, &mut self.rhs);
+                system.rhs(t_stage, y_stage, rhs);
                 self.stats.rhs_evaluations += 1;
             }
-            axpy(h * D[stage], &self.dfdt, &mut self.rhs);
-            for (c, uj) in C[stage].iter().zip(done.iter()) {
-                axpy(c * inv_h, uj, &mut self.rhs);
+            // ∂f/∂t is zero in the upper half with the split (q' = v), and
+            // d_i = 0 for the last three stages: adding zeros is skipped.
+            if D[stage] != 0.0 {
+                axpy(h * D[stage], &dfdt[m..], &mut rhs[m..]);
             }
-            let u = &mut rest[0];
-            u.copy_from_slice(&self.rhs);
-            solve_w(
-                Factors {
-                    split: self.split,
-                    dim: n,
-                    h_gamma: self.h_gamma,
-                    lu: &self.lu,
-                    pivots: &self.pivots,
-                    diag_inv: &self.u_diag_inv,
-                    jacobian: &self.jacobian,
-                },
-                u,
-            );
+            for (c, uj) in C[stage].iter().zip(done.chunks_exact(n)) {
+                axpy(c * inv_h, uj, rhs);
+            }
+            let u = &mut rest[..n];
+            u.copy_from_slice(rhs);
+            if m > 0 {
+                solve_split(m, hg, lu, pivots, diag_inv, jacobian, u);
+            } else {
+                lu_solve(lu, n, pivots, diag_inv, u);
+            }
         }
         // y_stage holds U₈; the solution is U₈ + u₈, the error estimate u₈.
         let rtol = self.options.rtol;
         let atol = self.options.atol;
-        let last = &self.u[STAGES - 1];
+        let last = &u_all[(STAGES - 1) * n..];
         let mut sum = 0.0;
+        let mut finite = true;
         for i in 0..n {
-            let y_new = self.y_stage[i] + last[i];
-            self.y_stage[i] = y_new;
-            let scale = atol + rtol * self.y[i].abs().max(y_new.abs());
+            let y_new = y_stage[i] + last[i];
+            y_stage[i] = y_new;
+            finite &= y_new.is_finite();
+            let scale = atol + rtol * y[i].abs().max(y_new.abs());
             let r = last[i] / scale;
             sum += r * r;
         }
         // A NaN or infinity anywhere in the stages reaches u₈ and the sum;
         // a non-finite candidate must not be accepted either way.
-        if !sum.is_finite() || self.y_stage.iter().any(|v| !v.is_finite()) {
+        if !sum.is_finite() || !finite {
             return f64::INFINITY;
         }
-        (sum / n as f64).sqrt()
+        let err = (sum / n as f64).sqrt();
+        if err <= 1.0 {
+            // The continuous extension of the step, should it be accepted.
+            let dense_dy = &mut self.dense_dy[..n];
+            for ((d, y1), y0) in dense_dy.iter_mut().zip(y_stage.iter()).zip(y) {
+                *d = y1 - y0;
+            }
+            for (k, row) in self.dense_k.iter_mut().zip(&H) {
+                let k = &mut k[..n];
+                k.fill(0.0);
+                for (weight, us) in row.iter().zip(u_all.chunks_exact(n)) {
+                    axpy(*weight, us, k);
+                }
+            }
+        }
+        err
     }
 
     /// w = J v with the last Jacobian (either storage).
@@ -581,6 +635,29 @@ impl Rosenbrock {
         self.h * (log_growth / iterations as f64).exp()
     }
 }
+
+/// Whether row i of [`A`] is row i − 1 with one more term, a_i,i−1 = 1
+/// (so that the stage argument U_i is U_{i−1} + u_{i−1}, computed as the
+/// identical sum by one more term). Checked on the coefficients at
+/// compile time; true for rows 7 and 8 of Rodas5P (indices 6 and 7):
+/// U₇ = U₆ + u₆ and U₈ = U₇ + u₇.
+const EXTENDS_PREVIOUS_ROW: [bool; STAGES] = {
+    let mut out = [false; STAGES];
+    let mut i = 2;
+    while i < STAGES {
+        // Row i − 1 must itself be a full sum recomputed from y (or an
+        // extension of one): the chain starts at a recomputed row.
+        let mut same = A[i][i - 1] == 1.0;
+        let mut j = 0;
+        while j < i - 1 {
+            same = same && A[i][j] == A[i - 1][j];
+            j += 1;
+        }
+        out[i] = same;
+        i += 1;
+    }
+    out
+};
 
 /// Hairer's stiffness test of `dopri5` (Hairer & Wanner, *Solving ODEs II*,
 /// §IV.2, and `dopri5.f`), for Dormand–Prince to call after each accepted
@@ -936,46 +1013,35 @@ impl Stepper for Rosenbrock {
     }
 }
 
-/// What [`solve_w`] needs of a factorised step: the split m (0: dense),
-/// the dimension, hγ, the LU factors with their pivots and inverse
-/// diagonal, and the Jacobian (for the m×m product of the split).
-struct Factors<'a> {
-    split: usize,
-    dim: usize,
-    h_gamma: f64,
-    lu: &'a [f64],
-    pivots: &'a [usize],
-    diag_inv: &'a [f64],
-    jacobian: &'a [f64],
-}
-
-/// Solves W x = b in place with the factors of the current attempt.
-/// With the kinematic split, J = [[0, I], [A_q, A_v]] and
+/// Solves W x = b in place for a system with the kinematic split m, given
+/// the LU factors (with pivots and inverse diagonal) of S and the lower
+/// half of J (by columns). With J = [[0, I], [A_q, A_v]] and
 /// W = [[c I, −I], [−A_q, c I − A_v]], c = 1/(hγ): the first block row
 /// gives x_q = hγ (b_q + x_v), and substituting it into the second,
 /// S x_v = b_v + hγ A_q b_q with S = c I − A_v − hγ A_q: one m×m solve and
 /// one m×m product instead of a 2m×2m solve.
-fn solve_w(f: Factors<'_>, b: &mut [f64]) {
-    let m = f.split;
-    if m == 0 {
-        lu_solve(f.lu, f.dim, f.pivots, f.diag_inv, b);
-        return;
+#[inline(always)]
+fn solve_split(
+    m: usize,
+    hg: f64,
+    lu: &[f64],
+    pivots: &[usize],
+    diag_inv: &[f64],
+    jacobian: &[f64],
+    b: &mut [f64],
+) {
+    let (b_q, b_v) = b[..2 * m].split_at_mut(m);
+    for (column, bj) in jacobian[..m * m].chunks_exact(m).zip(b_q.iter()) {
+        axpy(hg * bj, column, b_v);
     }
-    let hg = f.h_gamma;
-    let (b_q, b_v) = b.split_at_mut(m);
-    for (column, bj) in f.jacobian[..m * m].chunks_exact(m).zip(b_q.iter()) {
-        if *bj != 0.0 {
-            axpy(hg * bj, column, b_v);
-        }
-    }
-    lu_solve(f.lu, m, f.pivots, f.diag_inv, b_v);
+    lu_solve(lu, m, pivots, diag_inv, b_v);
     for (q, v) in b_q.iter_mut().zip(b_v.iter()) {
         *q = hg * (*q + v);
     }
 }
 
 /// y ← y + a·x.
-#[inline]
+#[inline(always)]
 fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += a * xi;
@@ -984,15 +1050,21 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
 
 /// LU factorisation with partial pivoting of the n×n matrix `a` stored by
 /// columns (`a[i + j·n]` = a_ij), in place: unit lower L below the
-/// diagonal, U on and above it; step k exchanged rows k and `pivots[k]`. Returns `false` for a singular (or
-/// non-finite) matrix. Column access keeps every inner loop contiguous.
+/// diagonal, U on and above it; step k exchanged rows k and `pivots[k]`.
+/// Returns `false` for a singular (or non-finite) matrix. Column access
+/// keeps every inner loop contiguous; inlined so that a constant n
+/// unrolls it.
+#[inline(always)]
 fn lu_factor(a: &mut [f64], n: usize, pivots: &mut [usize], diag_inv: &mut [f64]) -> bool {
+    let a = &mut a[..n * n];
+    let pivots = &mut pivots[..n];
+    let diag_inv = &mut diag_inv[..n];
     for k in 0..n {
         let column = &a[k * n..(k + 1) * n];
         let mut p = k;
         let mut big = column[k].abs();
-        for i in k + 1..n {
-            let v = column[i].abs();
+        for (i, v) in column.iter().enumerate().skip(k + 1) {
+            let v = v.abs();
             if v > big {
                 big = v;
                 p = i;
@@ -1003,8 +1075,8 @@ fn lu_factor(a: &mut [f64], n: usize, pivots: &mut [usize], diag_inv: &mut [f64]
             return false;
         }
         if p != k {
-            for j in 0..n {
-                a.swap(k + j * n, p + j * n);
+            for column in a.chunks_exact_mut(n) {
+                column.swap(k, p);
             }
         }
         let (left, right) = a.split_at_mut((k + 1) * n);
@@ -1017,39 +1089,98 @@ fn lu_factor(a: &mut [f64], n: usize, pivots: &mut [usize], diag_inv: &mut [f64]
         let l_k = &pivot_column[k + 1..];
         for column in right.chunks_exact_mut(n) {
             let u_kj = column[k];
-            if u_kj != 0.0 {
-                axpy(-u_kj, l_k, &mut column[k + 1..]);
-            }
+            axpy(-u_kj, l_k, &mut column[k + 1..]);
         }
     }
     true
 }
 
-/// Solves A x = b in place with the factors of [`lu_factor`].
+/// Solves A x = b in place with the factors of [`lu_factor`]; inlined so
+/// that a constant n unrolls it.
+#[inline(always)]
 fn lu_solve(lu: &[f64], n: usize, pivots: &[usize], diag_inv: &[f64], b: &mut [f64]) {
-    for k in 0..n {
-        b.swap(k, pivots[k]);
+    let lu = &lu[..n * n];
+    let diag_inv = &diag_inv[..n];
+    let b = &mut b[..n];
+    for (k, &p) in pivots[..n].iter().enumerate() {
+        b.swap(k, p);
     }
     // L y = b, column by column.
     for k in 0..n {
         let xk = b[k];
-        if xk != 0.0 {
-            axpy(-xk, &lu[k * n + k + 1..(k + 1) * n], &mut b[k + 1..]);
-        }
+        let (_, below) = b.split_at_mut(k + 1);
+        axpy(-xk, &lu[k * n + k + 1..(k + 1) * n], below);
     }
     // U x = y, column by column from the last.
     for k in (0..n).rev() {
         let xk = b[k] * diag_inv[k];
         b[k] = xk;
-        if xk != 0.0 {
-            axpy(-xk, &lu[k * n..k * n + k], &mut b[..k]);
-        }
+        axpy(-xk, &lu[k * n..k * n + k], &mut b[..k]);
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A chain of 7 pendulums, y = (q, v), q' = v, stiff springs between
+    /// neighbours, driven in time: a nonlinear, non-autonomous system with
+    /// the kinematic split m = 7, the size of the 5-link snake.
+    struct Chain;
+    impl OdeSystem for Chain {
+        fn dimension(&self) -> usize {
+            14
+        }
+        fn kinematic_split(&self) -> Option<usize> {
+            Some(7)
+        }
+        fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+            let (q, v) = y.split_at(7);
+            dydt[..7].copy_from_slice(v);
+            for i in 0..7 {
+                let left = if i > 0 { q[i - 1] } else { 0.3 * t.sin() };
+                let right = if i < 6 { q[i + 1] } else { 0.0 };
+                dydt[7 + i] = -q[i].sin() + 400.0 * (left + right - 2.0 * q[i]) - 2.0 * v[i];
+            }
+        }
+    }
+
+    #[test]
+    fn the_sized_step_computes_what_the_run_time_sized_one_does() {
+        // The same source compiled for m = 7 and for any m: the same
+        // operations in the same order, so the same bits (no fused
+        // multiply–add, no reassociation). A difference would show in the
+        // step sizes within a few steps.
+        let y0: Vec<f64> = (0..14).map(|i| 0.1 * (i as f64 + 1.0).sin()).collect();
+        let options = SolverOptions {
+            rtol: 1e-6,
+            atol: 1e-9,
+            ..SolverOptions::default()
+        };
+        let mut sized = Rosenbrock::new(&Chain, 0.0, &y0, options).unwrap();
+        let mut general = sized.clone();
+        general.sized_kernels = false;
+        sized.advance_to(&mut Chain, 2.0).unwrap();
+        general.advance_to(&mut Chain, 2.0).unwrap();
+        assert!(sized.stats().accepted_steps > 50);
+        assert!(sized.stats().rejected_steps > 0, "{:?}", sized.stats());
+        assert_eq!(sized.stats(), general.stats());
+        assert_eq!(sized.y(), general.y());
+        let mut a = vec![0.0; 14];
+        let mut b = vec![0.0; 14];
+        let t = 0.5 * (sized.t_previous() + sized.t());
+        sized.interpolate(t, &mut a).unwrap();
+        general.interpolate(t, &mut b).unwrap();
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn only_the_last_two_stage_arguments_extend_the_previous_one() {
+        // Rodas5P: a_7j = a_6j (j < 6), a_76 = 1; a_8j = a_7j (j < 7),
+        // a_87 = 1; no other row is its predecessor plus one term.
+        let expected = [false, false, false, false, false, false, true, true];
+        assert_eq!(EXTENDS_PREVIOUS_ROW, expected);
+    }
 
     #[test]
     fn lu_solves_a_pivoting_system() {
