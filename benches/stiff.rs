@@ -16,8 +16,8 @@ use std::hint::black_box;
 use common::moving_state;
 use snake_core::integrate::{
     dopri5_stiffness_estimate, tableau, AutoSwitch, DormandPrince, OdeSystem, Rosenbrock,
-    SolverOptions, SolverStats, Stepper, Stiffness, StiffnessDetector, AUTO_H_LAMBDA,
-    STIFF_H_LAMBDA,
+    SolverOptions, SolverStats, StepController, Stepper, Stiffness, StiffnessDetector,
+    AUTO_H_LAMBDA, STIFF_H_LAMBDA,
 };
 use snake_core::Scenario;
 
@@ -500,6 +500,14 @@ fn main() {
         }
         return;
     }
+    if only == Some("own-cost") {
+        own_cost(repeats);
+        return;
+    }
+    if only == Some("controllers") {
+        controllers(repeats);
+        return;
+    }
     if only.is_none_or(|o| o == "links") {
         long_snakes(repeats.min(3));
     }
@@ -535,4 +543,180 @@ fn main() {
             &[1e-6, 1e-5, 1e-4],
         );
     }
+}
+
+/// Rodas5P's step-size rule (`cargo bench --bench stiff -- controllers 5`):
+/// Gustafsson's predictive controller of Hairer's `rodas`
+/// ([`StepController::Pi`], the default) against the elementary one
+/// ([`StepController::Integral`]), on the three cases of issue 13 at
+/// several tolerances: steps, rejections, CM error against Dormand–Prince
+/// at rtol 1e-11, CPU time; then, per controller, the cheapest run whose
+/// CM error is no worse than Dormand–Prince's at the scenario's rtol (the
+/// issue's criterion of equal accuracy).
+fn controllers(repeats: usize) {
+    let paper = Scenario::paper();
+    let mut stiff = paper
+        .with_overrides_str(&["controller.kp=1000", "controller.kd=10"], "bench")
+        .unwrap();
+    stiff.simulation.duration = 20.0;
+    let mut coulomb = paper
+        .with_overrides_str(
+            &["friction.model=coulomb", "friction.smoothing_velocity=1e-3"],
+            "bench",
+        )
+        .unwrap();
+    coulomb.simulation.duration = 5.0;
+    let cases: [(&str, &Scenario, &[f64]); 3] = [
+        ("paper, 60 s", &paper, &[2e-3, 1e-3, 5e-4]),
+        (
+            "kp = 1000, kd = 10, 20 s",
+            &stiff,
+            &[1e-3, 1e-5, 1e-6, 2e-7],
+        ),
+        (
+            "Coulomb, ε = 1e-3 m/s, 5 s",
+            &coulomb,
+            &[1e-3, 1e-4, 5e-5, 1e-5],
+        ),
+    ];
+    let rodas = Method::Rodas5p {
+        reuse: 1,
+        structured: true,
+    };
+    for (name, scenario, rtols) in cases {
+        let loose = scenario.solver_options();
+        let dt = scenario.simulation.output_interval;
+        let tight = SolverOptions {
+            rtol: 1e-11,
+            atol: 1e-13,
+            ..loose
+        };
+        let reference = run(scenario, Method::Dopri5, tight, dt);
+        let mut configs = vec![(Method::Dopri5, loose)];
+        for controller in [StepController::Pi, StepController::Integral] {
+            for &rtol in rtols {
+                configs.push((
+                    rodas,
+                    SolverOptions {
+                        rtol,
+                        atol: loose.atol * rtol / loose.rtol,
+                        controller,
+                        ..loose
+                    },
+                ));
+            }
+        }
+        let mut times = vec![Vec::new(); configs.len()];
+        let mut runs: Vec<Option<Run>> = configs.iter().map(|_| None).collect();
+        for _ in 0..repeats {
+            for (i, &(method, options)) in configs.iter().enumerate() {
+                let t0 = thread_cpu_seconds();
+                let r = run(scenario, method, options, dt);
+                times[i].push(thread_cpu_seconds() - t0);
+                runs[i] = Some(r);
+            }
+        }
+        let dp_time = median(&mut times[0]);
+        let dp_err = max_distance(&reference.track, &runs[0].as_ref().unwrap().track);
+        println!("\n== step-size control of rodas5p: {name} ==");
+        println!(
+            "{:<24} {:>7} {:>9} {:>6} {:>7} {:>6} {:>9}",
+            "method", "rtol", "time ms", "×dp", "steps", "rej", "CM err m"
+        );
+        let mut best: Vec<(String, Option<(f64, f64)>)> = Vec::new();
+        for (i, &(method, options)) in configs.iter().enumerate() {
+            let r = runs[i].as_ref().unwrap();
+            let t = if i == 0 {
+                dp_time
+            } else {
+                median(&mut times[i])
+            };
+            let err = max_distance(&reference.track, &r.track);
+            let label = match method {
+                Method::Dopri5 => "dopri5".to_string(),
+                _ => format!("rodas5p {:?}", options.controller),
+            };
+            println!(
+                "{:<24} {:>7.0e} {:>9.3} {:>6.2} {:>7} {:>6} {:>9.2e}",
+                label,
+                options.rtol,
+                t * 1e3,
+                dp_time / t,
+                r.stats.accepted_steps,
+                r.stats.rejected_steps,
+                err
+            );
+            if i > 0 {
+                if best.last().is_none_or(|(l, _)| *l != label) {
+                    best.push((label.clone(), None));
+                }
+                let slot = &mut best.last_mut().unwrap().1;
+                if err <= dp_err && slot.is_none_or(|(bt, _)| t < bt) {
+                    *slot = Some((t, options.rtol));
+                }
+            }
+        }
+        for (label, b) in best {
+            match b {
+                Some((t, rtol)) => println!(
+                    "{label}: at dopri5's accuracy ({dp_err:.2e} m) with rtol {rtol:e}, {:.2}× dopri5",
+                    dp_time / t
+                ),
+                None => println!("{label}: no run reached dopri5's accuracy {dp_err:.2e} m"),
+            }
+        }
+    }
+}
+
+/// The Rosenbrock step's own cost on the paper scenario
+/// (`cargo bench --bench stiff -- own-cost 15`): per round, the CPU time
+/// of a Rodas5P run at rtol 1e-3 and, right after it, of as many
+/// right-hand-side calls as that run made (on a moving state); their
+/// difference per attempted step is everything but the right-hand side:
+/// forming and factorising S, the solves, the stage combinations, the
+/// error norm, the continuous extension, the finite-difference loop's
+/// bookkeeping and the output interpolation. Minimum and median over the
+/// rounds (the minimum is the least disturbed by other load).
+fn own_cost(repeats: usize) {
+    let paper = Scenario::paper();
+    let options = paper.solver_options();
+    let dt = paper.simulation.output_interval;
+    let method = Method::Rodas5p {
+        reuse: 1,
+        structured: true,
+    };
+    let mut model = paper.to_valid("bench").unwrap().build_model();
+    let y = moving_state(model.links());
+    let mut dydt = vec![0.0; y.len()];
+    let mut own = Vec::new();
+    let mut total = Vec::new();
+    let mut rhs = Vec::new();
+    for _ in 0..repeats.max(1) {
+        let t0 = thread_cpu_seconds();
+        let r = run(&paper, method, options, dt);
+        let t_run = thread_cpu_seconds() - t0;
+        let calls = r.stats.rhs_evaluations;
+        let t0 = thread_cpu_seconds();
+        for k in 0..calls {
+            model.rhs(black_box(1e-6 * k as f64), black_box(&y), &mut dydt);
+            black_box(dydt[0]);
+        }
+        let t_rhs = thread_cpu_seconds() - t0;
+        let attempts = (r.stats.accepted_steps + r.stats.rejected_steps) as f64;
+        own.push((t_run - t_rhs) / attempts * 1e6);
+        total.push(t_run / attempts * 1e6);
+        rhs.push(t_rhs / calls as f64 * 1e9);
+    }
+    let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "rodas5p, paper, rtol 1e-3: per attempted step {:.2} µs (min {:.2}), of which not the \
+         right-hand side {:.2} µs (min {:.2}); RHS {:.0} ns (min {:.0}); {} rounds",
+        median(&mut total.clone()),
+        min(&total),
+        median(&mut own.clone()),
+        min(&own),
+        median(&mut rhs.clone()),
+        min(&rhs),
+        own.len()
+    );
 }

@@ -486,48 +486,88 @@ impl Rosenbrock {
         let rhs = &mut self.rhs[..n];
         let u_all = &mut self.u[..STAGES * n];
         let inv_h = 1.0 / h;
-        for stage in 0..STAGES {
-            let (done, rest) = u_all.split_at_mut(stage * n);
-            // Every loop below runs over the state index innermost (axpy
-            // form), so that no loop carries a long dependency chain.
-            if stage == 0 {
-                rhs.copy_from_slice(f0);
-            } else {
-                if EXTENDS_PREVIOUS_ROW[stage] {
-                    // U_i = U_{i−1} + u_{i−1} (rows 7 and 8 of Rodas5P's
-                    // A): the same sum, term for term, as the full row.
-                    axpy(A[stage][stage - 1], &done[(stage - 1) * n..], y_stage);
+        // One stage, written out for each constant i (below), so that the
+        // sums over the earlier stages unroll and every loop over the
+        // state index k holds them in registers: each u_j[k] is loaded
+        // once per sum, not once per term and store.
+        macro_rules! stage {
+            ($i:literal) => {{
+                const I: usize = $i;
+                let (done, rest) = u_all.split_at_mut(I * n);
+                if I == 0 {
+                    rhs.copy_from_slice(f0);
                 } else {
-                    y_stage.copy_from_slice(y);
-                    for (a, uj) in A[stage].iter().zip(done.chunks_exact(n)) {
-                        axpy(*a, uj, y_stage);
+                    if EXTENDS_PREVIOUS_ROW[I] {
+                        // U_i = U_{i−1} + u_{i−1} (rows 7 and 8 of
+                        // Rodas5P's A): the same sum, term for term, as
+                        // the full row.
+                        let previous = &done[(I - 1) * n..];
+                        for (ys, uj) in y_stage.iter_mut().zip(previous) {
+                            *ys += A[I][I - 1] * uj;
+                        }
+                    } else {
+                        for (k, ys) in y_stage.iter_mut().enumerate() {
+                            let mut sum = y[k];
+                            for j in 0..I {
+                                sum += A[I][j] * done[j * n + k];
+                            }
+                            *ys = sum;
+                        }
                     }
+                    // c = 1 exactly for the last three stages.
+                    let t_stage = if NODES[I] == 1.0 {
+                        t + h
+                    } else {
+                        t + NODES[I] * h
+                    };
+                    system.rhs(t_stage, y_stage, rhs);
+                    self.stats.rhs_evaluations += 1;
                 }
-                // c = 1 exactly for the last three stages.
-                let t_stage = if NODES[stage] == 1.0 {
-                    t + h
+                // u_i's right-hand side f + h d_i ∂f/∂t + Σ (c_ij/h) u_j,
+                // summed in that order. ∂f/∂t is zero in the upper half
+                // with the split (q' = v), and d_i = 0 for the last three
+                // stages: adding those zeros is skipped.
+                let mut c = [0.0; STAGES];
+                for j in 0..I {
+                    c[j] = C[I][j] * inv_h;
+                }
+                let hd = h * D[I];
+                let u = &mut rest[..n];
+                let (u_q, u_v) = u.split_at_mut(m);
+                for (k, uk) in u_q.iter_mut().enumerate() {
+                    let mut sum = rhs[k];
+                    for j in 0..I {
+                        sum += c[j] * done[j * n + k];
+                    }
+                    *uk = sum;
+                }
+                for (kv, uk) in u_v.iter_mut().enumerate() {
+                    let k = m + kv;
+                    let mut sum = rhs[k];
+                    if D[I] != 0.0 {
+                        sum += hd * dfdt[k];
+                    }
+                    for j in 0..I {
+                        sum += c[j] * done[j * n + k];
+                    }
+                    *uk = sum;
+                }
+                if m > 0 {
+                    solve_split(m, hg, lu, pivots, diag_inv, jacobian, u);
                 } else {
-                    t + NODES[stage] * h
-                };
-                system.rhs(t_stage, y_stage, rhs);
-                self.stats.rhs_evaluations += 1;
-            }
-            // ∂f/∂t is zero in the upper half with the split (q' = v), and
-            // d_i = 0 for the last three stages: adding zeros is skipped.
-            if D[stage] != 0.0 {
-                axpy(h * D[stage], &dfdt[m..], &mut rhs[m..]);
-            }
-            for (c, uj) in C[stage].iter().zip(done.chunks_exact(n)) {
-                axpy(c * inv_h, uj, rhs);
-            }
-            let u = &mut rest[..n];
-            u.copy_from_slice(rhs);
-            if m > 0 {
-                solve_split(m, hg, lu, pivots, diag_inv, jacobian, u);
-            } else {
-                lu_solve(lu, n, pivots, diag_inv, u);
-            }
+                    lu_solve(lu, n, pivots, diag_inv, u);
+                }
+            }};
         }
+        stage!(0);
+        stage!(1);
+        stage!(2);
+        stage!(3);
+        stage!(4);
+        stage!(5);
+        stage!(6);
+        stage!(7);
+        const _: () = assert!(STAGES == 8, "one stage! per stage");
         // y_stage holds U₈; the solution is U₈ + u₈, the error estimate u₈.
         let rtol = self.options.rtol;
         let atol = self.options.atol;
@@ -554,12 +594,19 @@ impl Rosenbrock {
             for ((d, y1), y0) in dense_dy.iter_mut().zip(y_stage.iter()).zip(y) {
                 *d = y1 - y0;
             }
-            for (k, row) in self.dense_k.iter_mut().zip(&H) {
-                let k = &mut k[..n];
-                k.fill(0.0);
-                for (weight, us) in row.iter().zip(u_all.chunks_exact(n)) {
-                    axpy(*weight, us, k);
+            let [k1, k2, k3] = &mut self.dense_k;
+            let (k1, k2, k3) = (&mut k1[..n], &mut k2[..n], &mut k3[..n]);
+            for k in 0..n {
+                let (mut s1, mut s2, mut s3) = (0.0, 0.0, 0.0);
+                for i in 0..STAGES {
+                    let ui = u_all[i * n + k];
+                    s1 += H[0][i] * ui;
+                    s2 += H[1][i] * ui;
+                    s3 += H[2][i] * ui;
                 }
+                k1[k] = s1;
+                k2[k] = s2;
+                k3[k] = s3;
             }
         }
         err
