@@ -688,9 +688,9 @@ fn own_cost(repeats: usize) {
     let mut model = paper.to_valid("bench").unwrap().build_model();
     let y = moving_state(model.links());
     let mut dydt = vec![0.0; y.len()];
-    let mut own = Vec::new();
     let mut total = Vec::new();
     let mut rhs = Vec::new();
+    let mut per_attempt = 0.0;
     for _ in 0..repeats.max(1) {
         let t0 = thread_cpu_seconds();
         let r = run(&paper, method, options, dt);
@@ -703,20 +703,19 @@ fn own_cost(repeats: usize) {
         }
         let t_rhs = thread_cpu_seconds() - t0;
         let attempts = (r.stats.accepted_steps + r.stats.rejected_steps) as f64;
-        own.push((t_run - t_rhs) / attempts * 1e6);
+        per_attempt = calls as f64 / attempts;
         total.push(t_run / attempts * 1e6);
         rhs.push(t_rhs / calls as f64 * 1e9);
     }
     let min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let (total_med, rhs_med) = (median(&mut total.clone()), median(&mut rhs.clone()));
+    let (total_min, rhs_min) = (min(&total), min(&rhs));
     println!(
-        "rodas5p, paper, rtol 1e-3: per attempted step {:.2} µs (min {:.2}), of which not the \
-         right-hand side {:.2} µs (min {:.2}); RHS {:.0} ns (min {:.0}); {} rounds",
-        median(&mut total.clone()),
-        min(&total),
-        median(&mut own.clone()),
-        min(&own),
-        median(&mut rhs.clone()),
-        min(&rhs),
-        own.len()
+        "rodas5p, paper, rtol 1e-3: per attempted step {total_med:.2} µs (min {total_min:.2}) \
+         = {per_attempt:.1} RHS of {rhs_med:.0} ns (min {rhs_min:.0}) + the rest {:.2} µs \
+         (from the minima {:.2}); {} rounds",
+        total_med - per_attempt * rhs_med * 1e-3,
+        total_min - per_attempt * rhs_min * 1e-3,
+        total.len()
     );
 }

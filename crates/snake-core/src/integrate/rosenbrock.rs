@@ -47,6 +47,16 @@ const EXPO: f64 = 0.2;
 ///   stage one m×m product and a pair of m×m triangular solves), instead
 ///   of the dense 2m×2m W (LU with partial pivoting, in place, by
 ///   columns), which other systems use;
+/// * the step's own work (forming and factorising S, the eight solves,
+///   the stage sums Σ a_ij u_j and Σ (c_ij/h) u_j, the error norm and the
+///   continuous extension) is one source compiled for each m = 3…12 (1 to
+///   10 links) with the sizes as constants, so that its loops unroll and
+///   lose their bounds checks, and for any other size with run-time
+///   sizes; both give the same bits. The stage sums run once over the
+///   state with the earlier stages' terms in registers (each stage
+///   written out, so the sums over j unroll), U₇ and U₈ are U₆ + u₆ and
+///   U₇ + u₇ (one term instead of seven), and the zero terms of ∂f/∂t
+///   (q' = v; d_i = 0 for the last three stages) are skipped;
 /// * per step: 1 + (columns) + 1 evaluations for f(t₀, y₀), J and ∂f/∂t,
 ///   and 7 for the stages; one LU of m×m (m³/3 flops; 2m×2m without the
 ///   split) and eight solves. For the 5-link snake (dimension 14, m = 7,
@@ -279,6 +289,36 @@ impl Rosenbrock {
     }
 
     /// The step after an accepted one of size `h` with error `err` ≤ 1.
+    ///
+    /// The rule (Hairer & Wanner, *Solving ODEs II*, §IV.8, and `rodas.f`):
+    /// h_new = h / fac with the elementary factor
+    /// fac = clamp(err^{1/5} / 0.9, 1/6, 5), and for [`StepController::Pi`]
+    /// (the default) Gustafsson's predictive factor
+    /// fac_G = (h_acc / h)·(err² / err_acc)^{1/5} / 0.9, clamped alike,
+    /// with fac = max(fac, fac_G): the smaller of the two proposals, so
+    /// that a step whose error grew from the previous one is not followed
+    /// by growth; no growth right after a rejection. A rejected step is
+    /// retried at h / clamp(err^{1/5} / 0.9, 1/6, 5) < h (a fifth for a
+    /// non-finite error).
+    ///
+    /// Measured against the elementary rule alone
+    /// ([`StepController::Integral`]) with `cargo bench --bench stiff --
+    /// controllers`, at equal accuracy (the cheapest run whose CM error
+    /// against a tight reference is no worse than Dormand–Prince's at
+    /// rtol 1e-3): on the paper scenario the predictive rule reaches it at
+    /// rtol 1e-3 (1,138 steps, 54 rejected, 1.5e-4 m; 1.75–1.89× Dormand–
+    /// Prince) where the elementary one needs rtol 5e-4 (1,367 steps,
+    /// 1.50–1.57×: at 1e-3 it gives 3.4e-4 m); with kp = 1000, kd = 10 both
+    /// need rtol 1e-6 and tie (1.64–1.78×; the predictive rule rejects 36
+    /// steps to 150); with Coulomb friction at ε = 1e-3 both take a third
+    /// of their steps rejected, and the elementary rule happens to meet
+    /// Dormand–Prince's 5.3e-4 m at rtol 1e-3 (5.0e-4 m, 1.8×) where the
+    /// predictive one gives 6.8e-4 m and needs 1e-4 (1.28×), while at
+    /// every tolerance from 1e-4 to 1e-5 the two cost the same for the
+    /// same error. Hence the predictive rule stays the default. Neither a
+    /// growth limit of 2 or 3 instead of 6 nor a safety factor of 0.8
+    /// helped: the Coulomb case's rejections stayed (230–320), and the
+    /// paper scenario got slower (safety 0.8: 1,377 steps for 1.1e-4 m).
     fn next_step_after_accept(&mut self, h: f64, err: f64) -> f64 {
         let mut fac = (err.powf(EXPO) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
         if self.options.controller == StepController::Pi && self.accepted_once {
@@ -935,6 +975,11 @@ impl Stepper for Rosenbrock {
             }
             self.stats.rejected_steps += 1;
             self.last_rejected = true;
+            // What a retry reuses: f(t₀, y₀), J and ∂f/∂t (same point; a
+            // stale J is refreshed). Not the LU: S depends on h, and the
+            // retry's h is always smaller (below). With a fresh J every
+            // step an equal h and an unchanged J never meet, so no LU is
+            // ever reusable across attempts.
             if self.jacobian_age > 0 {
                 // A stale Jacobian may be why: retry with the exact one.
                 self.evaluate_jacobian(system)?;
