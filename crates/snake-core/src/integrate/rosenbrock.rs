@@ -80,15 +80,19 @@ const EXPO: f64 = 0.2;
 ///   Jacobian's, Jacobians, LU factorisations) and typed errors.
 ///
 /// Measured with `cargo bench --bench stiff` (CPU time, interleaved
-/// rounds, CM error against Dormand–Prince at rtol 1e-11; under load): on
-/// the paper scenario at rtol 1e-3, 1,138 steps against Dormand–Prince's
-/// 6,919, a CM error of 1.5e-4 m against 2.0e-4 m, 1.56× faster (1.34×
-/// with the dense 14×14 solve); with kp = 1000, kd = 10 over 20 s, 597
-/// steps against 26,410, 10.6× faster at the same rtol (error 7.7e-5 m,
-/// within the tolerance, where Dormand–Prince's stability-bound steps
-/// give 3.8e-7 m; matching that takes rtol 1e-6 and leaves 1.5×). Per
-/// step, 8.5 µs: the Jacobian's 13 evaluations 3.6 µs, the stages' 8
-/// evaluations 2.3 µs, the linear algebra and the rest 2.7 µs.
+/// rounds, CM error against Dormand–Prince at rtol 1e-11; load average
+/// about 2.5 on 2 cores, RHS 275–285 ns): on the paper scenario at rtol
+/// 1e-3, 1,138 steps against Dormand–Prince's 6,919, a CM error of
+/// 1.5e-4 m against 2.0e-4 m, 1.81× faster (1.46× with the dense 14×14
+/// solve); with kp = 1000, kd = 10 over 20 s, 597 steps against 26,410,
+/// 12.2× faster at the same rtol (error 7.7e-5 m, within the tolerance,
+/// where Dormand–Prince's stability-bound steps give 3.8e-7 m; matching
+/// that takes rtol 1e-6 and leaves 1.68×). Per attempted step on the
+/// paper, 7.2 µs: the Jacobian's 13 evaluations 3.4 µs, the stages' 8
+/// evaluations 2.2 µs, everything else 1.6 µs (2.6 µs before the step was
+/// specialised by size; `-- own-cost` measures it alone), of which the
+/// finite-difference loop's bookkeeping and the output interpolation are
+/// about 0.3 µs.
 ///
 /// Nothing is allocated after construction.
 ///
@@ -481,6 +485,8 @@ impl Rosenbrock {
     /// unspecialised loops (no fused multiply–add, zero terms included:
     /// they add exactly zero), so every size gives the same numbers.
     #[inline(always)]
+    // `stage!(0)` sums over no earlier stages: its `0..I` is empty.
+    #[allow(clippy::reversed_empty_ranges)]
     fn attempt_sized<S: OdeSystem + ?Sized>(
         &mut self,
         system: &mut S,
