@@ -167,13 +167,16 @@ impl BandedWorkspace {
         let (m, j) = (params.mass, params.inertia);
         let (sum_fx, sum_fy) =
             self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
-        // b = Dᵀu − c_θ J θ̇.
-        let c_theta = friction.link_torque_coefficient();
-        for i in 0..n {
-            let dtu =
-                if i < n - 1 { torques[i] } else { 0.0 } - if i > 0 { torques[i - 1] } else { 0.0 };
-            self.torque[i] = dtu - c_theta * j * rate[i];
+        // b = Dᵀu − c_θ J θ̇ (Dᵀu = u_0 − 0, u_i − u_(i−1), 0 − u_(n−2)).
+        let c_theta_j = friction.link_torque_coefficient() * j;
+        let torque = &mut self.torque[..n];
+        let (first, rest) = torque.split_at_mut(1);
+        let (middle, last) = rest.split_at_mut(n - 2);
+        first[0] = (torques[0] - 0.0) - c_theta_j * rate[0];
+        for ((b, w), u) in middle.iter_mut().zip(&rate[1..]).zip(torques.windows(2)) {
+            *b = (u[1] - u[0]) - c_theta_j * w;
         }
+        last[0] = (0.0 - torques[n - 2]) - c_theta_j * rate[n - 1];
 
         if params.inertia_ratio() > JOINT_FORCE_MAX_INERTIA_RATIO {
             self.augmented(params, rate, theta_dd);
@@ -228,9 +231,14 @@ impl BandedWorkspace {
     ) -> (f64, f64) {
         let n = self.sin.len();
         let l = params.half_length;
+        // Every slice resized to n once, so that the loops index within
+        // known lengths (no bounds check per link).
+        let (theta, rate) = (&theta[..n], &rate[..n]);
+        let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
+        let (link_vx, link_vy) = (&mut self.link_vx[..n], &mut self.link_vy[..n]);
+        let (force_x, force_y) = (&mut self.force_x[..n], &mut self.force_y[..n]);
         // Link velocities along the chain (relative to link 1), keeping the
         // sines and cosines for the rest of the evaluation.
-        let (sin, cos) = (&mut self.sin, &mut self.cos);
         let (mean_vx, mean_vy) = chain_walk(
             l,
             n,
@@ -240,21 +248,21 @@ impl BandedWorkspace {
                 cos[i] = c;
                 (-s * rate[i], c * rate[i])
             },
-            &mut self.link_vx,
-            &mut self.link_vy,
+            link_vx,
+            link_vy,
         );
         let shift_x = cm_velocity.0 - mean_vx;
         let shift_y = cm_velocity.1 - mean_vy;
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
         for i in 0..n {
-            let (s, c) = (self.sin[i], self.cos[i]);
-            let vx = self.link_vx[i] + shift_x;
-            let vy = self.link_vy[i] + shift_y;
-            self.link_vx[i] = vx;
-            self.link_vy[i] = vy;
+            let (s, c) = (sin[i], cos[i]);
+            let vx = link_vx[i] + shift_x;
+            let vy = link_vy[i] + shift_y;
+            link_vx[i] = vx;
+            link_vy[i] = vy;
             let (fx, fy) = force(s, c, vx, vy);
-            self.force_x[i] = fx;
-            self.force_y[i] = fy;
+            force_x[i] = fx;
+            force_y[i] = fy;
             sum_fx += fx;
             sum_fy += fy;
         }
@@ -405,28 +413,41 @@ impl BandedWorkspace {
         let q = l * l / j;
         let l_over_j = l / j;
         let joints = n - 1;
-        // Pivot of the previous joint, its 1/det, and its eliminated rhs.
+        // Link k's and link k+1's values as slices of `joints` entries
+        // (`*0[k]` = link k, `*1[k]` = link k+1), and the joints' own:
+        // every index below is then within a known length.
+        let (sin0, sin1) = (&self.sin[..joints], &self.sin[1..][..joints]);
+        let (cos0, cos1) = (&self.cos[..joints], &self.cos[1..][..joints]);
+        let (rate0, rate1) = (&rate[..joints], &rate[1..][..joints]);
+        let (b0s, b1s) = (&self.torque[..joints], &self.torque[1..][..joints]);
+        let (fx0, fx1) = (&self.force_x[..joints], &self.force_x[1..][..joints]);
+        let (fy0, fy1) = (&self.force_y[..joints], &self.force_y[1..][..joints]);
+        let coupling = &mut self.coupling[..joints];
+        let pivot_inv = &mut self.pivot_inv[..joints];
+        let forces = &mut self.forces[..joints];
+        // Pivot of the previous joint, its 1/det, its eliminated rhs, and
+        // its coupling to this joint.
         let mut prev = [0.0; 3];
         let mut prev_rdet = 0.0;
         let mut prev_y = [0.0; 2];
+        let mut p = [0.0; 3];
         for k in 0..joints {
-            let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
-            let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
-            let (b0, b1) = (self.torque[k], self.torque[k + 1]);
+            let (s0, c0, s1, c1) = (sin0[k], cos0[k], sin1[k], cos1[k]);
+            let (w0, w1) = (rate0[k] * rate0[k], rate1[k] * rate1[k]);
+            let (b0, b1) = (b0s[k], b1s[k]);
             // Diagonal block B_k.
             let mut d00 = 2.0 * inv_m + q * (s0 * s0 + s1 * s1);
             let mut d01 = -q * (s0 * c0 + s1 * c1);
             let mut d11 = 2.0 * inv_m + q * (c0 * c0 + c1 * c1);
             // Right-hand side r_k.
             let mut rx = l * (c0 * w0 + c1 * w1) + l_over_j * (s0 * b0 + s1 * b1)
-                - inv_m * (self.force_x[k] - self.force_x[k + 1]);
+                - inv_m * (fx0[k] - fx1[k]);
             let mut ry = l * (s0 * w0 + s1 * w1)
                 - l_over_j * (c0 * b0 + c1 * b1)
-                - inv_m * (self.force_y[k] - self.force_y[k + 1]);
+                - inv_m * (fy0[k] - fy1[k]);
             if k > 0 {
                 // Q = P adj(D'_(k−1)); D'_k = B_k − (Q P)/det;
-                // y_k = r_k − (Q y_(k−1))/det.
-                let p = self.coupling[k - 1];
+                // y_k = r_k − (Q y_(k−1))/det; P = coupling[k − 1].
                 let q00 = p[0] * prev[2] - p[1] * prev[1];
                 let q01 = p[1] * prev[0] - p[0] * prev[1];
                 let q10 = p[1] * prev[2] - p[2] * prev[1];
@@ -439,35 +460,35 @@ impl BandedWorkspace {
             }
             // Coupling to the next joint: shares link k+1.
             if k + 1 < joints {
-                self.coupling[k] = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+                p = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+                coupling[k] = p;
             }
             let rdet = 1.0 / (d00 * d11 - d01 * d01);
-            self.pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
+            pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
             prev = [d00, d01, d11];
             prev_rdet = rdet;
             prev_y = [rx, ry];
-            self.forces[k] = prev_y;
+            forces[k] = prev_y;
         }
 
         // Back substitution, and θ̈ of link k+1 as soon as h_k and h_(k+1)
         // are known: J θ̈_i = b_i − l sin θ_i (h_x,(i−1) + h_x,i)
         //                              + l cos θ_i (h_y,(i−1) + h_y,i).
         let inv_j = 1.0 / j;
+        let theta_dd1 = &mut theta_dd[1..][..joints];
         let mut next = [0.0; 2]; // h_(k+1); zero past the last joint.
         for k in (0..joints).rev() {
-            let mut y = self.forces[k];
+            let mut y = forces[k];
             if k + 1 < joints {
-                let p = self.coupling[k];
+                let p = coupling[k];
                 y[0] -= p[0] * next[0] + p[1] * next[1];
                 y[1] -= p[1] * next[0] + p[2] * next[1];
             }
-            let inv = self.pivot_inv[k];
+            let inv = pivot_inv[k];
             let h = [inv[0] * y[0] + inv[1] * y[1], inv[1] * y[0] + inv[2] * y[1]];
-            self.forces[k] = h;
-            let i = k + 1;
-            theta_dd[i] = inv_j
-                * (self.torque[i] - l * self.sin[i] * (h[0] + next[0])
-                    + l * self.cos[i] * (h[1] + next[1]));
+            forces[k] = h;
+            theta_dd1[k] =
+                inv_j * (b1s[k] - l * sin1[k] * (h[0] + next[0]) + l * cos1[k] * (h[1] + next[1]));
             next = h;
         }
         theta_dd[0] =
@@ -604,6 +625,7 @@ fn chain_walk(
     x: &mut [f64],
     y: &mut [f64],
 ) -> (f64, f64) {
+    let (x, y) = (&mut x[..n], &mut y[..n]);
     let (mut rx, mut ry) = (0.0, 0.0);
     let (mut sum_x, mut sum_y) = (0.0, 0.0);
     let (mut prev_x, mut prev_y) = (0.0, 0.0);
