@@ -216,6 +216,10 @@ struct Scratch {
     pfl_minv_dt: DMatrix<f64>,
     pfl_schur: DMatrix<f64>,
     pfl_bias: Vec<f64>,
+    /// (β, sin β, cos β) of the gait's phase shift β at the last torque
+    /// evaluation: the gait's rotation from joint to joint, recomputed only
+    /// when β changes.
+    phase_rotation: (f64, f64, f64),
 }
 
 impl Scratch {
@@ -262,6 +266,7 @@ impl Scratch {
                 DMatrix::zeros(0, 0)
             },
             pfl_bias: vec![0.0; if dense && pfl { n } else { 0 }],
+            phase_rotation: (f64::NAN, f64::NAN, f64::NAN),
         }
     }
 }
@@ -423,10 +428,10 @@ impl SnakeModel {
     /// without guidance.
     pub fn guidance_output(&self, state: &[f64]) -> Option<GuidanceOutput> {
         let layout = self.layout();
-        let heading = self.heading(state);
+        // The heading (a sum over the links) only when there is guidance.
         self.guidance
             .as_ref()
-            .map(|g| g.evaluate(heading, state[layout.px()], state[layout.py()]))
+            .map(|g| g.evaluate(self.heading(state), state[layout.px()], state[layout.py()]))
     }
 
     /// The gait in force at `state`: with guidance, its offset replaced by
@@ -639,6 +644,32 @@ impl SnakeModel {
         u.copy_from_slice(&self.scratch.torques);
     }
 
+    /// [`joint_torques`](Self::joint_torques) and
+    /// [`joint_references_at`](Self::joint_references_at)'s φ_ref (rad)
+    /// together, from one evaluation of the gait: the torques are computed
+    /// from those very references.
+    pub(crate) fn joint_torques_and_references(
+        &mut self,
+        t: f64,
+        state: &[f64],
+        u: &mut [f64],
+        phi_ref: &mut [f64],
+    ) {
+        self.compute_torques(t, state);
+        u.copy_from_slice(&self.scratch.torques);
+        phi_ref.copy_from_slice(&self.scratch.phi_ref);
+    }
+
+    /// (sin β, cos β) of `gait`'s phase shift, from `cache` (β, sin β,
+    /// cos β) when β is the cached one, else computed and cached.
+    fn rotation_of(cache: &mut (f64, f64, f64), gait: &Serpenoid) -> (f64, f64) {
+        if cache.0.to_bits() != gait.phase_shift.to_bits() {
+            let (s, c) = gait.phase_rotation();
+            *cache = (gait.phase_shift, s, c);
+        }
+        (cache.1, cache.2)
+    }
+
     /// Fills φ, φ̇, φ_ref, φ̇_ref (and φ̈_ref) and u in the scratch space: the
     /// controller's torques, or for feedback linearisation the torques that
     /// realise its commanded accelerations, then the torque limit.
@@ -647,23 +678,29 @@ impl SnakeModel {
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
         let sc = &mut self.scratch;
-        for i in 0..theta.len() - 1 {
-            sc.phi[i] = theta[i] - theta[i + 1];
-            sc.phi_rate[i] = rate[i] - rate[i + 1];
+        let joints = sc.phi.len();
+        let phi_rate = &mut sc.phi_rate[..joints];
+        for (((phi, phi_rate), theta), rate) in sc
+            .phi
+            .iter_mut()
+            .zip(phi_rate)
+            .zip(theta.windows(2))
+            .zip(rate.windows(2))
+        {
+            *phi = theta[0] - theta[1];
+            *phi_rate = rate[0] - rate[1];
         }
         let gait = self.gait_at(state);
         let sc = &mut self.scratch;
+        let rotation = Self::rotation_of(&mut sc.phase_rotation, &gait);
         let model_based = self.controller.is_model_based();
-        if model_based {
-            gait.joint_references_with_acceleration(
-                t,
-                &mut sc.phi_ref,
-                &mut sc.phi_ref_rate,
-                &mut sc.phi_ref_acceleration,
-            );
-        } else {
-            gait.joint_references(t, &mut sc.phi_ref, &mut sc.phi_ref_rate);
-        }
+        gait.references_rotated(
+            t,
+            rotation,
+            &mut sc.phi_ref,
+            &mut sc.phi_ref_rate,
+            model_based.then_some(&mut sc.phi_ref_acceleration[..]),
+        );
         let out = if model_based {
             &mut sc.command
         } else {

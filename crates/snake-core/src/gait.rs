@@ -119,20 +119,81 @@ impl Serpenoid {
         t: f64,
         phi_ref: &mut [f64],
         phi_ref_rate: &mut [f64],
-        mut acceleration: Option<&mut [f64]>,
+        acceleration: Option<&mut [f64]>,
+    ) {
+        self.references_rotated(
+            t,
+            self.phase_rotation(),
+            phi_ref,
+            phi_ref_rate,
+            acceleration,
+        );
+    }
+
+    /// (sin β, cos β) of the phase shift β: the rotation from one link's
+    /// (or joint's) phase to the next, which a caller evaluating the
+    /// references many times with one gait may keep for
+    /// [`references_rotated`](Self::references_rotated).
+    pub(crate) fn phase_rotation(&self) -> (f64, f64) {
+        self.phase_shift.sin_cos()
+    }
+
+    /// The references of [`joint_references`](Self::joint_references) (and
+    /// the accelerations when `acceleration` is given) with
+    /// `rotation` = [`phase_rotation`](Self::phase_rotation) given.
+    pub(crate) fn references_rotated(
+        &self,
+        t: f64,
+        rotation: (f64, f64),
+        phi_ref: &mut [f64],
+        phi_ref_rate: &mut [f64],
+        acceleration: Option<&mut [f64]>,
     ) {
         let joints = phi_ref.len();
         let links = joints + 1;
         debug_assert_eq!(phi_ref_rate.len(), joints);
+        // One loop per envelope, so that g = 1 of lateral undulation
+        // folds away (1·x is x exactly: the same values as the general
+        // loop).
+        match self.kind {
+            GaitKind::LateralUndulation => {
+                self.fill(t, rotation, |_| 1.0, phi_ref, phi_ref_rate, acceleration)
+            }
+            GaitKind::EelLike => {
+                let kind = self.kind;
+                self.fill(
+                    t,
+                    rotation,
+                    |i| kind.envelope(i, links),
+                    phi_ref,
+                    phi_ref_rate,
+                    acceleration,
+                )
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn fill(
+        &self,
+        t: f64,
+        (sb, cb): (f64, f64),
+        envelope: impl Fn(usize) -> f64,
+        phi_ref: &mut [f64],
+        phi_ref_rate: &mut [f64],
+        acceleration: Option<&mut [f64]>,
+    ) {
+        // Every slice sized once (no bounds check per joint).
+        let joints = phi_ref.len();
+        let phi_ref_rate = &mut phi_ref_rate[..joints];
+        let mut acceleration = acceleration.map(|acc| &mut acc[..joints]);
         let (alpha, omega) = (self.amplitude, self.angular_frequency);
         let omega2 = omega * omega;
-        let kind = self.kind;
         // sin and cos of ωt + iβ for i = 0, 1, …, by rotating by β (angle
         // addition) instead of one libm call per link: the gait's trig was
         // a fifth of the paper run's time. Re-seeded exactly every
         // `RESEED` angles so the rounding error stays within a few ulps.
         const RESEED: usize = 32;
-        let (sb, cb) = self.phase_shift.sin_cos();
         let phase = |i: usize| omega * t + i as f64 * self.phase_shift;
         let (mut s, mut c) = phase(0).sin_cos();
         let advance = |i: usize, s: &mut f64, c: &mut f64| {
@@ -148,7 +209,7 @@ impl Serpenoid {
                     if i > 0 {
                         advance(i, &mut s, &mut c);
                     }
-                    let a = alpha * kind.envelope(i, links);
+                    let a = alpha * envelope(i);
                     phi_ref[i] = a * s + self.offset;
                     phi_ref_rate[i] = a * omega * c;
                     if let Some(acc) = acceleration.as_deref_mut() {
@@ -158,11 +219,11 @@ impl Serpenoid {
             }
             GaitForm::Links => {
                 // φ_i,ref = θ_i,ref − θ_(i+1),ref: the offset cancels exactly.
-                let mut g_prev = kind.envelope(0, links);
+                let mut g_prev = envelope(0);
                 for i in 0..joints {
                     let (s_prev, c_prev) = (s, c);
                     advance(i + 1, &mut s, &mut c);
-                    let g = kind.envelope(i + 1, links);
+                    let g = envelope(i + 1);
                     let (ds, dc) = (g_prev * s_prev - g * s, g_prev * c_prev - g * c);
                     phi_ref[i] = alpha * ds;
                     phi_ref_rate[i] = alpha * omega * dc;

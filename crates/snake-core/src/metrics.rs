@@ -224,7 +224,6 @@ pub(crate) struct MetricsAccumulator {
     /// ∫ e² dt over the window, with path following.
     cross_track_sq: Option<f64>,
     phi_ref: Vec<f64>,
-    phi_ref_rate: Vec<f64>,
     torques: Vec<f64>,
 }
 
@@ -242,7 +241,6 @@ impl MetricsAccumulator {
             start_position: None,
             cross_track_sq: None,
             phi_ref: vec![0.0; joints],
-            phi_ref_rate: vec![0.0; joints],
             torques: vec![0.0; joints],
         }
     }
@@ -294,22 +292,29 @@ impl MetricsAccumulator {
             dense(t, scratch)?;
             self.vt += wt * model.forward_velocity(scratch);
             prepare(model, t, scratch);
-            model.joint_references_at(t, scratch, &mut self.phi_ref, &mut self.phi_ref_rate);
             if model.guidance_segment().is_some() {
                 let e = model
                     .guidance_output(scratch)
                     .map_or(0.0, |g| g.cross_track_error);
                 *self.cross_track_sq.get_or_insert(0.0) += wt * e * e;
             }
-            model.joint_torques(t, scratch, &mut self.torques);
+            // The torques and the references they were computed from, from
+            // one evaluation of the gait.
+            model.joint_torques_and_references(t, scratch, &mut self.torques, &mut self.phi_ref);
             let theta = &scratch[layout.theta()];
             let rate = &scratch[layout.theta_rate()];
             let (mut p, mut abs_p, mut u2, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
-            for i in 0..joints {
-                let e = self.phi_ref[i] - (theta[i] - theta[i + 1]);
-                self.tracking[i] += wt * e * e;
-                let u = self.torques[i];
-                let pi = u * (rate[i] - rate[i + 1]);
+            for ((((tracking, phi_ref), &u), theta), rate) in self
+                .tracking
+                .iter_mut()
+                .zip(&self.phi_ref)
+                .zip(&self.torques)
+                .zip(theta.windows(2))
+                .zip(rate.windows(2))
+            {
+                let e = phi_ref - (theta[0] - theta[1]);
+                *tracking += wt * e * e;
+                let pi = u * (rate[0] - rate[1]);
                 p += pi;
                 abs_p += pi.abs();
                 u2 += u * u;
