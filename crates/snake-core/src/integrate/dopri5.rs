@@ -233,11 +233,25 @@ impl DormandPrince {
         let h = t_new - self.t;
         // k[0] = f at the step's start, k[6] = f at its end, k[2..6] the
         // inner stages; y the start, y_stage the end.
-        let (y0, y1) = (&self.y, &self.y_stage);
-        let (k_start, k_end) = (&self.k[0], &self.k[6]);
+        let dim = self.dim;
+        let (y0, y1) = (&self.y[..dim], &self.y_stage[..dim]);
+        let (k_start, k_end) = (&self.k[0][..dim], &self.k[6][..dim]);
+        let (k2, k3, k4, k5) = (
+            &self.k[2][..dim],
+            &self.k[3][..dim],
+            &self.k[4][..dim],
+            &self.k[5][..dim],
+        );
         let dense = &mut self.dense;
         let [r1, r2, r3, r4, r5] = &mut dense.r;
-        for i in 0..self.dim {
+        let (r1, r2, r3, r4, r5) = (
+            &mut r1[..dim],
+            &mut r2[..dim],
+            &mut r3[..dim],
+            &mut r4[..dim],
+            &mut r5[..dim],
+        );
+        for i in 0..dim {
             let dy = y1[i] - y0[i];
             let bspl = h * k_start[i] - dy;
             r1[i] = y0[i];
@@ -246,10 +260,10 @@ impl DormandPrince {
             r4[i] = dy - h * k_end[i] - bspl;
             r5[i] = h
                 * (DENSE[0] * k_start[i]
-                    + DENSE[2] * self.k[2][i]
-                    + DENSE[3] * self.k[3][i]
-                    + DENSE[4] * self.k[4][i]
-                    + DENSE[5] * self.k[5][i]
+                    + DENSE[2] * k2[i]
+                    + DENSE[3] * k3[i]
+                    + DENSE[4] * k4[i]
+                    + DENSE[5] * k5[i]
                     + DENSE[6] * k_end[i]);
         }
         dense.y_end.copy_from_slice(y1);
@@ -273,14 +287,17 @@ impl DormandPrince {
     fn attempt<S: OdeSystem + ?Sized>(&mut self, system: &mut S, h: f64) -> f64 {
         let t = self.t;
         for stage in 1..7 {
-            let row = &A[stage];
+            // y + h Σ_j a_sj k_j, one loop per stage (the stage count known
+            // at compile time, every slice of the dimension).
             let (done, rest) = self.k.split_at_mut(stage);
-            for i in 0..self.dim {
-                let mut acc = 0.0;
-                for (j, kj) in done.iter().enumerate() {
-                    acc += row[j] * kj[i];
-                }
-                self.y_stage[i] = self.y[i] + h * acc;
+            let (y, y_stage) = (&self.y[..], &mut self.y_stage[..]);
+            match stage {
+                1 => stage_state::<1>(y, done, &A[1], h, y_stage),
+                2 => stage_state::<2>(y, done, &A[2], h, y_stage),
+                3 => stage_state::<3>(y, done, &A[3], h, y_stage),
+                4 => stage_state::<4>(y, done, &A[4], h, y_stage),
+                5 => stage_state::<5>(y, done, &A[5], h, y_stage),
+                _ => stage_state::<6>(y, done, &A[6], h, y_stage),
             }
             // Stage 7 evaluates at t + h exactly (c7 = 1).
             let t_stage = if stage == 6 { t + h } else { t + C[stage] * h };
@@ -297,13 +314,16 @@ impl DormandPrince {
         let atol = self.options.atol;
         let mut sum = 0.0;
         let mut finite = true;
-        for i in 0..self.dim {
+        let dim = self.dim;
+        let k: [&[f64]; 7] = std::array::from_fn(|j| &self.k[j][..dim]);
+        let (y, y_stage) = (&self.y[..dim], &self.y_stage[..dim]);
+        for i in 0..dim {
             let mut e = 0.0;
-            for (j, kj) in self.k.iter().enumerate() {
-                e += E[j] * kj[i];
+            for j in 0..7 {
+                e += E[j] * k[j][i];
             }
-            finite &= self.y_stage[i].is_finite() & self.k[6][i].is_finite();
-            let scale = atol + rtol * self.y[i].abs().max(self.y_stage[i].abs());
+            finite &= y_stage[i].is_finite() & k[6][i].is_finite();
+            let scale = atol + rtol * y[i].abs().max(y_stage[i].abs());
             let r = h * e / scale;
             sum += r * r;
         }
@@ -573,6 +593,22 @@ impl Stepper for DormandPrince {
             self.h = self.h.min(h_max);
         }
         Ok(())
+    }
+}
+
+/// A stage's argument y + h Σ_(j<S) a_j k_j into `out`, the sum taken
+/// from 0 in the order j = 0, 1, … (the same rounding as a plain loop).
+#[inline(always)]
+fn stage_state<const S: usize>(y: &[f64], k: &[Vec<f64>], a: &[f64; 7], h: f64, out: &mut [f64]) {
+    let dim = y.len();
+    let k: [&[f64]; S] = std::array::from_fn(|j| &k[j][..dim]);
+    let out = &mut out[..dim];
+    for i in 0..dim {
+        let mut acc = 0.0;
+        for j in 0..S {
+            acc += a[j] * k[j][i];
+        }
+        out[i] = y[i] + h * acc;
     }
 }
 
