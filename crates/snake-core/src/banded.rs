@@ -90,6 +90,83 @@ pub struct BandedWorkspace {
     aug_pivot: Vec<f64>,
     /// Right-hand side, then solution, of the augmented system.
     aug_x: Vec<f64>,
+    /// The first phase (sines, cosines, link velocities, friction forces)
+    /// left by [`feedback_linearizing_torques`](Self::feedback_linearizing_torques),
+    /// which the next [`accelerations`](Self::accelerations) at the same
+    /// state reuses instead of recomputing (the right-hand side of a
+    /// feedback-linearised model evaluates both at one state).
+    phase: PhaseMemo,
+}
+
+/// What the first phase of an evaluation was computed from, and its
+/// returned total friction force: valid for one reuse.
+#[derive(Debug, Clone)]
+struct PhaseMemo {
+    valid: bool,
+    /// θ, θ̇, then (ṗx, ṗy): 2n + 2 values, compared bit for bit.
+    state: Vec<f64>,
+    params: Option<RobotParams>,
+    friction: Option<Friction>,
+    sums: (f64, f64),
+}
+
+impl PhaseMemo {
+    fn new(links: usize) -> PhaseMemo {
+        PhaseMemo {
+            valid: false,
+            state: vec![0.0; 2 * links + 2],
+            params: None,
+            friction: None,
+            sums: (0.0, 0.0),
+        }
+    }
+
+    /// Remembers the inputs of a first phase and its result.
+    fn store(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        sums: (f64, f64),
+    ) {
+        let n = theta.len();
+        let state = &mut self.state[..2 * n + 2];
+        state[..n].copy_from_slice(theta);
+        state[n..2 * n].copy_from_slice(rate);
+        state[2 * n] = cm_velocity.0;
+        state[2 * n + 1] = cm_velocity.1;
+        self.params = Some(*params);
+        self.friction = Some(*friction);
+        self.sums = sums;
+        self.valid = true;
+    }
+
+    /// The stored sums if the stored phase was computed from exactly these
+    /// inputs (then the work space holds its results); the memo is used up
+    /// either way.
+    fn take(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+    ) -> Option<(f64, f64)> {
+        if !std::mem::replace(&mut self.valid, false) {
+            return None;
+        }
+        let n = theta.len();
+        let state = &self.state[..2 * n + 2];
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let matches = same(&state[..n], theta)
+            && same(&state[n..2 * n], rate)
+            && same(&state[2 * n..], &[cm_velocity.0, cm_velocity.1])
+            && self.params.as_ref() == Some(params)
+            && self.friction.as_ref() == Some(friction);
+        matches.then_some(self.sums)
+    }
 }
 
 /// Half-bandwidth of the augmented system with the unknowns ordered
@@ -120,6 +197,7 @@ impl BandedWorkspace {
             aug_band: vec![0.0; (3 * links - 2) * (AUG_BAND + 1)],
             aug_pivot: vec![0.0; 3 * links - 2],
             aug_x: vec![0.0; 3 * links - 2],
+            phase: PhaseMemo::new(links),
         }
     }
 
@@ -164,9 +242,56 @@ impl BandedWorkspace {
             theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
             "slice lengths must match the number of links"
         );
+        let sums = self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+    }
+
+    /// [`accelerations`](Self::accelerations) right after
+    /// [`feedback_linearizing_torques`](Self::feedback_linearizing_torques):
+    /// the first phase that call left (sines, cosines, link velocities,
+    /// friction forces) is reused when it was computed from exactly these
+    /// inputs (bit for bit), instead of being computed again; the same
+    /// result either way.
+    ///
+    /// # Panics
+    /// As [`accelerations`](Self::accelerations).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn accelerations_after_feedback_linearization(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        torques: &[f64],
+        theta_dd: &mut [f64],
+    ) -> (f64, f64) {
+        let n = self.sin.len();
+        assert!(
+            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
+            "slice lengths must match the number of links"
+        );
+        let sums = match self.phase.take(params, friction, theta, rate, cm_velocity) {
+            Some(sums) => sums,
+            None => self.velocities_and_friction(params, friction, theta, rate, cm_velocity),
+        };
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+    }
+
+    /// The rest of an evaluation once the first phase is in the work space
+    /// and returned the total friction force `sums`.
+    #[inline(always)]
+    fn accelerations_after_phase(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        rate: &[f64],
+        torques: &[f64],
+        theta_dd: &mut [f64],
+        (sum_fx, sum_fy): (f64, f64),
+    ) -> (f64, f64) {
+        let n = self.sin.len();
         let (m, j) = (params.mass, params.inertia);
-        let (sum_fx, sum_fy) =
-            self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
         // b = Dᵀu − c_θ J θ̇ (Dᵀu = u_0 − 0, u_i − u_(i−1), 0 − u_(n−2)).
         let c_theta_j = friction.link_torque_coefficient() * j;
         let torque = &mut self.torque[..n];
@@ -312,10 +437,17 @@ impl BandedWorkspace {
         let (l, m, j) = (params.half_length, params.mass, params.inertia);
         let (sum_fx, sum_fy) =
             self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
+        self.phase
+            .store(params, friction, theta, rate, cm_velocity, (sum_fx, sum_fy));
         let c_theta = friction.link_torque_coefficient();
         let total_mass = n as f64 * m;
         let (pxdd, pydd) = (sum_fx / total_mass, sum_fy / total_mass);
 
+        // Every slice sized once (no bounds check per link).
+        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
+        let (force_x, force_y) = (&self.force_x[..n], &self.force_y[..n]);
+        let inverse_fixed = &mut self.inverse_fixed[..n];
+        let inverse_unit = &mut self.inverse_unit[..n];
         // Link accelerations along the chain, relative to link 1, for the
         // fixed part (θ̈ = c) and the unit rotation (θ̈ = e); their means.
         let (mut r0, mut r1) = ([0.0f64; 2], [0.0f64; 2]);
@@ -323,7 +455,7 @@ impl BandedWorkspace {
         let (mut prev0, mut prev1) = ([0.0f64; 2], [0.0f64; 2]);
         let mut c = 0.0;
         for i in 0..n {
-            let (s, co) = (self.sin[i], self.cos[i]);
+            let (s, co) = (sin[i], cos[i]);
             let w2 = rate[i] * rate[i];
             if i > 0 {
                 c -= joint_accelerations[i - 1];
@@ -336,8 +468,8 @@ impl BandedWorkspace {
                     r1[d] += l * (prev1[d] + a1[d]);
                 }
             }
-            self.inverse_fixed[i] = r0;
-            self.inverse_unit[i] = r1;
+            inverse_fixed[i] = r0;
+            inverse_unit[i] = r1;
             for d in 0..2 {
                 sum0[d] += r0[d];
                 sum1[d] += r1[d];
@@ -358,9 +490,9 @@ impl BandedWorkspace {
             if i > 0 {
                 c -= joint_accelerations[i - 1];
             }
-            let acc0 = self.inverse_fixed[i];
-            let acc1 = self.inverse_unit[i];
-            let f = [self.force_x[i], self.force_y[i]];
+            let acc0 = inverse_fixed[i];
+            let acc1 = inverse_unit[i];
+            let f = [force_x[i], force_y[i]];
             // h_i (zero past the last joint, by Σ m ẍ = Σ f).
             let (mut next0, mut next1) = ([0.0f64; 2], [0.0f64; 2]);
             if i + 1 < n {
@@ -369,12 +501,12 @@ impl BandedWorkspace {
                     next1[d] = h1[d] + m * (acc1[d] + shift1[d]);
                 }
             }
-            let (s, co) = (self.sin[i], self.cos[i]);
+            let (s, co) = (sin[i], cos[i]);
             let res0 = j * c + c_theta * j * rate[i] + l * s * (h0[0] + next0[0])
                 - l * co * (h0[1] + next0[1]);
             let res1 = j + l * s * (h1[0] + next1[0]) - l * co * (h1[1] + next1[1]);
-            self.inverse_fixed[i] = [res0, 0.0];
-            self.inverse_unit[i] = [res1, 0.0];
+            inverse_fixed[i] = [res0, 0.0];
+            inverse_unit[i] = [res1, 0.0];
             total0 += res0;
             total1 += res1;
             h0 = next0;
@@ -382,9 +514,9 @@ impl BandedWorkspace {
         }
         let a = -total0 / total1;
         let mut u = 0.0;
-        for k in 0..n - 1 {
-            u += self.inverse_fixed[k][0] + a * self.inverse_unit[k][0];
-            torques[k] = u;
+        for ((torque, fixed), unit) in torques.iter_mut().zip(&*inverse_fixed).zip(&*inverse_unit) {
+            u += fixed[0] + a * unit[0];
+            *torque = u;
         }
     }
 
@@ -392,6 +524,7 @@ impl BandedWorkspace {
     /// of the module docs, eliminated joint by joint. The fastest form,
     /// accurate while m·l²/J is moderate (see
     /// [`JOINT_FORCE_MAX_INERTIA_RATIO`]).
+    #[inline(always)]
     fn joint_force_elimination(
         &mut self,
         params: &RobotParams,
@@ -698,5 +831,64 @@ fn shift(x: &mut [f64], y: &mut [f64], dx: f64, dy: f64) {
     for (x, y) in x.iter_mut().zip(y.iter_mut()) {
         *x += dx;
         *y += dy;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::CoulombFriction;
+
+    /// A state of a 6-link snake, varied by `k`.
+    fn state(k: f64) -> (Vec<f64>, Vec<f64>, (f64, f64)) {
+        let theta = (0..6).map(|i| 0.3 * (i as f64 + k).sin()).collect();
+        let rate = (0..6).map(|i| 0.7 * (1.3 * i as f64 - k).cos()).collect();
+        (theta, rate, (0.05 * k, -0.02))
+    }
+
+    /// `accelerations_after_feedback_linearization` reuses the first phase
+    /// only when it was computed at the same inputs: at the same state it
+    /// gives the bits of a fresh evaluation, and at another state (or with
+    /// other friction) it does not reuse the stale phase.
+    #[test]
+    fn the_first_phase_is_reused_only_at_the_same_inputs() {
+        let params = RobotParams {
+            links: 6,
+            ..RobotParams::PAPER
+        };
+        let coulomb = Friction::Coulomb(CoulombFriction::DEFAULT);
+        let ubar = [0.4, -0.2, 0.1, 0.3, -0.5];
+        let u = [0.2, -0.1, 0.05, 0.3, -0.2];
+        let fresh = |friction: &Friction, (theta, rate, v): &(Vec<f64>, Vec<f64>, (f64, f64))| {
+            let mut ws = BandedWorkspace::new(6);
+            let mut dd = vec![0.0; 6];
+            let p = ws.accelerations(&params, friction, theta, rate, *v, &u, &mut dd);
+            (dd, p)
+        };
+        let bits = |(dd, p): &(Vec<f64>, (f64, f64))| {
+            let mut b: Vec<u64> = dd.iter().map(|x| x.to_bits()).collect();
+            b.extend([p.0.to_bits(), p.1.to_bits()]);
+            b
+        };
+        for (first, second, f1, f2) in [
+            (0.0, 0.0, Friction::PAPER, Friction::PAPER),
+            (0.0, 1.0, Friction::PAPER, Friction::PAPER),
+            (0.0, 0.0, Friction::PAPER, coulomb),
+            (2.0, 2.0, coulomb, coulomb),
+        ] {
+            let (a, b) = (state(first), state(second));
+            let mut ws = BandedWorkspace::new(6);
+            let mut torques = [0.0; 5];
+            ws.feedback_linearizing_torques(&params, &f1, &a.0, &a.1, a.2, &ubar, &mut torques);
+            let mut dd = vec![0.0; 6];
+            let p = ws.accelerations_after_feedback_linearization(
+                &params, &f2, &b.0, &b.1, b.2, &u, &mut dd,
+            );
+            assert_eq!(
+                bits(&(dd, p)),
+                bits(&fresh(&f2, &b)),
+                "{first} {second} {f1:?} {f2:?}"
+            );
+        }
     }
 }

@@ -880,7 +880,15 @@ impl SnakeModel {
         let layout = self.layout();
         let (pvx, pvy) = (state[layout.vx()], state[layout.vy()]);
         let (rates, accelerations) = dydt[layout.theta().start..].split_at_mut(layout.links + 2);
-        let (pxdd, pydd) = self.banded.accelerations(
+        // Feedback linearisation has just computed the first phase of the
+        // banded evaluation at this state (for its torques): reused.
+        let accelerations_of = if self.controller.is_model_based() {
+            BandedWorkspace::accelerations_after_feedback_linearization
+        } else {
+            BandedWorkspace::accelerations
+        };
+        let (pxdd, pydd) = accelerations_of(
+            &mut self.banded,
             self.robot.params(),
             &self.friction,
             &state[layout.theta()],
