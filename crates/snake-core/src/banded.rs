@@ -61,8 +61,13 @@ use crate::robot::RobotParams;
 /// Preallocated work space of the banded right-hand side: O(n) memory.
 #[derive(Debug, Clone)]
 pub struct BandedWorkspace {
+    /// sin θ_i and cos θ_i of the angles whose bits are in `angle_bits`:
+    /// kept between evaluations, so that a link whose angle did not change
+    /// (a finite-difference Jacobian column of another component, the
+    /// stages of a Rosenbrock step's time derivative) costs no libm call.
     sin: Vec<f64>,
     cos: Vec<f64>,
+    angle_bits: Vec<u64>,
     link_vx: Vec<f64>,
     link_vy: Vec<f64>,
     force_x: Vec<f64>,
@@ -181,9 +186,11 @@ impl BandedWorkspace {
         let links = links.max(2);
         let v = || vec![0.0; links];
         let joints = links - 1;
+        // sin 0 = 0 and cos 0 = 1 exactly: the cache starts consistent.
         BandedWorkspace {
             sin: v(),
-            cos: v(),
+            cos: vec![1.0; links],
+            angle_bits: vec![0.0f64.to_bits(); links],
             link_vx: v(),
             link_vy: v(),
             force_x: v(),
@@ -360,19 +367,27 @@ impl BandedWorkspace {
         // known lengths (no bounds check per link).
         let (theta, rate) = (&theta[..n], &rate[..n]);
         let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
+        let angle_bits = &mut self.angle_bits[..n];
         let (link_vx, link_vy) = (&mut self.link_vx[..n], &mut self.link_vy[..n]);
         let (force_x, force_y) = (&mut self.force_x[..n], &mut self.force_y[..n]);
-        // Link velocities along the chain (relative to link 1), keeping the
-        // sines and cosines for the rest of the evaluation.
-        let (mean_vx, mean_vy) = chain_walk(
-            l,
-            n,
-            |i| {
+        // Sines and cosines for the rest of the evaluation, recomputed only
+        // for the angles that changed since the last evaluation (the same
+        // bits either way).
+        for i in 0..n {
+            let bits = theta[i].to_bits();
+            if bits != angle_bits[i] {
                 let (s, c) = theta[i].sin_cos();
                 sin[i] = s;
                 cos[i] = c;
-                (-s * rate[i], c * rate[i])
-            },
+                angle_bits[i] = bits;
+            }
+        }
+        // Link velocities along the chain (relative to link 1).
+        let (sin, cos) = (&*sin, &*cos);
+        let (mean_vx, mean_vy) = chain_walk(
+            l,
+            n,
+            |i| (-sin[i] * rate[i], cos[i] * rate[i]),
             link_vx,
             link_vy,
         );

@@ -220,6 +220,11 @@ struct Scratch {
     /// evaluation: the gait's rotation from joint to joint, recomputed only
     /// when β changes.
     phase_rotation: (f64, f64, f64),
+    /// What `phi_ref`, `phi_ref_rate` (and `phi_ref_acceleration`, if the
+    /// flag is set) were last computed from: the bits of t and the gait in
+    /// force. Evaluations at one time with one gait (the columns of a
+    /// finite-difference Jacobian) reuse them.
+    reference_key: Option<(u64, Serpenoid, bool)>,
 }
 
 impl Scratch {
@@ -267,6 +272,7 @@ impl Scratch {
             },
             pfl_bias: vec![0.0; if dense && pfl { n } else { 0 }],
             phase_rotation: (f64::NAN, f64::NAN, f64::NAN),
+            reference_key: None,
         }
     }
 }
@@ -692,15 +698,22 @@ impl SnakeModel {
         }
         let gait = self.gait_at(state);
         let sc = &mut self.scratch;
-        let rotation = Self::rotation_of(&mut sc.phase_rotation, &gait);
         let model_based = self.controller.is_model_based();
-        gait.references_rotated(
-            t,
-            rotation,
-            &mut sc.phi_ref,
-            &mut sc.phi_ref_rate,
-            model_based.then_some(&mut sc.phi_ref_acceleration[..]),
-        );
+        let key = (t.to_bits(), gait, model_based);
+        if !sc
+            .reference_key
+            .is_some_and(|old| same_reference_key(&old, &key))
+        {
+            let rotation = Self::rotation_of(&mut sc.phase_rotation, &gait);
+            gait.references_rotated(
+                t,
+                rotation,
+                &mut sc.phi_ref,
+                &mut sc.phi_ref_rate,
+                model_based.then_some(&mut sc.phi_ref_acceleration[..]),
+            );
+            sc.reference_key = Some(key);
+        }
         let out = if model_based {
             &mut sc.command
         } else {
@@ -992,6 +1005,22 @@ impl SnakeModel {
         dydt[layout.vx()] = sum_fx / total_mass;
         dydt[layout.vy()] = sum_fy / total_mass;
     }
+}
+
+/// Whether two reference keys (t's bits, the gait, whether accelerations
+/// were computed) give the same references bit for bit: every number of
+/// the gait compared by its bits (0 and −0 are different offsets).
+fn same_reference_key(a: &(u64, Serpenoid, bool), b: &(u64, Serpenoid, bool)) -> bool {
+    let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
+    let (ga, gb) = (&a.1, &b.1);
+    a.0 == b.0
+        && a.2 == b.2
+        && ga.kind == gb.kind
+        && ga.form == gb.form
+        && same(ga.amplitude, gb.amplitude)
+        && same(ga.angular_frequency, gb.angular_frequency)
+        && same(ga.phase_shift, gb.phase_shift)
+        && same(ga.offset, gb.offset)
 }
 
 /// Solves M x = b in place for symmetric positive-definite M given by its
