@@ -1074,3 +1074,96 @@ pub fn cholesky_solve_factored(m: &DMatrix<f64>, b: &mut [f64]) {
         b[i] = v / m[(i, i)];
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::GaitForm;
+
+    fn model(gait: Serpenoid, controller: Controller) -> SnakeModel {
+        let robot = Robot::new(RobotParams {
+            links: 6,
+            ..RobotParams::PAPER
+        })
+        .unwrap();
+        SnakeModel::new(robot, Friction::PAPER, gait, controller)
+    }
+
+    fn state(k: f64) -> Vec<f64> {
+        (0..16).map(|i| 0.2 * (0.7 * i as f64 + k).sin()).collect()
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The derivative of a model that has evaluated other points before
+    /// (so that its cached sines, cosines and references are those of
+    /// other angles, times or gaits) has the bits of a fresh model's: each
+    /// cache is refreshed exactly when its key changes.
+    #[test]
+    fn cached_sines_and_references_give_a_fresh_evaluation() {
+        let joints = Serpenoid {
+            form: GaitForm::Joints,
+            offset: 0.0,
+            ..Serpenoid::PAPER
+        };
+        let fresh = |gait: Serpenoid, controller: Controller, t: f64, y: &[f64]| {
+            let mut out = vec![0.0; 16];
+            model(gait, controller).rhs(t, y, &mut out);
+            bits(&out)
+        };
+        for controller in [
+            Controller::PAPER,
+            Controller::FeedbackLinearizing { kp: 20.0, kd: 5.0 },
+        ] {
+            let mut m = model(joints, controller);
+            let mut out = vec![0.0; 16];
+            let (y0, mut y1) = (state(0.0), state(0.0));
+            y1[2] += 1e-3; // one angle changed
+            let mut y2 = y0.clone();
+            y2[9] += 1e-3; // one rate changed, no angle
+                           // (time, state, gait) in order: same time other states, other
+                           // times, then gaits that differ in one number only (−0 included).
+            let steps: [(f64, &[f64], Serpenoid); 7] = [
+                (1.0, &y0, joints),
+                (1.0, &y1, joints),
+                (1.0, &y2, joints),
+                (1.5, &y2, joints),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        offset: -0.0,
+                        ..joints
+                    },
+                ),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        amplitude: 0.4,
+                        ..joints
+                    },
+                ),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        phase_shift: 0.9,
+                        ..joints
+                    },
+                ),
+            ];
+            for (t, y, gait) in steps {
+                m.set_gait(gait);
+                m.rhs(t, y, &mut out);
+                assert_eq!(
+                    bits(&out),
+                    fresh(gait, controller, t, y),
+                    "t = {t}, {gait:?}"
+                );
+            }
+        }
+    }
+}
