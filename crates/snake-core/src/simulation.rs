@@ -125,6 +125,17 @@ pub trait SampleSink {
     fn step_done(&mut self, _t: f64) -> Result<(), Self::Error> {
         Ok(())
     }
+    /// Whether the sink ignores every sample (a run kept for its metrics
+    /// alone): then [`Simulation::run`] neither interpolates the state at
+    /// the output times nor builds observations, and calls neither
+    /// [`sample`](Self::sample) nor [`sample_state`](Self::sample_state);
+    /// the report (metrics, statistics, sample count) is the same. Runs
+    /// with a [`TorqueLaw`] deliver their samples anyway (the law is
+    /// called at the output times). `false` by default; a wrapper sink
+    /// should forward it.
+    fn discards_samples(&self) -> bool {
+        false
+    }
 }
 
 /// Collects every sample in memory.
@@ -557,6 +568,9 @@ impl Simulation {
         law: &mut Option<&mut L>,
         sink: &mut S,
     ) -> Result<(), RunError<S::Error>> {
+        if sink.discards_samples() && law.is_none() {
+            return Ok(());
+        }
         if t == self.stepper.t() {
             self.interpolated.copy_from_slice(self.stepper.y());
         } else {
@@ -803,5 +817,69 @@ fn apply_law<L: TorqueLaw + ?Sized>(
         law.torques(t, state, torques);
         // n − 1 torques by construction (the simulation's own buffer).
         let _ = model.set_external_torques(torques);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Scenario;
+
+    /// Ignores every sample, and says so.
+    struct Discarding;
+
+    impl SampleSink for Discarding {
+        type Error = std::convert::Infallible;
+        fn sample(&mut self, _: &Observation) -> Result<(), Self::Error> {
+            unreachable!("a discarding sink gets no samples")
+        }
+        fn sample_state(
+            &mut self,
+            _: &mut SnakeModel,
+            _: f64,
+            _: &[f64],
+            _: &mut Observation,
+        ) -> Result<(), Self::Error> {
+            unreachable!("a discarding sink gets no samples")
+        }
+        fn discards_samples(&self) -> bool {
+            true
+        }
+    }
+
+    /// A sink that discards its samples gets none, and the run's report
+    /// (metrics, statistics, samples counted) and final state are those of
+    /// a run whose samples are built and kept, bit for bit: for the paper
+    /// scenario and for path following (events, segment switches).
+    #[test]
+    fn discarding_the_samples_changes_no_result() {
+        let mut los = Scenario::paper()
+            .with_overrides_str(
+                &[
+                    "gait.applied_to=joints",
+                    "guidance.kind=path",
+                    "guidance.waypoints=[[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]]",
+                    "simulation.duration=12",
+                ],
+                "test",
+            )
+            .unwrap();
+        los.simulation.output_interval = 0.05;
+        let mut paper = Scenario::paper();
+        paper.simulation.duration = 12.0;
+        for scenario in [paper, los] {
+            let valid = scenario.into_valid("test").unwrap();
+            let window = MetricsWindow::last_periods(0.0, 12.0, valid.serpenoid().period(), None);
+            let times = valid.output_times();
+            let mut kept = Vec::new();
+            let mut a = Simulation::from_scenario(&valid).unwrap();
+            let report_a = a.run(&times, Some(window), &mut kept).unwrap();
+            let mut b = Simulation::from_scenario(&valid).unwrap();
+            let report_b = b.run(&times, Some(window), &mut Discarding).unwrap();
+            assert_eq!(report_a.samples, kept.len() as u64);
+            assert_eq!(format!("{report_a:?}"), format!("{report_b:?}"));
+            let bits = |s: &Simulation| s.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a), bits(&b));
+        }
     }
 }
