@@ -137,6 +137,9 @@ impl SampleSink for Discard {
     ) -> io::Result<()> {
         Ok(())
     }
+    fn discards_samples(&self) -> bool {
+        true
+    }
 }
 
 /// Checks that files can be created in the existing directory `dir` (by

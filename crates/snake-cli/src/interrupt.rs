@@ -58,6 +58,9 @@ impl<S: SampleSink<Error = io::Error>> SampleSink for Interruptible<S> {
     ) -> Result<(), io::Error> {
         self.0.sample_state(model, t, state, scratch)
     }
+    fn discards_samples(&self) -> bool {
+        self.0.discards_samples()
+    }
     fn step_done(&mut self, t: f64) -> Result<(), io::Error> {
         if requested() {
             return Err(error());

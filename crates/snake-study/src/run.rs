@@ -50,6 +50,9 @@ impl SampleSink for NullSink<'_> {
         }
         Ok(())
     }
+    fn discards_samples(&self) -> bool {
+        true
+    }
 }
 
 /// Streams samples to a CSV writer; stops once `cancel` is set.
