@@ -88,9 +88,9 @@ pub struct BandedWorkspace {
     /// (h_x,k, h_y,k).
     forces: Vec<[f64; 2]>,
     /// The augmented system of [`augmented`](Self::augmented), lower band
-    /// by rows: entry (i, i − d) at `i * (AUG_BAND + 1) + d`; after the
+    /// by rows: entry (i, i − d) at `aug_band[i][d]`; after the
     /// factorisation, L's entries below the diagonal.
-    aug_band: Vec<f64>,
+    aug_band: Vec<[f64; AUG_BAND + 1]>,
     /// D of the augmented LDLᵀ.
     aug_pivot: Vec<f64>,
     /// Right-hand side, then solution, of the augmented system.
@@ -201,7 +201,7 @@ impl BandedWorkspace {
             pivot_inv: vec![[0.0; 3]; joints],
             coupling: vec![[0.0; 3]; joints],
             forces: vec![[0.0; 2]; joints],
-            aug_band: vec![0.0; (3 * links - 2) * (AUG_BAND + 1)],
+            aug_band: vec![[0.0; AUG_BAND + 1]; 3 * links - 2],
             aug_pivot: vec![0.0; 3 * links - 2],
             aug_x: vec![0.0; 3 * links - 2],
             phase: PhaseMemo::new(links),
@@ -669,59 +669,65 @@ impl BandedWorkspace {
         let hx = |k: usize| 3 * k;
         let hy = |k: usize| 3 * k + 1;
         let th = |i: usize| if i + 1 < n { 3 * i + 2 } else { 3 * n - 3 };
-        let band = &mut self.aug_band;
-        let x = &mut self.aug_x;
-        band.fill(0.0);
+        // Every slice of the system's size (no bounds check per entry);
+        // rows of the band are arrays indexed by the distance d ≤ W from
+        // the diagonal.
+        let band = &mut self.aug_band[..size];
+        let x = &mut self.aug_x[..size];
+        band.fill([0.0; W + 1]);
         // Entry (r, c) of the symmetric matrix, r ≥ c, r − c ≤ W.
-        let at = |r: usize, c: usize| {
+        fn at(band: &mut [[f64; W + 1]], r: usize, c: usize) -> &mut f64 {
             debug_assert!(r >= c && r - c <= W);
-            r * (W + 1) + (r - c)
-        };
+            &mut band[r][r - c]
+        }
         for i in 0..n {
-            band[at(th(i), th(i))] = j;
+            *at(band, th(i), th(i)) = j;
             x[th(i)] = self.torque[i];
         }
         for k in 0..n - 1 {
             let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
             let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
-            band[at(hx(k), hx(k))] = -2.0 * inv_m;
-            band[at(hy(k), hy(k))] = -2.0 * inv_m;
+            *at(band, hx(k), hx(k)) = -2.0 * inv_m;
+            *at(band, hy(k), hy(k)) = -2.0 * inv_m;
             if k + 1 < n - 1 {
-                band[at(hx(k + 1), hx(k))] = inv_m;
-                band[at(hy(k + 1), hy(k))] = inv_m;
+                *at(band, hx(k + 1), hx(k)) = inv_m;
+                *at(band, hy(k + 1), hy(k)) = inv_m;
             }
             // h_k acts on links k (θ̈_k after it) and k + 1 (after it too).
-            band[at(th(k), hx(k))] = l * s0;
-            band[at(th(k), hy(k))] = -l * c0;
-            band[at(th(k + 1), hx(k))] = l * s1;
-            band[at(th(k + 1), hy(k))] = -l * c1;
+            *at(band, th(k), hx(k)) = l * s0;
+            *at(band, th(k), hy(k)) = -l * c0;
+            *at(band, th(k + 1), hx(k)) = l * s1;
+            *at(band, th(k + 1), hy(k)) = -l * c1;
             x[hx(k)] = inv_m * (self.force_x[k] - self.force_x[k + 1]) - l * (c0 * w0 + c1 * w1);
             x[hy(k)] = inv_m * (self.force_y[k] - self.force_y[k + 1]) - l * (s0 * w0 + s1 * w1);
         }
-        // LDLᵀ in place: band holds L below the diagonal, aug_pivot D.
-        let pivot = &mut self.aug_pivot;
+        // LDLᵀ in place: band holds L below the diagonal, aug_pivot D. The
+        // sums run over the columns k in increasing order, as written with
+        // k; here k = row − d with the distance d from the diagonal.
+        let pivot = &mut self.aug_pivot[..size];
         for c in 0..size {
-            let first = c.saturating_sub(W);
-            let mut d = band[at(c, c)];
-            for k in first..c {
-                let lck = band[at(c, k)];
-                d -= lck * lck * pivot[k];
+            let mut d = band[c][0];
+            for dc in (1..c.min(W) + 1).rev() {
+                let lck = band[c][dc];
+                d -= lck * lck * pivot[c - dc];
             }
             pivot[c] = d;
             let inv_d = 1.0 / d;
             for r in c + 1..(c + W + 1).min(size) {
-                let mut v = band[at(r, c)];
-                for k in r.saturating_sub(W)..c {
-                    v -= band[at(r, k)] * band[at(c, k)] * pivot[k];
+                let off = r - c;
+                let mut v = band[r][off];
+                // k = r − dr from max(r − W, 0) up to c − 1.
+                for dr in (off + 1..r.min(W) + 1).rev() {
+                    v -= band[r][dr] * band[c][dr - off] * pivot[r - dr];
                 }
-                band[at(r, c)] = v * inv_d;
+                band[r][off] = v * inv_d;
             }
         }
         // L z = rhs, then D, then Lᵀ x = z.
         for r in 0..size {
             let mut v = x[r];
-            for k in r.saturating_sub(W)..r {
-                v -= band[at(r, k)] * x[k];
+            for dr in (1..r.min(W) + 1).rev() {
+                v -= band[r][dr] * x[r - dr];
             }
             x[r] = v;
         }
@@ -730,8 +736,8 @@ impl BandedWorkspace {
         }
         for r in (0..size).rev() {
             let mut v = x[r];
-            for k in r + 1..(r + W + 1).min(size) {
-                v -= band[at(k, r)] * x[k];
+            for off in 1..W.min(size - 1 - r) + 1 {
+                v -= band[r + off][off] * x[r + off];
             }
             x[r] = v;
         }
