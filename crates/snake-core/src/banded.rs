@@ -61,8 +61,13 @@ use crate::robot::RobotParams;
 /// Preallocated work space of the banded right-hand side: O(n) memory.
 #[derive(Debug, Clone)]
 pub struct BandedWorkspace {
+    /// sin θ_i and cos θ_i of the angles whose bits are in `angle_bits`:
+    /// kept between evaluations, so that a link whose angle did not change
+    /// (a finite-difference Jacobian column of another component, the
+    /// stages of a Rosenbrock step's time derivative) costs no libm call.
     sin: Vec<f64>,
     cos: Vec<f64>,
+    angle_bits: Vec<u64>,
     link_vx: Vec<f64>,
     link_vy: Vec<f64>,
     force_x: Vec<f64>,
@@ -83,13 +88,90 @@ pub struct BandedWorkspace {
     /// (h_x,k, h_y,k).
     forces: Vec<[f64; 2]>,
     /// The augmented system of [`augmented`](Self::augmented), lower band
-    /// by rows: entry (i, i − d) at `i * (AUG_BAND + 1) + d`; after the
+    /// by rows: entry (i, i − d) at `aug_band[i][d]`; after the
     /// factorisation, L's entries below the diagonal.
-    aug_band: Vec<f64>,
+    aug_band: Vec<[f64; AUG_BAND + 1]>,
     /// D of the augmented LDLᵀ.
     aug_pivot: Vec<f64>,
     /// Right-hand side, then solution, of the augmented system.
     aug_x: Vec<f64>,
+    /// The first phase (sines, cosines, link velocities, friction forces)
+    /// left by [`feedback_linearizing_torques`](Self::feedback_linearizing_torques),
+    /// which the next [`accelerations`](Self::accelerations) at the same
+    /// state reuses instead of recomputing (the right-hand side of a
+    /// feedback-linearised model evaluates both at one state).
+    phase: PhaseMemo,
+}
+
+/// What the first phase of an evaluation was computed from, and its
+/// returned total friction force: valid for one reuse.
+#[derive(Debug, Clone)]
+struct PhaseMemo {
+    valid: bool,
+    /// θ, θ̇, then (ṗx, ṗy): 2n + 2 values, compared bit for bit.
+    state: Vec<f64>,
+    params: Option<RobotParams>,
+    friction: Option<Friction>,
+    sums: (f64, f64),
+}
+
+impl PhaseMemo {
+    fn new(links: usize) -> PhaseMemo {
+        PhaseMemo {
+            valid: false,
+            state: vec![0.0; 2 * links + 2],
+            params: None,
+            friction: None,
+            sums: (0.0, 0.0),
+        }
+    }
+
+    /// Remembers the inputs of a first phase and its result.
+    fn store(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        sums: (f64, f64),
+    ) {
+        let n = theta.len();
+        let state = &mut self.state[..2 * n + 2];
+        state[..n].copy_from_slice(theta);
+        state[n..2 * n].copy_from_slice(rate);
+        state[2 * n] = cm_velocity.0;
+        state[2 * n + 1] = cm_velocity.1;
+        self.params = Some(*params);
+        self.friction = Some(*friction);
+        self.sums = sums;
+        self.valid = true;
+    }
+
+    /// The stored sums if the stored phase was computed from exactly these
+    /// inputs (then the work space holds its results); the memo is used up
+    /// either way.
+    fn take(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+    ) -> Option<(f64, f64)> {
+        if !std::mem::replace(&mut self.valid, false) {
+            return None;
+        }
+        let n = theta.len();
+        let state = &self.state[..2 * n + 2];
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let matches = same(&state[..n], theta)
+            && same(&state[n..2 * n], rate)
+            && same(&state[2 * n..], &[cm_velocity.0, cm_velocity.1])
+            && self.params.as_ref() == Some(params)
+            && self.friction.as_ref() == Some(friction);
+        matches.then_some(self.sums)
+    }
 }
 
 /// Half-bandwidth of the augmented system with the unknowns ordered
@@ -104,9 +186,11 @@ impl BandedWorkspace {
         let links = links.max(2);
         let v = || vec![0.0; links];
         let joints = links - 1;
+        // sin 0 = 0 and cos 0 = 1 exactly: the cache starts consistent.
         BandedWorkspace {
             sin: v(),
-            cos: v(),
+            cos: vec![1.0; links],
+            angle_bits: vec![0.0f64.to_bits(); links],
             link_vx: v(),
             link_vy: v(),
             force_x: v(),
@@ -117,9 +201,10 @@ impl BandedWorkspace {
             pivot_inv: vec![[0.0; 3]; joints],
             coupling: vec![[0.0; 3]; joints],
             forces: vec![[0.0; 2]; joints],
-            aug_band: vec![0.0; (3 * links - 2) * (AUG_BAND + 1)],
+            aug_band: vec![[0.0; AUG_BAND + 1]; 3 * links - 2],
             aug_pivot: vec![0.0; 3 * links - 2],
             aug_x: vec![0.0; 3 * links - 2],
+            phase: PhaseMemo::new(links),
         }
     }
 
@@ -164,16 +249,66 @@ impl BandedWorkspace {
             theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
             "slice lengths must match the number of links"
         );
+        let sums = self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+    }
+
+    /// [`accelerations`](Self::accelerations) right after
+    /// [`feedback_linearizing_torques`](Self::feedback_linearizing_torques):
+    /// the first phase that call left (sines, cosines, link velocities,
+    /// friction forces) is reused when it was computed from exactly these
+    /// inputs (bit for bit), instead of being computed again; the same
+    /// result either way.
+    ///
+    /// # Panics
+    /// As [`accelerations`](Self::accelerations).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn accelerations_after_feedback_linearization(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        torques: &[f64],
+        theta_dd: &mut [f64],
+    ) -> (f64, f64) {
+        let n = self.sin.len();
+        assert!(
+            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
+            "slice lengths must match the number of links"
+        );
+        let sums = match self.phase.take(params, friction, theta, rate, cm_velocity) {
+            Some(sums) => sums,
+            None => self.velocities_and_friction(params, friction, theta, rate, cm_velocity),
+        };
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+    }
+
+    /// The rest of an evaluation once the first phase is in the work space
+    /// and returned the total friction force `sums`.
+    #[inline(always)]
+    fn accelerations_after_phase(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        rate: &[f64],
+        torques: &[f64],
+        theta_dd: &mut [f64],
+        (sum_fx, sum_fy): (f64, f64),
+    ) -> (f64, f64) {
+        let n = self.sin.len();
         let (m, j) = (params.mass, params.inertia);
-        let (sum_fx, sum_fy) =
-            self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
-        // b = Dᵀu − c_θ J θ̇.
-        let c_theta = friction.link_torque_coefficient();
-        for i in 0..n {
-            let dtu =
-                if i < n - 1 { torques[i] } else { 0.0 } - if i > 0 { torques[i - 1] } else { 0.0 };
-            self.torque[i] = dtu - c_theta * j * rate[i];
+        // b = Dᵀu − c_θ J θ̇ (Dᵀu = u_0 − 0, u_i − u_(i−1), 0 − u_(n−2)).
+        let c_theta_j = friction.link_torque_coefficient() * j;
+        let torque = &mut self.torque[..n];
+        let (first, rest) = torque.split_at_mut(1);
+        let (middle, last) = rest.split_at_mut(n - 2);
+        first[0] = (torques[0] - 0.0) - c_theta_j * rate[0];
+        for ((b, w), u) in middle.iter_mut().zip(&rate[1..]).zip(torques.windows(2)) {
+            *b = (u[1] - u[0]) - c_theta_j * w;
         }
+        last[0] = (0.0 - torques[n - 2]) - c_theta_j * rate[n - 1];
 
         if params.inertia_ratio() > JOINT_FORCE_MAX_INERTIA_RATIO {
             self.augmented(params, rate, theta_dd);
@@ -228,33 +363,46 @@ impl BandedWorkspace {
     ) -> (f64, f64) {
         let n = self.sin.len();
         let l = params.half_length;
-        // Link velocities along the chain (relative to link 1), keeping the
-        // sines and cosines for the rest of the evaluation.
-        let (sin, cos) = (&mut self.sin, &mut self.cos);
-        let (mean_vx, mean_vy) = chain_walk(
-            l,
-            n,
-            |i| {
+        // Every slice resized to n once, so that the loops index within
+        // known lengths (no bounds check per link).
+        let (theta, rate) = (&theta[..n], &rate[..n]);
+        let (sin, cos) = (&mut self.sin[..n], &mut self.cos[..n]);
+        let angle_bits = &mut self.angle_bits[..n];
+        let (link_vx, link_vy) = (&mut self.link_vx[..n], &mut self.link_vy[..n]);
+        let (force_x, force_y) = (&mut self.force_x[..n], &mut self.force_y[..n]);
+        // Sines and cosines for the rest of the evaluation, recomputed only
+        // for the angles that changed since the last evaluation (the same
+        // bits either way).
+        for i in 0..n {
+            let bits = theta[i].to_bits();
+            if bits != angle_bits[i] {
                 let (s, c) = theta[i].sin_cos();
                 sin[i] = s;
                 cos[i] = c;
-                (-s * rate[i], c * rate[i])
-            },
-            &mut self.link_vx,
-            &mut self.link_vy,
+                angle_bits[i] = bits;
+            }
+        }
+        // Link velocities along the chain (relative to link 1).
+        let (sin, cos) = (&*sin, &*cos);
+        let (mean_vx, mean_vy) = chain_walk(
+            l,
+            n,
+            |i| (-sin[i] * rate[i], cos[i] * rate[i]),
+            link_vx,
+            link_vy,
         );
         let shift_x = cm_velocity.0 - mean_vx;
         let shift_y = cm_velocity.1 - mean_vy;
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
         for i in 0..n {
-            let (s, c) = (self.sin[i], self.cos[i]);
-            let vx = self.link_vx[i] + shift_x;
-            let vy = self.link_vy[i] + shift_y;
-            self.link_vx[i] = vx;
-            self.link_vy[i] = vy;
+            let (s, c) = (sin[i], cos[i]);
+            let vx = link_vx[i] + shift_x;
+            let vy = link_vy[i] + shift_y;
+            link_vx[i] = vx;
+            link_vy[i] = vy;
             let (fx, fy) = force(s, c, vx, vy);
-            self.force_x[i] = fx;
-            self.force_y[i] = fy;
+            force_x[i] = fx;
+            force_y[i] = fy;
             sum_fx += fx;
             sum_fy += fy;
         }
@@ -304,10 +452,17 @@ impl BandedWorkspace {
         let (l, m, j) = (params.half_length, params.mass, params.inertia);
         let (sum_fx, sum_fy) =
             self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
+        self.phase
+            .store(params, friction, theta, rate, cm_velocity, (sum_fx, sum_fy));
         let c_theta = friction.link_torque_coefficient();
         let total_mass = n as f64 * m;
         let (pxdd, pydd) = (sum_fx / total_mass, sum_fy / total_mass);
 
+        // Every slice sized once (no bounds check per link).
+        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
+        let (force_x, force_y) = (&self.force_x[..n], &self.force_y[..n]);
+        let inverse_fixed = &mut self.inverse_fixed[..n];
+        let inverse_unit = &mut self.inverse_unit[..n];
         // Link accelerations along the chain, relative to link 1, for the
         // fixed part (θ̈ = c) and the unit rotation (θ̈ = e); their means.
         let (mut r0, mut r1) = ([0.0f64; 2], [0.0f64; 2]);
@@ -315,7 +470,7 @@ impl BandedWorkspace {
         let (mut prev0, mut prev1) = ([0.0f64; 2], [0.0f64; 2]);
         let mut c = 0.0;
         for i in 0..n {
-            let (s, co) = (self.sin[i], self.cos[i]);
+            let (s, co) = (sin[i], cos[i]);
             let w2 = rate[i] * rate[i];
             if i > 0 {
                 c -= joint_accelerations[i - 1];
@@ -328,8 +483,8 @@ impl BandedWorkspace {
                     r1[d] += l * (prev1[d] + a1[d]);
                 }
             }
-            self.inverse_fixed[i] = r0;
-            self.inverse_unit[i] = r1;
+            inverse_fixed[i] = r0;
+            inverse_unit[i] = r1;
             for d in 0..2 {
                 sum0[d] += r0[d];
                 sum1[d] += r1[d];
@@ -350,9 +505,9 @@ impl BandedWorkspace {
             if i > 0 {
                 c -= joint_accelerations[i - 1];
             }
-            let acc0 = self.inverse_fixed[i];
-            let acc1 = self.inverse_unit[i];
-            let f = [self.force_x[i], self.force_y[i]];
+            let acc0 = inverse_fixed[i];
+            let acc1 = inverse_unit[i];
+            let f = [force_x[i], force_y[i]];
             // h_i (zero past the last joint, by Σ m ẍ = Σ f).
             let (mut next0, mut next1) = ([0.0f64; 2], [0.0f64; 2]);
             if i + 1 < n {
@@ -361,12 +516,12 @@ impl BandedWorkspace {
                     next1[d] = h1[d] + m * (acc1[d] + shift1[d]);
                 }
             }
-            let (s, co) = (self.sin[i], self.cos[i]);
+            let (s, co) = (sin[i], cos[i]);
             let res0 = j * c + c_theta * j * rate[i] + l * s * (h0[0] + next0[0])
                 - l * co * (h0[1] + next0[1]);
             let res1 = j + l * s * (h1[0] + next1[0]) - l * co * (h1[1] + next1[1]);
-            self.inverse_fixed[i] = [res0, 0.0];
-            self.inverse_unit[i] = [res1, 0.0];
+            inverse_fixed[i] = [res0, 0.0];
+            inverse_unit[i] = [res1, 0.0];
             total0 += res0;
             total1 += res1;
             h0 = next0;
@@ -374,9 +529,9 @@ impl BandedWorkspace {
         }
         let a = -total0 / total1;
         let mut u = 0.0;
-        for k in 0..n - 1 {
-            u += self.inverse_fixed[k][0] + a * self.inverse_unit[k][0];
-            torques[k] = u;
+        for ((torque, fixed), unit) in torques.iter_mut().zip(&*inverse_fixed).zip(&*inverse_unit) {
+            u += fixed[0] + a * unit[0];
+            *torque = u;
         }
     }
 
@@ -384,6 +539,7 @@ impl BandedWorkspace {
     /// of the module docs, eliminated joint by joint. The fastest form,
     /// accurate while m·l²/J is moderate (see
     /// [`JOINT_FORCE_MAX_INERTIA_RATIO`]).
+    #[inline(always)]
     fn joint_force_elimination(
         &mut self,
         params: &RobotParams,
@@ -405,28 +561,41 @@ impl BandedWorkspace {
         let q = l * l / j;
         let l_over_j = l / j;
         let joints = n - 1;
-        // Pivot of the previous joint, its 1/det, and its eliminated rhs.
+        // Link k's and link k+1's values as slices of `joints` entries
+        // (`*0[k]` = link k, `*1[k]` = link k+1), and the joints' own:
+        // every index below is then within a known length.
+        let (sin0, sin1) = (&self.sin[..joints], &self.sin[1..][..joints]);
+        let (cos0, cos1) = (&self.cos[..joints], &self.cos[1..][..joints]);
+        let (rate0, rate1) = (&rate[..joints], &rate[1..][..joints]);
+        let (b0s, b1s) = (&self.torque[..joints], &self.torque[1..][..joints]);
+        let (fx0, fx1) = (&self.force_x[..joints], &self.force_x[1..][..joints]);
+        let (fy0, fy1) = (&self.force_y[..joints], &self.force_y[1..][..joints]);
+        let coupling = &mut self.coupling[..joints];
+        let pivot_inv = &mut self.pivot_inv[..joints];
+        let forces = &mut self.forces[..joints];
+        // Pivot of the previous joint, its 1/det, its eliminated rhs, and
+        // its coupling to this joint.
         let mut prev = [0.0; 3];
         let mut prev_rdet = 0.0;
         let mut prev_y = [0.0; 2];
+        let mut p = [0.0; 3];
         for k in 0..joints {
-            let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
-            let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
-            let (b0, b1) = (self.torque[k], self.torque[k + 1]);
+            let (s0, c0, s1, c1) = (sin0[k], cos0[k], sin1[k], cos1[k]);
+            let (w0, w1) = (rate0[k] * rate0[k], rate1[k] * rate1[k]);
+            let (b0, b1) = (b0s[k], b1s[k]);
             // Diagonal block B_k.
             let mut d00 = 2.0 * inv_m + q * (s0 * s0 + s1 * s1);
             let mut d01 = -q * (s0 * c0 + s1 * c1);
             let mut d11 = 2.0 * inv_m + q * (c0 * c0 + c1 * c1);
             // Right-hand side r_k.
             let mut rx = l * (c0 * w0 + c1 * w1) + l_over_j * (s0 * b0 + s1 * b1)
-                - inv_m * (self.force_x[k] - self.force_x[k + 1]);
+                - inv_m * (fx0[k] - fx1[k]);
             let mut ry = l * (s0 * w0 + s1 * w1)
                 - l_over_j * (c0 * b0 + c1 * b1)
-                - inv_m * (self.force_y[k] - self.force_y[k + 1]);
+                - inv_m * (fy0[k] - fy1[k]);
             if k > 0 {
                 // Q = P adj(D'_(k−1)); D'_k = B_k − (Q P)/det;
-                // y_k = r_k − (Q y_(k−1))/det.
-                let p = self.coupling[k - 1];
+                // y_k = r_k − (Q y_(k−1))/det; P = coupling[k − 1].
                 let q00 = p[0] * prev[2] - p[1] * prev[1];
                 let q01 = p[1] * prev[0] - p[0] * prev[1];
                 let q10 = p[1] * prev[2] - p[2] * prev[1];
@@ -439,35 +608,35 @@ impl BandedWorkspace {
             }
             // Coupling to the next joint: shares link k+1.
             if k + 1 < joints {
-                self.coupling[k] = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+                p = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+                coupling[k] = p;
             }
             let rdet = 1.0 / (d00 * d11 - d01 * d01);
-            self.pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
+            pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
             prev = [d00, d01, d11];
             prev_rdet = rdet;
             prev_y = [rx, ry];
-            self.forces[k] = prev_y;
+            forces[k] = prev_y;
         }
 
         // Back substitution, and θ̈ of link k+1 as soon as h_k and h_(k+1)
         // are known: J θ̈_i = b_i − l sin θ_i (h_x,(i−1) + h_x,i)
         //                              + l cos θ_i (h_y,(i−1) + h_y,i).
         let inv_j = 1.0 / j;
+        let theta_dd1 = &mut theta_dd[1..][..joints];
         let mut next = [0.0; 2]; // h_(k+1); zero past the last joint.
         for k in (0..joints).rev() {
-            let mut y = self.forces[k];
+            let mut y = forces[k];
             if k + 1 < joints {
-                let p = self.coupling[k];
+                let p = coupling[k];
                 y[0] -= p[0] * next[0] + p[1] * next[1];
                 y[1] -= p[1] * next[0] + p[2] * next[1];
             }
-            let inv = self.pivot_inv[k];
+            let inv = pivot_inv[k];
             let h = [inv[0] * y[0] + inv[1] * y[1], inv[1] * y[0] + inv[2] * y[1]];
-            self.forces[k] = h;
-            let i = k + 1;
-            theta_dd[i] = inv_j
-                * (self.torque[i] - l * self.sin[i] * (h[0] + next[0])
-                    + l * self.cos[i] * (h[1] + next[1]));
+            forces[k] = h;
+            theta_dd1[k] =
+                inv_j * (b1s[k] - l * sin1[k] * (h[0] + next[0]) + l * cos1[k] * (h[1] + next[1]));
             next = h;
         }
         theta_dd[0] =
@@ -500,59 +669,65 @@ impl BandedWorkspace {
         let hx = |k: usize| 3 * k;
         let hy = |k: usize| 3 * k + 1;
         let th = |i: usize| if i + 1 < n { 3 * i + 2 } else { 3 * n - 3 };
-        let band = &mut self.aug_band;
-        let x = &mut self.aug_x;
-        band.fill(0.0);
+        // Every slice of the system's size (no bounds check per entry);
+        // rows of the band are arrays indexed by the distance d ≤ W from
+        // the diagonal.
+        let band = &mut self.aug_band[..size];
+        let x = &mut self.aug_x[..size];
+        band.fill([0.0; W + 1]);
         // Entry (r, c) of the symmetric matrix, r ≥ c, r − c ≤ W.
-        let at = |r: usize, c: usize| {
+        fn at(band: &mut [[f64; W + 1]], r: usize, c: usize) -> &mut f64 {
             debug_assert!(r >= c && r - c <= W);
-            r * (W + 1) + (r - c)
-        };
+            &mut band[r][r - c]
+        }
         for i in 0..n {
-            band[at(th(i), th(i))] = j;
+            *at(band, th(i), th(i)) = j;
             x[th(i)] = self.torque[i];
         }
         for k in 0..n - 1 {
             let (s0, c0, s1, c1) = (self.sin[k], self.cos[k], self.sin[k + 1], self.cos[k + 1]);
             let (w0, w1) = (rate[k] * rate[k], rate[k + 1] * rate[k + 1]);
-            band[at(hx(k), hx(k))] = -2.0 * inv_m;
-            band[at(hy(k), hy(k))] = -2.0 * inv_m;
+            *at(band, hx(k), hx(k)) = -2.0 * inv_m;
+            *at(band, hy(k), hy(k)) = -2.0 * inv_m;
             if k + 1 < n - 1 {
-                band[at(hx(k + 1), hx(k))] = inv_m;
-                band[at(hy(k + 1), hy(k))] = inv_m;
+                *at(band, hx(k + 1), hx(k)) = inv_m;
+                *at(band, hy(k + 1), hy(k)) = inv_m;
             }
             // h_k acts on links k (θ̈_k after it) and k + 1 (after it too).
-            band[at(th(k), hx(k))] = l * s0;
-            band[at(th(k), hy(k))] = -l * c0;
-            band[at(th(k + 1), hx(k))] = l * s1;
-            band[at(th(k + 1), hy(k))] = -l * c1;
+            *at(band, th(k), hx(k)) = l * s0;
+            *at(band, th(k), hy(k)) = -l * c0;
+            *at(band, th(k + 1), hx(k)) = l * s1;
+            *at(band, th(k + 1), hy(k)) = -l * c1;
             x[hx(k)] = inv_m * (self.force_x[k] - self.force_x[k + 1]) - l * (c0 * w0 + c1 * w1);
             x[hy(k)] = inv_m * (self.force_y[k] - self.force_y[k + 1]) - l * (s0 * w0 + s1 * w1);
         }
-        // LDLᵀ in place: band holds L below the diagonal, aug_pivot D.
-        let pivot = &mut self.aug_pivot;
+        // LDLᵀ in place: band holds L below the diagonal, aug_pivot D. The
+        // sums run over the columns k in increasing order, as written with
+        // k; here k = row − d with the distance d from the diagonal.
+        let pivot = &mut self.aug_pivot[..size];
         for c in 0..size {
-            let first = c.saturating_sub(W);
-            let mut d = band[at(c, c)];
-            for k in first..c {
-                let lck = band[at(c, k)];
-                d -= lck * lck * pivot[k];
+            let mut d = band[c][0];
+            for dc in (1..c.min(W) + 1).rev() {
+                let lck = band[c][dc];
+                d -= lck * lck * pivot[c - dc];
             }
             pivot[c] = d;
             let inv_d = 1.0 / d;
             for r in c + 1..(c + W + 1).min(size) {
-                let mut v = band[at(r, c)];
-                for k in r.saturating_sub(W)..c {
-                    v -= band[at(r, k)] * band[at(c, k)] * pivot[k];
+                let off = r - c;
+                let mut v = band[r][off];
+                // k = r − dr from max(r − W, 0) up to c − 1.
+                for dr in (off + 1..r.min(W) + 1).rev() {
+                    v -= band[r][dr] * band[c][dr - off] * pivot[r - dr];
                 }
-                band[at(r, c)] = v * inv_d;
+                band[r][off] = v * inv_d;
             }
         }
         // L z = rhs, then D, then Lᵀ x = z.
         for r in 0..size {
             let mut v = x[r];
-            for k in r.saturating_sub(W)..r {
-                v -= band[at(r, k)] * x[k];
+            for dr in (1..r.min(W) + 1).rev() {
+                v -= band[r][dr] * x[r - dr];
             }
             x[r] = v;
         }
@@ -561,8 +736,8 @@ impl BandedWorkspace {
         }
         for r in (0..size).rev() {
             let mut v = x[r];
-            for k in r + 1..(r + W + 1).min(size) {
-                v -= band[at(k, r)] * x[k];
+            for off in 1..W.min(size - 1 - r) + 1 {
+                v -= band[r + off][off] * x[r + off];
             }
             x[r] = v;
         }
@@ -604,6 +779,7 @@ fn chain_walk(
     x: &mut [f64],
     y: &mut [f64],
 ) -> (f64, f64) {
+    let (x, y) = (&mut x[..n], &mut y[..n]);
     let (mut rx, mut ry) = (0.0, 0.0);
     let (mut sum_x, mut sum_y) = (0.0, 0.0);
     let (mut prev_x, mut prev_y) = (0.0, 0.0);
@@ -676,5 +852,64 @@ fn shift(x: &mut [f64], y: &mut [f64], dx: f64, dy: f64) {
     for (x, y) in x.iter_mut().zip(y.iter_mut()) {
         *x += dx;
         *y += dy;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::friction::CoulombFriction;
+
+    /// A state of a 6-link snake, varied by `k`.
+    fn state(k: f64) -> (Vec<f64>, Vec<f64>, (f64, f64)) {
+        let theta = (0..6).map(|i| 0.3 * (i as f64 + k).sin()).collect();
+        let rate = (0..6).map(|i| 0.7 * (1.3 * i as f64 - k).cos()).collect();
+        (theta, rate, (0.05 * k, -0.02))
+    }
+
+    /// `accelerations_after_feedback_linearization` reuses the first phase
+    /// only when it was computed at the same inputs: at the same state it
+    /// gives the bits of a fresh evaluation, and at another state (or with
+    /// other friction) it does not reuse the stale phase.
+    #[test]
+    fn the_first_phase_is_reused_only_at_the_same_inputs() {
+        let params = RobotParams {
+            links: 6,
+            ..RobotParams::PAPER
+        };
+        let coulomb = Friction::Coulomb(CoulombFriction::DEFAULT);
+        let ubar = [0.4, -0.2, 0.1, 0.3, -0.5];
+        let u = [0.2, -0.1, 0.05, 0.3, -0.2];
+        let fresh = |friction: &Friction, (theta, rate, v): &(Vec<f64>, Vec<f64>, (f64, f64))| {
+            let mut ws = BandedWorkspace::new(6);
+            let mut dd = vec![0.0; 6];
+            let p = ws.accelerations(&params, friction, theta, rate, *v, &u, &mut dd);
+            (dd, p)
+        };
+        let bits = |(dd, p): &(Vec<f64>, (f64, f64))| {
+            let mut b: Vec<u64> = dd.iter().map(|x| x.to_bits()).collect();
+            b.extend([p.0.to_bits(), p.1.to_bits()]);
+            b
+        };
+        for (first, second, f1, f2) in [
+            (0.0, 0.0, Friction::PAPER, Friction::PAPER),
+            (0.0, 1.0, Friction::PAPER, Friction::PAPER),
+            (0.0, 0.0, Friction::PAPER, coulomb),
+            (2.0, 2.0, coulomb, coulomb),
+        ] {
+            let (a, b) = (state(first), state(second));
+            let mut ws = BandedWorkspace::new(6);
+            let mut torques = [0.0; 5];
+            ws.feedback_linearizing_torques(&params, &f1, &a.0, &a.1, a.2, &ubar, &mut torques);
+            let mut dd = vec![0.0; 6];
+            let p = ws.accelerations_after_feedback_linearization(
+                &params, &f2, &b.0, &b.1, b.2, &u, &mut dd,
+            );
+            assert_eq!(
+                bits(&(dd, p)),
+                bits(&fresh(&f2, &b)),
+                "{first} {second} {f1:?} {f2:?}"
+            );
+        }
     }
 }

@@ -217,6 +217,15 @@ struct Scratch {
     pfl_minv_dt: DMatrix<f64>,
     pfl_schur: DMatrix<f64>,
     pfl_bias: Vec<f64>,
+    /// (β, sin β, cos β) of the gait's phase shift β at the last torque
+    /// evaluation: the gait's rotation from joint to joint, recomputed only
+    /// when β changes.
+    phase_rotation: (f64, f64, f64),
+    /// What `phi_ref`, `phi_ref_rate` (and `phi_ref_acceleration`, if the
+    /// flag is set) were last computed from: the bits of t and the gait in
+    /// force. Evaluations at one time with one gait (the columns of a
+    /// finite-difference Jacobian) reuse them.
+    reference_key: Option<(u64, Serpenoid, bool)>,
 }
 
 impl Scratch {
@@ -263,6 +272,8 @@ impl Scratch {
                 DMatrix::zeros(0, 0)
             },
             pfl_bias: vec![0.0; if dense && pfl { n } else { 0 }],
+            phase_rotation: (f64::NAN, f64::NAN, f64::NAN),
+            reference_key: None,
         }
     }
 }
@@ -428,10 +439,10 @@ impl SnakeModel {
     /// without guidance.
     pub fn guidance_output(&self, state: &[f64]) -> Option<GuidanceOutput> {
         let layout = self.layout();
-        let heading = self.heading(state);
+        // The heading (a sum over the links) only when there is guidance.
         self.guidance
             .as_ref()
-            .map(|g| g.evaluate(heading, state[layout.px()], state[layout.py()]))
+            .map(|g| g.evaluate(self.heading(state), state[layout.px()], state[layout.py()]))
     }
 
     /// The gait in force at `state`: with guidance, its offset replaced by
@@ -644,6 +655,32 @@ impl SnakeModel {
         u.copy_from_slice(&self.scratch.torques);
     }
 
+    /// [`joint_torques`](Self::joint_torques) and
+    /// [`joint_references_at`](Self::joint_references_at)'s φ_ref (rad)
+    /// together, from one evaluation of the gait: the torques are computed
+    /// from those very references.
+    pub(crate) fn joint_torques_and_references(
+        &mut self,
+        t: f64,
+        state: &[f64],
+        u: &mut [f64],
+        phi_ref: &mut [f64],
+    ) {
+        self.compute_torques(t, state);
+        u.copy_from_slice(&self.scratch.torques);
+        phi_ref.copy_from_slice(&self.scratch.phi_ref);
+    }
+
+    /// (sin β, cos β) of `gait`'s phase shift, from `cache` (β, sin β,
+    /// cos β) when β is the cached one, else computed and cached.
+    fn rotation_of(cache: &mut (f64, f64, f64), gait: &Serpenoid) -> (f64, f64) {
+        if cache.0.to_bits() != gait.phase_shift.to_bits() {
+            let (s, c) = gait.phase_rotation();
+            *cache = (gait.phase_shift, s, c);
+        }
+        (cache.1, cache.2)
+    }
+
     /// Fills φ, φ̇, φ_ref, φ̇_ref (and φ̈_ref) and u in the scratch space: the
     /// controller's torques, or for feedback linearisation the torques that
     /// realise its commanded accelerations, then the torque limit.
@@ -652,22 +689,35 @@ impl SnakeModel {
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
         let sc = &mut self.scratch;
-        for i in 0..theta.len() - 1 {
-            sc.phi[i] = theta[i] - theta[i + 1];
-            sc.phi_rate[i] = rate[i] - rate[i + 1];
+        let joints = sc.phi.len();
+        let phi_rate = &mut sc.phi_rate[..joints];
+        for (((phi, phi_rate), theta), rate) in sc
+            .phi
+            .iter_mut()
+            .zip(phi_rate)
+            .zip(theta.windows(2))
+            .zip(rate.windows(2))
+        {
+            *phi = theta[0] - theta[1];
+            *phi_rate = rate[0] - rate[1];
         }
         let gait = self.gait_at(state);
         let sc = &mut self.scratch;
         let model_based = self.controller.is_model_based();
-        if model_based {
-            gait.joint_references_with_acceleration(
+        let key = (t.to_bits(), gait, model_based);
+        if !sc
+            .reference_key
+            .is_some_and(|old| same_reference_key(&old, &key))
+        {
+            let rotation = Self::rotation_of(&mut sc.phase_rotation, &gait);
+            gait.references_rotated(
                 t,
+                rotation,
                 &mut sc.phi_ref,
                 &mut sc.phi_ref_rate,
-                &mut sc.phi_ref_acceleration,
+                model_based.then_some(&mut sc.phi_ref_acceleration[..]),
             );
-        } else {
-            gait.joint_references(t, &mut sc.phi_ref, &mut sc.phi_ref_rate);
+            sc.reference_key = Some(key);
         }
         let out = if model_based {
             &mut sc.command
@@ -883,7 +933,15 @@ impl SnakeModel {
         let layout = self.layout();
         let (pvx, pvy) = (state[layout.vx()], state[layout.vy()]);
         let (rates, accelerations) = dydt[layout.theta().start..].split_at_mut(layout.links + 2);
-        let (pxdd, pydd) = self.banded.accelerations(
+        // Feedback linearisation has just computed the first phase of the
+        // banded evaluation at this state (for its torques): reused.
+        let accelerations_of = if self.controller.is_model_based() {
+            BandedWorkspace::accelerations_after_feedback_linearization
+        } else {
+            BandedWorkspace::accelerations
+        };
+        let (pxdd, pydd) = accelerations_of(
+            &mut self.banded,
             self.robot.params(),
             &self.friction,
             &state[layout.theta()],
@@ -989,6 +1047,22 @@ impl SnakeModel {
     }
 }
 
+/// Whether two reference keys (t's bits, the gait, whether accelerations
+/// were computed) give the same references bit for bit: every number of
+/// the gait compared by its bits (0 and −0 are different offsets).
+fn same_reference_key(a: &(u64, Serpenoid, bool), b: &(u64, Serpenoid, bool)) -> bool {
+    let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
+    let (ga, gb) = (&a.1, &b.1);
+    a.0 == b.0
+        && a.2 == b.2
+        && ga.kind == gb.kind
+        && ga.form == gb.form
+        && same(ga.amplitude, gb.amplitude)
+        && same(ga.angular_frequency, gb.angular_frequency)
+        && same(ga.phase_shift, gb.phase_shift)
+        && same(ga.offset, gb.offset)
+}
+
 /// Solves M x = b in place for symmetric positive-definite M given by its
 /// lower triangle; overwrites that triangle with the Cholesky factor L and
 /// `b` with x. A matrix that is not positive definite yields NaN, which the
@@ -1038,5 +1112,98 @@ pub fn cholesky_solve_factored(m: &DMatrix<f64>, b: &mut [f64]) {
             v -= m[(k, i)] * b[k];
         }
         b[i] = v / m[(i, i)];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gait::GaitForm;
+
+    fn model(gait: Serpenoid, controller: Controller) -> SnakeModel {
+        let robot = Robot::new(RobotParams {
+            links: 6,
+            ..RobotParams::PAPER
+        })
+        .unwrap();
+        SnakeModel::new(robot, Friction::PAPER, gait, controller)
+    }
+
+    fn state(k: f64) -> Vec<f64> {
+        (0..16).map(|i| 0.2 * (0.7 * i as f64 + k).sin()).collect()
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// The derivative of a model that has evaluated other points before
+    /// (so that its cached sines, cosines and references are those of
+    /// other angles, times or gaits) has the bits of a fresh model's: each
+    /// cache is refreshed exactly when its key changes.
+    #[test]
+    fn cached_sines_and_references_give_a_fresh_evaluation() {
+        let joints = Serpenoid {
+            form: GaitForm::Joints,
+            offset: 0.0,
+            ..Serpenoid::PAPER
+        };
+        let fresh = |gait: Serpenoid, controller: Controller, t: f64, y: &[f64]| {
+            let mut out = vec![0.0; 16];
+            model(gait, controller).rhs(t, y, &mut out);
+            bits(&out)
+        };
+        for controller in [
+            Controller::PAPER,
+            Controller::FeedbackLinearizing { kp: 20.0, kd: 5.0 },
+        ] {
+            let mut m = model(joints, controller);
+            let mut out = vec![0.0; 16];
+            let (y0, mut y1) = (state(0.0), state(0.0));
+            y1[2] += 1e-3; // one angle changed
+            let mut y2 = y0.clone();
+            y2[9] += 1e-3; // one rate changed, no angle
+                           // (time, state, gait) in order: same time other states, other
+                           // times, then gaits that differ in one number only (−0 included).
+            let steps: [(f64, &[f64], Serpenoid); 7] = [
+                (1.0, &y0, joints),
+                (1.0, &y1, joints),
+                (1.0, &y2, joints),
+                (1.5, &y2, joints),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        offset: -0.0,
+                        ..joints
+                    },
+                ),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        amplitude: 0.4,
+                        ..joints
+                    },
+                ),
+                (
+                    1.5,
+                    &y2,
+                    Serpenoid {
+                        phase_shift: 0.9,
+                        ..joints
+                    },
+                ),
+            ];
+            for (t, y, gait) in steps {
+                m.set_gait(gait);
+                m.rhs(t, y, &mut out);
+                assert_eq!(
+                    bits(&out),
+                    fresh(gait, controller, t, y),
+                    "t = {t}, {gait:?}"
+                );
+            }
+        }
     }
 }
