@@ -731,6 +731,7 @@ fn controllers(repeats: usize) {
     let rodas = Method::Rodas5p {
         reuse: 1,
         structured: true,
+        fd: false,
     };
     for (name, scenario, rtols) in cases {
         let loose = scenario.solver_options();
@@ -833,6 +834,7 @@ fn own_cost(repeats: usize) {
     let method = Method::Rodas5p {
         reuse: 1,
         structured: true,
+        fd: false,
     };
     let mut model = paper.to_valid("bench").unwrap().build_model();
     let y = moving_state(model.links());
