@@ -1334,7 +1334,7 @@ fn the_snake_declares_only_structure_a_central_difference_jacobian_confirms() {
                     let u: Vec<f64> = (0..model.links() - 1)
                         .map(|_| rng.range(-1.0, 1.0))
                         .collect();
-                    model.set_external_torques(&u);
+                    model.set_external_torques(&u).unwrap();
                 }
                 for _ in 0..3 {
                     let y: Vec<f64> = (0..dim)
