@@ -45,12 +45,14 @@ use crate::robot::Robot;
 /// Largest number of links for which the model provides its analytic
 /// Jacobian; above it [`crate::integrate::OdeSystem::jacobian`] declines
 /// and the stiff integrator takes finite differences. Measured with
-/// `cargo bench --bench stiff -- links` (the Jacobian alone, analytic
-/// against 2n + 3 banded right-hand sides, under load): 1.3 against 3.9 µs
-/// at n = 5, 22 against 44 µs at 20, 65 against 90 µs at 30, 147 against
-/// 163 µs at 40; the O(n³) analytic cost overtakes the O(n²) differences
-/// between 40 and 50 links.
-pub const ANALYTIC_JACOBIAN_MAX_LINKS: usize = 40;
+/// `cargo bench --bench stiff -- links 3` (the Jacobian alone, analytic
+/// against 2n + 3 banded right-hand sides, quiet machine, 2026-12-18):
+/// 1.2 against 2.5 µs at n = 5, 4.0 against 7.3 at 10, 20.8 against 25.8
+/// at 20, 62 against 55 at 30, 142 against 98 at 40; the whole 10-s run
+/// with the analytic Jacobian is faster up to 20 links (10.0 against
+/// 11.0 ms) and slower from 30 (24.4 against 21.7 ms): the O(n³) analytic
+/// cost overtakes the O(n²) differences between 20 and 30 links.
+pub const ANALYTIC_JACOBIAN_MAX_LINKS: usize = 25;
 
 /// What the torque law of the model is at the point of the Jacobian.
 #[derive(Debug, Clone, Copy)]
