@@ -31,6 +31,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -142,10 +143,14 @@ def scipy_solve(case, method, rtol, atol):
     snake = Snake(p)
     t_eval = np.linspace(0.0, c["duration"], int(round(c["duration"] / 0.1)) + 1)
     start = time.process_time()
-    sol = solve_ivp(
-        snake.rhs, (0.0, c["duration"]), np.zeros(2 * p["n"] + 4),
-        method=method, rtol=rtol, atol=atol, t_eval=t_eval,
-    )
+    with warnings.catch_warnings():
+        # Radau's finite-difference Jacobian overflows its increment factor
+        # on the CM position columns (they are exactly zero) and warns.
+        warnings.simplefilter("ignore", RuntimeWarning)
+        sol = solve_ivp(
+            snake.rhs, (0.0, c["duration"]), np.zeros(2 * p["n"] + 4),
+            method=method, rtol=rtol, atol=atol, t_eval=t_eval,
+        )
     cpu = time.process_time() - start
     if not sol.success:
         sys.exit(f"stiff_judge: scipy {method} failed on {case}: {sol.message}")
