@@ -68,26 +68,15 @@ CASES = {
 METHODS = ["dopri5", "stiff", "auto"]
 
 
-class Snake:
-    """The reduced model with the serpenoid on the link angles and the PD
-    law u = kp (φ_ref − φ) − kd φ̇; viscous (with the link torque
-    τ_R = −cn J θ̇) or smoothed Coulomb friction (no link torque)."""
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import scipy_baseline  # noqa: E402  (the paper's model; its A, D, K, V)
 
-    def __init__(self, p):
-        self.p = p
-        n = p["n"]
-        self.n = n
-        A = np.zeros((n - 1, n))
-        D = np.zeros((n - 1, n))
-        for i in range(n - 1):
-            A[i, i] = A[i, i + 1] = 1.0
-            D[i, i], D[i, i + 1] = 1.0, -1.0
-        G = np.linalg.inv(D @ D.T)
-        self.D = D
-        self.K = A.T @ G @ D
-        self.V = A.T @ G @ A
-        self.phase = np.arange(n) * p["beta"]
-        self.nfev = 0
+
+class Snake(scipy_baseline.Snake):
+    """The reduced model with the serpenoid on the link angles and the PD
+    law u = kp (φ_ref − φ) − kd φ̇ (benches/scipy_baseline.py's), with
+    viscous (and the link torque τ_R = −cn J θ̇) or smoothed Coulomb
+    friction (no link torque)."""
 
     def friction(self, s, c, Xd, Yd):
         p = self.p
