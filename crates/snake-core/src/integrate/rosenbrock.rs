@@ -32,14 +32,17 @@ const EXPO: f64 = 0.2;
 ///   `rodas` for [`StepController::Pi`], the elementary controller
 ///   h·clamp(0.9·err^−1/5, 0.2, 6) for [`StepController::Integral`];
 ///   no growth right after a rejection;
-/// * the Jacobian by forward differences, one right-hand-side evaluation
-///   per column, increments δ_j = √ε·max(|y_j|, atol/rtol), plus ∂f/∂t by
-///   a forward difference in t (the gait makes the snake non-autonomous).
-///   J is evaluated once per step at the step's start and kept across
-///   rejected retries of that step (same point). Columns of components f
-///   does not depend on ([`OdeSystem::is_independent_of`], or declared
-///   with [`Rosenbrock::set_independent_components`]: the snake's CM
-///   position) are zero and skipped;
+/// * the Jacobian and ∂f/∂t from the system when it provides them
+///   ([`OdeSystem::jacobian`]: the snake model's analytic Jacobian,
+///   [`crate::jacobian`]), otherwise by forward differences, one
+///   right-hand-side evaluation per column, increments
+///   δ_j = √ε·max(|y_j|, atol/rtol), plus ∂f/∂t by a forward difference in
+///   t (the gait makes the snake non-autonomous). J is evaluated once per
+///   step at the step's start and kept across rejected retries of that
+///   step (same point). Columns of components f does not depend on
+///   ([`OdeSystem::is_independent_of`], or declared with
+///   [`Rosenbrock::set_independent_components`]: the snake's CM position)
+///   are zero and skipped;
 /// * for a system y = (q, v) with q' = v ([`OdeSystem::kinematic_split`],
 ///   the snake: m = n + 2) only the lower half of J is kept, and each
 ///   linear system W x = b is solved through the m×m Schur complement
@@ -57,14 +60,15 @@ const EXPO: f64 = 0.2;
 ///   written out, so the sums over j unroll), U₇ and U₈ are U₆ + u₆ and
 ///   U₇ + u₇ (one term instead of seven), and the zero terms of ∂f/∂t
 ///   (q' = v; d_i = 0 for the last three stages) are skipped;
-/// * per step: 1 + (columns) + 1 evaluations for f(t₀, y₀), J and ∂f/∂t,
-///   and 7 for the stages; one LU of m×m (m³/3 flops; 2m×2m without the
-///   split) and eight solves. For the 5-link snake (dimension 14, m = 7,
-///   12 columns) the Jacobian is 13 of the 21 evaluations of a step: it
-///   bounds the method's gain on the paper scenario (`cargo bench --bench
-///   stiff`). The step's cost grows with the number of links n as n² (the
-///   Jacobian) to n³ (the LU): 8.6 µs at n = 5, 64 µs at 20, 206 µs at 40,
-///   which is why `"auto"` stays on Dormand–Prince above
+/// * per step: one evaluation for f(t₀, y₀) and 7 for the stages, plus
+///   the Jacobian: analytic (1.1 µs, about six right-hand sides, for the
+///   5-link snake) or (columns) + 1 evaluations by differences (13 for
+///   the 5-link snake, m = 7, 12 columns); one LU of m×m (m³/3 flops;
+///   2m×2m without the split) and eight solves. The step's cost grows
+///   with the number of links n as n² (the differences) to n³ (the
+///   analytic Jacobian, the LU): 7 µs at n = 5 and 36 µs at 20 for a
+///   whole 10-s paper run's step, which is why `"auto"` stays on
+///   Dormand–Prince above
 ///   [`AUTO_MAX_STIFF_DIMENSION`](super::AUTO_MAX_STIFF_DIMENSION);
 /// * reusing one Jacobian for several steps
 ///   ([`Rosenbrock::set_jacobian_reuse`]) does not pay on the snake: the
@@ -80,19 +84,17 @@ const EXPO: f64 = 0.2;
 ///   Jacobian's, Jacobians, LU factorisations) and typed errors.
 ///
 /// Measured with `cargo bench --bench stiff` (CPU time, interleaved
-/// rounds, CM error against Dormand–Prince at rtol 1e-11; load average
-/// about 2.5 on 2 cores, RHS 275–285 ns): on the paper scenario at rtol
-/// 1e-3, 1,138 steps against Dormand–Prince's 6,919, a CM error of
-/// 1.5e-4 m against 2.0e-4 m, 1.81× faster (1.46× with the dense 14×14
-/// solve); with kp = 1000, kd = 10 over 20 s, 597 steps against 26,410,
-/// 12.2× faster at the same rtol (error 7.7e-5 m, within the tolerance,
-/// where Dormand–Prince's stability-bound steps give 3.8e-7 m; matching
-/// that takes rtol 1e-6 and leaves 1.68×). Per attempted step on the
-/// paper, 7.2 µs: the Jacobian's 13 evaluations 3.4 µs, the stages' 8
-/// evaluations 2.2 µs, everything else 1.6 µs (2.6 µs before the step was
-/// specialised by size; `-- own-cost` measures it alone), of which the
-/// finite-difference loop's bookkeeping and the output interpolation are
-/// about 0.3 µs.
+/// rounds, CM error against Dormand–Prince at rtol 1e-11; quiet machine,
+/// 2026-12-18): on the paper scenario at rtol 1e-3, 1,137 steps against
+/// Dormand–Prince's 6,919, a CM error of 1.8e-4 m against 2.0e-4 m,
+/// 2.32× faster (1.92× with the finite-difference Jacobian); with
+/// kp = 1000, kd = 10 over 20 s, 598 steps against 26,410, 16.0× faster
+/// at the same rtol (error 8.7e-5 m, within the tolerance, where
+/// Dormand–Prince's stability-bound steps give 3.8e-7 m; matching that
+/// takes rtol 1e-6 and leaves 2.27×). Per attempted step on the paper,
+/// 4.5 µs: the analytic Jacobian 1.1 µs, the stages' 8 evaluations
+/// 1.5 µs, everything else 1.9 µs (`-- own-cost` measures the last
+/// alone; docs/performance.md has the tables).
 ///
 /// Nothing is allocated after construction.
 ///
