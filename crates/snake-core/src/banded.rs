@@ -244,11 +244,7 @@ impl BandedWorkspace {
         torques: &[f64],
         theta_dd: &mut [f64],
     ) -> (f64, f64) {
-        let n = self.sin.len();
-        assert!(
-            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
-            "slice lengths must match the number of links"
-        );
+        self.check_lengths(theta, rate, torques, theta_dd);
         let sums = self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
         self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
     }
@@ -273,16 +269,23 @@ impl BandedWorkspace {
         torques: &[f64],
         theta_dd: &mut [f64],
     ) -> (f64, f64) {
-        let n = self.sin.len();
-        assert!(
-            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
-            "slice lengths must match the number of links"
-        );
+        self.check_lengths(theta, rate, torques, theta_dd);
         let sums = match self.phase.take(params, friction, theta, rate, cm_velocity) {
             Some(sums) => sums,
             None => self.velocities_and_friction(params, friction, theta, rate, cm_velocity),
         };
         self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+    }
+
+    /// Panics unless `theta`, `rate` and `theta_dd` have n entries and
+    /// `torques` n − 1 (the contract of both entry points).
+    #[inline(always)]
+    fn check_lengths(&self, theta: &[f64], rate: &[f64], torques: &[f64], theta_dd: &[f64]) {
+        let n = self.sin.len();
+        assert!(
+            theta.len() == n && rate.len() == n && theta_dd.len() == n && torques.len() == n - 1,
+            "slice lengths must match the number of links"
+        );
     }
 
     /// The rest of an evaluation once the first phase is in the work space
