@@ -8,6 +8,8 @@
 
 mod common;
 
+use common::Rng;
+
 use snake_core::integrate::{OdeSystem, Rosenbrock, SolverOptions, Stepper};
 use snake_core::{Controller, CoulombFriction, Friction, Scenario, SnakeModel, ViscousFriction};
 
@@ -30,32 +32,19 @@ impl OdeSystem for FdOnly<'_> {
     }
 }
 
-/// A small seeded generator (64-bit LCG, top 53 bits) in [−1, 1).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    }
-}
-
 /// A moving state of `n` links: angles within ±0.8 rad of a heading,
 /// rates ±1.5 rad/s, CM anywhere within ±2 m moving at ±0.3 m/s.
-fn moving_state(n: usize, rng: &mut Lcg) -> Vec<f64> {
-    let heading = 0.5 * rng.next();
+fn moving_state(n: usize, rng: &mut Rng) -> Vec<f64> {
+    let heading = 0.5 * rng.range(-1.0, 1.0);
     let mut y = vec![0.0; 2 * n + 4];
     for i in 0..n {
-        y[i] = heading + 0.8 * rng.next();
-        y[n + 2 + i] = 1.5 * rng.next();
+        y[i] = heading + 0.8 * rng.range(-1.0, 1.0);
+        y[n + 2 + i] = 1.5 * rng.range(-1.0, 1.0);
     }
-    y[n] = 2.0 * rng.next();
-    y[n + 1] = 2.0 * rng.next();
-    y[2 * n + 2] = 0.3 * rng.next();
-    y[2 * n + 3] = 0.3 * rng.next();
+    y[n] = 2.0 * rng.range(-1.0, 1.0);
+    y[n + 1] = 2.0 * rng.range(-1.0, 1.0);
+    y[2 * n + 2] = 0.3 * rng.range(-1.0, 1.0);
+    y[2 * n + 3] = 0.3 * rng.range(-1.0, 1.0);
     y
 }
 
@@ -174,7 +163,7 @@ fn check(links: usize, overrides: &[&str], states: usize, seed: u64) {
         ];
         all.extend(overrides.iter().map(|s| s.to_string()));
         let mut model = model(&all);
-        let mut rng = Lcg(seed);
+        let mut rng = Rng::new(seed);
         for k in 0..states {
             let y = moving_state(links, &mut rng);
             let t = 0.7 + 3.1 * k as f64;
@@ -278,7 +267,7 @@ fn a_binding_torque_limit_matches_central_differences() {
             let mut limited = base.to_vec();
             limited.push("controller.max_torque=30".into());
             let mut limited = model(&limited);
-            let mut rng = Lcg(99 + links as u64);
+            let mut rng = Rng::new(99 + links as u64);
             let (mut clamped, mut unclamped, mut checked) = (0, 0, 0);
             let mut u = vec![0.0; links - 1];
             while checked < 4 {
@@ -342,7 +331,7 @@ fn guidance_matches_central_differences() {
         "guidance.heading_gain=0.3".into(),
         "guidance.max_offset_deg=60".into(),
     ]);
-    let y = moving_state(5, &mut Lcg(3));
+    let y = moving_state(5, &mut Rng::new(3));
     let (j, _) = analytic(&mut m, 0.5, &y).unwrap();
     let dim = y.len();
     assert!(j[5 * dim..7 * dim].iter().any(|v| v.abs() > 1e-3));
@@ -357,7 +346,7 @@ fn the_comparison_sees_a_dropped_term() {
     // tolerance in the θ̇ columns.
     let mut with = model(&[]);
     let mut without = model(&["friction.link_torque=false".into()]);
-    let y = moving_state(5, &mut Lcg(7));
+    let y = moving_state(5, &mut Rng::new(7));
     let (ja, _) = analytic(&mut without, 0.9, &y).unwrap();
     let (jc, _, rounding) = central(&mut with, 0.9, &y);
     let (e, _, _) = worst(&ja, &jc, y.len(), &rounding);
@@ -377,11 +366,15 @@ fn friction_force_derivatives_match_central_differences() {
         Friction::Coulomb(CoulombFriction::DEFAULT),
         Friction::ViscousCoulomb(ViscousFriction::PAPER, CoulombFriction::DEFAULT),
     ];
-    let mut rng = Lcg(17);
+    let mut rng = Rng::new(17);
     for friction in models {
         for _ in 0..50 {
-            let (theta, vx, vy) = (3.0 * rng.next(), 0.01 * rng.next(), 0.01 * rng.next());
-            let mass = 1.0 + rng.next().abs();
+            let (theta, vx, vy) = (
+                3.0 * rng.range(-1.0, 1.0),
+                0.01 * rng.range(-1.0, 1.0),
+                0.01 * rng.range(-1.0, 1.0),
+            );
+            let mass = 1.0 + rng.range(-1.0, 1.0).abs();
             let force = |theta: f64, vx: f64, vy: f64| {
                 let (s, c) = theta.sin_cos();
                 friction.force(mass, s, c, vx, vy)
@@ -449,7 +442,7 @@ fn controller_derivatives_match_their_commands() {
 
 #[test]
 fn feedback_linearisation_and_long_snakes_decline() {
-    let y5 = moving_state(5, &mut Lcg(1));
+    let y5 = moving_state(5, &mut Rng::new(1));
     let mut pfl = model(&[
         "controller.kind=feedback_linearizing".into(),
         "controller.kp=20".into(),
@@ -458,9 +451,9 @@ fn feedback_linearisation_and_long_snakes_decline() {
     assert!(analytic(&mut pfl, 0.3, &y5).is_none());
     let n = snake_core::jacobian::ANALYTIC_JACOBIAN_MAX_LINKS;
     let mut long = model(&[format!("robot.links={}", n + 1)]);
-    assert!(analytic(&mut long, 0.3, &moving_state(n + 1, &mut Lcg(2))).is_none());
+    assert!(analytic(&mut long, 0.3, &moving_state(n + 1, &mut Rng::new(2))).is_none());
     let mut longest = model(&[format!("robot.links={n}")]);
-    assert!(analytic(&mut longest, 0.3, &moving_state(n, &mut Lcg(2))).is_some());
+    assert!(analytic(&mut longest, 0.3, &moving_state(n, &mut Rng::new(2))).is_some());
     // Feedback linearisation still runs stiff (finite differences): the
     // same steps, bit for bit, as with the Jacobian hidden.
     let options = SolverOptions {
