@@ -608,7 +608,13 @@ impl PyVecEnvStepper {
                 } else {
                     rows.next().unwrap_or(&[])
                 };
-                self.envs[i].reset(row).map_err(PyValueError::new_err)?;
+                if let Err(e) = self.envs[i].reset(row) {
+                    // No episode to step: the next step resets it.
+                    self.pending[i] = true;
+                    return Err(PyValueError::new_err(format!(
+                        "reset of env {i} failed: {e}"
+                    )));
+                }
                 self.pending[i] = false;
                 Report::Reset
             } else {
@@ -701,11 +707,21 @@ impl PyVecEnvStepper {
             let pool = &self.pool;
             py.detach(|| pool.install(work));
         }
-        if let Some(e) = reset_errors.into_iter().flatten().next() {
-            return Err(PyValueError::new_err(format!("reset failed: {e}")));
-        }
+        // Every env's flag first, so that a failed reset loses no other
+        // env's end of episode: an env whose episode ended is reset at the
+        // next step, and so is one whose reset failed (it has no episode).
         for i in 0..n {
-            self.pending[i] = terminated[i] || truncated[i];
+            self.pending[i] = terminated[i] || truncated[i] || reset_errors[i].is_some();
+        }
+        if let Some((i, e)) = reset_errors
+            .iter()
+            .enumerate()
+            .find_map(|(i, e)| e.as_ref().map(|e| (i, e)))
+        {
+            return Err(PyValueError::new_err(format!(
+                "reset of env {i} failed: {e} (the other envs stepped; pending_resets() lists \
+                 the envs the next step resets, this one included)"
+            )));
         }
         let infos = vector_infos(py, self.task, &self.envs, &self.results, &self.reports)?;
         let items: Vec<Bound<'py, PyAny>> = vec![
