@@ -81,14 +81,6 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
             wrap_pyfunction!(sweep::_reduce_scenario, m)?,
         ),
     )?;
-    // A run result pickles as its scenario and is run again on load.
-    py.import("copyreg")?.call_method1(
-        "pickle",
-        (
-            py.get_type::<run::PyRunResult>(),
-            wrap_pyfunction!(sweep::_reduce_run_result, m)?,
-        ),
-    )?;
     m.add("ScenarioError", py.get_type::<errors::ScenarioError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     m.add(

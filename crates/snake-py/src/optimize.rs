@@ -16,7 +16,7 @@ use std::sync::Mutex;
 use numpy::{IntoPyArray, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 use snake_study::{
     best_scenario_toml, evaluate_points, run_optimization, ErrorKind, Generation, History, KeyKind,
     OptimizeSpec, PointKeys, PointResult, Summary, HISTORY_LEADING, HISTORY_STATUS, METRIC_COLUMNS,
@@ -407,17 +407,42 @@ fn history_table(history: &History, spec: &OptimizeSpec) -> PySweepResult {
 /// `best_objective`, `best_metrics`, `best_scenario` and `best_toml`
 /// (the text of the CLI's `--best` file). All `best_*` are None when no
 /// evaluation succeeded.
+/// (Picklable: it pickles as its history table and its best evaluation.)
 #[pyclass(name = "OptimizationResult", module = "snake_rs", frozen)]
 pub struct PyOptimizationResult {
     history: Py<PySweepResult>,
     keys: Vec<String>,
-    best: Option<snake_study::Evaluation>,
+    best: Option<Best>,
     best_scenario: Option<PyScenario>,
     best_toml: Option<String>,
     termination: String,
     objective: String,
     evaluations: usize,
     generations: u64,
+}
+
+/// What an `OptimizationResult` keeps of its best evaluation.
+#[derive(Debug, Clone, PartialEq)]
+struct Best {
+    /// The parameter values, in key order.
+    values: Vec<f64>,
+    /// Its objective (None for a failed run).
+    objective: Option<f64>,
+    /// Whether it meets every constraint.
+    feasible: bool,
+    /// Its metrics, one per `METRIC_COLUMNS` name.
+    metrics: Vec<Option<f64>>,
+}
+
+impl From<&snake_study::Evaluation> for Best {
+    fn from(e: &snake_study::Evaluation) -> Self {
+        Best {
+            values: e.values.clone(),
+            objective: e.judgement.objective,
+            feasible: e.feasible(),
+            metrics: e.metrics.clone(),
+        }
+    }
 }
 
 #[pymethods]
@@ -461,13 +486,13 @@ impl PyOptimizationResult {
     /// None.
     #[getter]
     fn best_objective(&self) -> Option<f64> {
-        self.best.as_ref().and_then(|b| b.judgement.objective)
+        self.best.as_ref().and_then(|b| b.objective)
     }
 
     /// Whether the best evaluation meets every constraint.
     #[getter]
     fn best_feasible(&self) -> bool {
-        self.best.as_ref().is_some_and(|b| b.feasible())
+        self.best.as_ref().is_some_and(|b| b.feasible)
     }
 
     /// The metrics of the best evaluation as a dict {metric: value or
@@ -526,6 +551,83 @@ impl PyOptimizationResult {
     /// The history as a pandas DataFrame (`history.to_pandas()`).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         self.history.bind(py).call_method0("to_pandas")
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py
+            .import("snake_rs._pickle")?
+            .getattr("optimization_result")?;
+        let best = self
+            .best
+            .as_ref()
+            .map(|b| (b.values.clone(), b.objective, b.feasible, b.metrics.clone()));
+        let state = (
+            self.history.clone_ref(py),
+            self.keys.clone(),
+            best,
+            self.best_scenario.clone(),
+            self.best_toml.clone(),
+            self.termination.clone(),
+            self.objective.clone(),
+            self.evaluations,
+            self.generations,
+        );
+        (rebuild, (state,)).into_pyobject(py)
+    }
+
+    /// Rebuilds a result from `__reduce__`'s state (pickling).
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn _from_state(
+        history: Py<PySweepResult>,
+        keys: Vec<String>,
+        best: Option<(Vec<f64>, Option<f64>, bool, Vec<Option<f64>>)>,
+        best_scenario: Option<PyRef<'_, PyScenario>>,
+        best_toml: Option<String>,
+        termination: String,
+        objective: String,
+        evaluations: usize,
+        generations: u64,
+    ) -> PyResult<Self> {
+        let bad = |what: &str| {
+            PyValueError::new_err(format!(
+                "cannot unpickle a snake_rs.OptimizationResult: {what}"
+            ))
+        };
+        let best = match best {
+            None => None,
+            Some((values, objective, feasible, metrics)) => {
+                if values.len() != keys.len() || values.iter().any(|v| !v.is_finite()) {
+                    return Err(bad("the best parameters do not match the keys"));
+                }
+                if metrics.len() != METRIC_COLUMNS.len()
+                    || metrics
+                        .iter()
+                        .flatten()
+                        .chain(&objective)
+                        .any(|v| !v.is_finite())
+                {
+                    return Err(bad("the best metrics are malformed"));
+                }
+                Some(Best {
+                    values,
+                    objective,
+                    feasible,
+                    metrics,
+                })
+            }
+        };
+        Ok(PyOptimizationResult {
+            history,
+            keys,
+            best,
+            best_scenario: best_scenario.map(|s| s.clone()),
+            best_toml,
+            termination,
+            objective,
+            evaluations,
+            generations,
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -679,7 +781,7 @@ pub fn optimize(
         }
         Err(e) => return Err(study_error(e)),
     };
-    let best = history.best_evaluation().cloned();
+    let best = history.best_evaluation().map(Best::from);
     let best_toml = best_scenario_toml(&spec, &history).ok();
     let best_scenario = match &best {
         Some(b) if best_toml.is_some() => spec

@@ -9,7 +9,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 use snake_core::guidance::GuidanceOutput;
 use snake_core::output::OutputFile;
 use snake_core::record::{column_names_with, CsvWriter, GuidanceColumns};
@@ -34,6 +34,15 @@ fn group_len(per_link: bool, links: usize) -> usize {
         links
     } else {
         links - 1
+    }
+}
+
+/// The name of a table's guidance columns in a pickle.
+fn guidance_name(g: GuidanceColumns) -> &'static str {
+    match g {
+        GuidanceColumns::None => "none",
+        GuidanceColumns::Heading => "heading",
+        GuidanceColumns::Path => "path",
     }
 }
 
@@ -63,6 +72,14 @@ fn fill_observation(row: &[f64], guidance: GuidanceColumns, obs: &mut Observatio
     // The scalars after the groups, in CSV order.
     let (trailing, rest) = rest.split_at(TRAILING.len());
     obs.power = trailing[0];
+    // Not a column: Σ |u_i φ̇_i| from the row's torques and link rates
+    // (φ̇_i = θ̇_i − θ̇_(i+1)), as the model computes it.
+    obs.absolute_power = obs
+        .torques
+        .iter()
+        .zip(obs.theta_rate.windows(2))
+        .map(|(u, w)| (u * (w[0] - w[1])).abs())
+        .sum();
     // The guidance columns, when the run had guidance.
     obs.guidance_path = guidance == GuidanceColumns::Path;
     obs.guidance = match guidance {
@@ -85,7 +102,6 @@ const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
 /// Python to let Ctrl-C (KeyboardInterrupt) stop the run.
 pub(crate) struct TableSink {
     pub(crate) data: Vec<f64>,
-    steps: u64,
     last_check: Instant,
 }
 
@@ -97,9 +113,11 @@ impl SampleSink for TableSink {
         Ok(())
     }
 
+    /// Looks at the clock after every step (a few tens of nanoseconds, next
+    /// to a step's microseconds at least), so that slow steps (the stiff
+    /// method on a long snake) do not delay Ctrl-C by a batch of them.
     fn step_done(&mut self, _t: f64) -> Result<(), PyErr> {
-        self.steps += 1;
-        if self.steps.is_multiple_of(64) && self.last_check.elapsed() >= SIGNAL_CHECK_INTERVAL {
+        if self.last_check.elapsed() >= SIGNAL_CHECK_INTERVAL {
             self.last_check = Instant::now();
             Python::attach(|py| py.check_signals())?;
         }
@@ -125,7 +143,6 @@ pub(crate) fn table_sink(rows: u64, links: usize) -> TableSink {
     let columns = snake_core::record::column_count(links);
     TableSink {
         data: Vec::with_capacity((rows as usize).saturating_mul(columns).min(1 << 27)),
-        steps: 0,
         last_check: Instant::now(),
     }
 }
@@ -428,10 +445,27 @@ impl PyRunResult {
 
     /// Summary metrics over the CLI's window (the whole gait periods in the
     /// last third of the run; over the part of it covered when an event
-    /// ended the run early), or None when the run ended before the window.
+    /// ended the run early). A run has them unless an event
+    /// (`guidance.stop_at_end`) ended it before its metrics window began;
+    /// then reading `metrics` raises AttributeError saying so (check
+    /// `has_metrics` first, or use `getattr(result, "metrics", None)`).
     #[getter]
-    fn metrics(&self) -> Option<PyMetrics> {
-        self.metrics.clone()
+    fn metrics(&self) -> PyResult<PyMetrics> {
+        self.metrics.clone().ok_or_else(|| {
+            pyo3::exceptions::PyAttributeError::new_err(format!(
+                "this run has no metrics: an event ended it at t = {} s, before its metrics \
+                 window began (check result.has_metrics first; for metrics, end the window \
+                 before the stop with [metrics] periods, or run longer)",
+                self.stopped_at.map_or("?".to_string(), |t| t.to_string())
+            ))
+        })
+    }
+
+    /// Whether the run has metrics (False only when an event ended it
+    /// before its metrics window began).
+    #[getter]
+    fn has_metrics(&self) -> bool {
+        self.metrics.is_some()
     }
 
     /// The time (s) at which an event ended the run early
@@ -445,6 +479,87 @@ impl PyRunResult {
     #[getter]
     fn stats(&self) -> PySolverStats {
         self.stats.clone()
+    }
+
+    /// A Result pickles as what it holds: its scenario, its table (the
+    /// exact float64 values), metrics, solver statistics and stop time,
+    /// whatever produced it (`run`, `Simulator.record`, a `torque_fn`,
+    /// held torques). Unpickling checks the table's shape against the
+    /// scenario.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py.import("snake_rs._pickle")?.getattr("run_result")?;
+        let bytes: Vec<u8> = self.data.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let metrics = match &self.metrics {
+            Some(m) => Py::new(py, m.clone())?.into_any(),
+            None => py.None(),
+        };
+        let state = (
+            self.scenario.clone(),
+            guidance_name(self.guidance),
+            self.rows,
+            PyBytes::new(py, &bytes),
+            metrics,
+            self.stopped_at,
+            self.stats.clone(),
+        );
+        (rebuild, state).into_pyobject(py)
+    }
+
+    /// Rebuilds a result from `__reduce__`'s state (pickling).
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    fn _from_state(
+        scenario: PyRef<'_, PyScenario>,
+        guidance: &str,
+        rows: usize,
+        data: &[u8],
+        metrics: Option<PyRef<'_, PyMetrics>>,
+        stopped_at: Option<f64>,
+        stats: PyRef<'_, PySolverStats>,
+    ) -> PyResult<PyRunResult> {
+        let bad = |what: String| {
+            PyValueError::new_err(format!("cannot unpickle a snake_rs.Result: {what}"))
+        };
+        let guidance = match guidance {
+            "none" => GuidanceColumns::None,
+            "heading" => GuidanceColumns::Heading,
+            "path" => GuidanceColumns::Path,
+            other => return Err(bad(format!("unknown guidance columns {other:?}"))),
+        };
+        let links = scenario.inner.robot.links as usize;
+        let columns = column_names_with(links, guidance);
+        let expected = rows
+            .checked_mul(columns.len())
+            .and_then(|v| v.checked_mul(8))
+            .ok_or_else(|| bad(format!("{rows} rows is too many")))?;
+        if data.len() != expected {
+            return Err(bad(format!(
+                "{} bytes of table for {rows} rows of {} columns",
+                data.len(),
+                columns.len()
+            )));
+        }
+        let data: Vec<f64> = data
+            .chunks_exact(8)
+            .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes")))
+            .collect();
+        if data.iter().any(|v| !v.is_finite()) {
+            return Err(bad("a table value is not finite".into()));
+        }
+        if stopped_at.is_some_and(|t| !t.is_finite()) {
+            return Err(bad("stopped_at is not finite".into()));
+        }
+        Ok(PyRunResult {
+            scenario: scenario.clone(),
+            links,
+            guidance,
+            columns,
+            rows,
+            data,
+            metrics: metrics.map(|m| m.clone()),
+            stopped_at,
+            stats: stats.clone(),
+        })
     }
 
     fn __repr__(&self) -> String {
@@ -465,8 +580,8 @@ impl PyRunResult {
 /// over a window of whole gait periods at the end of the run (by default the
 /// periods that fit in its last third), integrated from the solver's
 /// continuous extension.
-#[pyclass(name = "Metrics", module = "snake_rs", frozen)]
-#[derive(Clone)]
+#[pyclass(name = "Metrics", module = "snake_rs", frozen, eq)]
+#[derive(Clone, PartialEq)]
 pub struct PyMetrics {
     /// Start of the averaging window t_a (s).
     #[pyo3(get)]
@@ -577,6 +692,42 @@ impl PyMetrics {
         Ok(dict)
     }
 
+    /// Metrics pickle as their values (`to_dict`).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py.import("snake_rs._pickle")?.getattr("metrics")?;
+        (rebuild, (self.to_dict(py)?,)).into_pyobject(py)
+    }
+
+    /// Metrics from `to_dict`'s dict, every key present and no other
+    /// (pickling).
+    #[staticmethod]
+    fn _from_dict(d: &Bound<'_, PyDict>) -> PyResult<PyMetrics> {
+        let values = DictReader::new("Metrics", d, &METRICS_KEYS)?;
+        let rms_tracking: Vec<f64> = values.get("rms_tracking_error")?;
+        if rms_tracking.iter().any(|v| !v.is_finite()) {
+            return Err(values.bad("rms_tracking_error"));
+        }
+        Ok(PyMetrics {
+            window_start: values.finite("window_start")?,
+            window_end: values.finite("window_end")?,
+            window_periods: values.get("window_periods")?,
+            mean_forward_velocity: values.finite("mean_forward_velocity")?,
+            distance: values.finite("distance")?,
+            displacement_x: values.finite("displacement_x")?,
+            final_heading: values.finite("final_heading")?,
+            max_abs_py: values.finite("max_abs_py")?,
+            mean_power: values.finite("mean_power")?,
+            mean_absolute_power: values.finite("mean_absolute_power")?,
+            energy: values.finite("energy")?,
+            cost_of_transport: values.finite_or_none("cost_of_transport")?,
+            rms_torque: values.finite("rms_torque")?,
+            peak_torque: values.finite("peak_torque")?,
+            cross_track_error_rms: values.finite_or_none("cross_track_error_rms")?,
+            cross_track_error_final: values.finite_or_none("cross_track_error_final")?,
+            rms_tracking,
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Metrics(window=({}, {}), periods={}, mean_forward_velocity={}, distance={}, displacement_x={}, final_heading={}, max_abs_py={}, rms_tracking_error={:?})",
@@ -646,6 +797,33 @@ impl PySolverStats {
         Ok(dict)
     }
 
+    /// Solver statistics pickle as their counters (`to_dict`).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let rebuild = py.import("snake_rs._pickle")?.getattr("solver_stats")?;
+        (rebuild, (self.to_dict(py)?,)).into_pyobject(py)
+    }
+
+    /// Statistics from `to_dict`'s dict, every key present and no other
+    /// (pickling).
+    #[staticmethod]
+    fn _from_dict(d: &Bound<'_, PyDict>) -> PyResult<PySolverStats> {
+        let values = DictReader::new("SolverStats", d, &SOLVER_STATS_KEYS)?;
+        let stiff_time: f64 = values.finite("stiff_time")?;
+        if stiff_time < 0.0 {
+            return Err(values.bad("stiff_time"));
+        }
+        Ok(PySolverStats {
+            accepted_steps: values.get("accepted_steps")?,
+            rejected_steps: values.get("rejected_steps")?,
+            rhs_evaluations: values.get("rhs_evaluations")?,
+            jacobian_evaluations: values.get("jacobian_evaluations")?,
+            lu_decompositions: values.get("lu_decompositions")?,
+            events: values.get("events")?,
+            method_switches: values.get("method_switches")?,
+            stiff_time,
+        })
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "SolverStats(accepted_steps={}, rejected_steps={}, rhs_evaluations={}, jacobian_evaluations={}, lu_decompositions={}, events={}, method_switches={}, stiff_time={})",
@@ -658,6 +836,93 @@ impl PySolverStats {
             self.method_switches,
             self.stiff_time
         )
+    }
+}
+
+/// The keys of `Metrics.to_dict`.
+const METRICS_KEYS: [&str; 17] = [
+    "window_start",
+    "window_end",
+    "window_periods",
+    "mean_forward_velocity",
+    "rms_tracking_error",
+    "distance",
+    "displacement_x",
+    "final_heading",
+    "max_abs_py",
+    "mean_power",
+    "mean_absolute_power",
+    "energy",
+    "cost_of_transport",
+    "rms_torque",
+    "peak_torque",
+    "cross_track_error_rms",
+    "cross_track_error_final",
+];
+
+/// The keys of `SolverStats.to_dict`.
+const SOLVER_STATS_KEYS: [&str; 8] = [
+    "accepted_steps",
+    "rejected_steps",
+    "rhs_evaluations",
+    "jacobian_evaluations",
+    "lu_decompositions",
+    "events",
+    "method_switches",
+    "stiff_time",
+];
+
+/// Reads the dict of a pickled value: exactly `keys`, each of its type.
+struct DictReader<'a, 'py> {
+    what: &'static str,
+    dict: &'a Bound<'py, PyDict>,
+}
+
+impl<'a, 'py> DictReader<'a, 'py> {
+    fn new(what: &'static str, dict: &'a Bound<'py, PyDict>, keys: &[&str]) -> PyResult<Self> {
+        let reader = DictReader { what, dict };
+        for key in dict.keys() {
+            let key: String = key.extract()?;
+            if !keys.contains(&key.as_str()) {
+                return Err(reader.bad(&key));
+            }
+        }
+        if let Some(missing) = keys.iter().find(|k| !dict.contains(**k).unwrap_or(false)) {
+            return Err(PyValueError::new_err(format!(
+                "cannot unpickle a snake_rs.{what}: {missing:?} is missing"
+            )));
+        }
+        Ok(reader)
+    }
+
+    fn bad(&self, key: &str) -> PyErr {
+        PyValueError::new_err(format!(
+            "cannot unpickle a snake_rs.{}: bad or unknown entry {key:?}",
+            self.what
+        ))
+    }
+
+    fn get<T: for<'b> FromPyObject<'b, 'py>>(&self, key: &str) -> PyResult<T> {
+        self.dict
+            .get_item(key)?
+            .and_then(|v| v.extract::<T>().ok())
+            .ok_or_else(|| self.bad(key))
+    }
+
+    fn finite(&self, key: &str) -> PyResult<f64> {
+        let v: f64 = self.get(key)?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.bad(key))
+        }
+    }
+
+    fn finite_or_none(&self, key: &str) -> PyResult<Option<f64>> {
+        match self.get::<Option<f64>>(key)? {
+            Some(v) if !v.is_finite() => Err(self.bad(key)),
+            v => Ok(v),
+        }
     }
 }
 
@@ -714,5 +979,21 @@ mod tests {
         let line = text.lines().nth(1).unwrap();
         let expected: Vec<String> = row.iter().map(|v| format!("{v:?}")).collect();
         assert_eq!(line, expected.join(","));
+    }
+
+    /// A row of a real run rebuilds the model's own observation, the
+    /// quantities that are not columns (`absolute_power`) included.
+    #[test]
+    fn a_row_rebuilds_the_models_observation() {
+        let scenario = snake_core::Scenario::paper().to_valid("test").unwrap();
+        let mut sim = snake_core::Simulation::from_scenario(&scenario).unwrap();
+        sim.advance_to(1.3).unwrap();
+        let obs = sim.observe().clone();
+        assert!(obs.absolute_power > 0.0 && obs.absolute_power >= obs.power.abs());
+        let mut row = Vec::new();
+        obs.append_row(&mut row);
+        let mut back = Observation::new(obs.theta.len());
+        fill_observation(&row, GuidanceColumns::None, &mut back);
+        assert_eq!(back, obs);
     }
 }

@@ -1,14 +1,15 @@
 //! `snake_rs.Simulator`: the resumable stepper (`snake_core::Simulation`),
 //! with external joint control.
 
+use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
 use numpy::{IntoPyArray, PyArray1};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use snake_core::integrate::Stepper;
-use snake_core::{Controller, Simulation, TorqueLaw};
+use snake_core::{Controller, Serpenoid, Simulation, TorqueLaw};
 
 use crate::errors::{scenario_error, simulation_error};
 use crate::run::PySolverStats;
@@ -40,6 +41,14 @@ use crate::scenario::{resolve, PyScenario};
 ///   unstable (kp = 500, kd = 5 held for 1 ms chatters at ~1.5 kN·m), so
 ///   use it for policies that act at a control interval, not for
 ///   continuous-time laws.
+///
+/// Inside its own `torque_fn` the simulator is between the stages of a
+/// step: `sim.joint_references(t)` (with the `t` the function received)
+/// answers there, so that a tracking law can read the gait; its other
+/// methods raise RuntimeError (use the `(t, state)` passed in).
+///
+/// A Simulator does not pickle (TypeError): pickle its `scenario` and
+/// `state`, or the `Result` of `record`, which pickles as its data.
 #[pyclass(name = "Simulator", module = "snake_rs")]
 pub struct PySimulator {
     sim: Simulation,
@@ -193,25 +202,32 @@ impl PySimulator {
     /// the simulator stays at the time it reached). With a `torque_fn`, the
     /// lock is held (the function is Python) and an exception it raises
     /// propagates.
-    fn advance_to(&mut self, py: Python<'_>, t: f64) -> PyResult<()> {
+    fn advance_to(slf: &Bound<'_, Self>, py: Python<'_>, t: f64) -> PyResult<()> {
+        let _answering = Advancing::enter(slf)?;
+        let this = &mut *slf.try_borrow_mut()?;
         if !t.is_finite() {
             return Err(PyValueError::new_err(format!("t = {t} is not finite")));
         }
-        if let Some(f) = self.torque_fn.as_ref() {
+        if let Some(f) = this.torque_fn.as_ref() {
             let f = f.bind(py).clone();
-            let mut law = PyTorqueLaw::new(py, &f, self.n_links() - 1);
-            let result = self.sim.advance_to_with(t, &mut law);
+            let mut law = PyTorqueLaw::new(py, &f, this.n_links() - 1);
+            let result = this.sim.advance_to_with(t, &mut law);
             return law.finish(py, result).map(|_| ());
         }
-        // In chunks of steps, checking for Ctrl-C in between.
+        // In chunks of steps, checking for Ctrl-C in between; a chunk is
+        // sized to take about CHUNK_TARGET (one step when steps are slow,
+        // e.g. the stiff method on a long snake).
+        let mut chunk = ChunkSize::default();
         loop {
-            let sim = &mut self.sim;
+            let sim = &mut this.sim;
             let started = Instant::now();
             let done = py.detach(|| -> Result<bool, snake_core::SolverError> {
                 while started.elapsed() < SIGNAL_CHECK_INTERVAL {
-                    if sim.advance_to_within(t, STEPS_PER_CHUNK)? {
+                    let began = Instant::now();
+                    if sim.advance_to_within(t, chunk.steps)? {
                         return Ok(true);
                     }
+                    chunk.adapt(began.elapsed());
                 }
                 Ok(false)
             });
@@ -225,14 +241,16 @@ impl PySimulator {
 
     /// Takes one accepted adaptive step (retrying rejected ones) and returns
     /// the new time (s). Raises SimulationError if the integrator fails.
-    fn step(&mut self, py: Python<'_>) -> PyResult<f64> {
-        if let Some(f) = self.torque_fn.as_ref() {
+    fn step(slf: &Bound<'_, Self>, py: Python<'_>) -> PyResult<f64> {
+        let _answering = Advancing::enter(slf)?;
+        let this = &mut *slf.try_borrow_mut()?;
+        if let Some(f) = this.torque_fn.as_ref() {
             let f = f.bind(py).clone();
-            let mut law = PyTorqueLaw::new(py, &f, self.n_links() - 1);
-            let result = self.sim.step_with(&mut law);
+            let mut law = PyTorqueLaw::new(py, &f, this.n_links() - 1);
+            let result = this.sim.step_with(&mut law);
             return law.finish(py, result);
         }
-        let sim = &mut self.sim;
+        let sim = &mut this.sim;
         let result = py.detach(|| sim.step());
         py.check_signals()?;
         result.map_err(|e| simulation_error(py, &e))
@@ -245,8 +263,14 @@ impl PySimulator {
     /// lands on the last time) and the metrics over [now, last time] (a
     /// window of no whole periods: `metrics.window_periods` is 0). With a
     /// `torque_fn` the torques are the function's. Ctrl-C stops it.
-    fn record(&mut self, py: Python<'_>, times: Vec<f64>) -> PyResult<crate::run::PyRunResult> {
-        let now = self.sim.time();
+    fn record(
+        slf: &Bound<'_, Self>,
+        py: Python<'_>,
+        times: Vec<f64>,
+    ) -> PyResult<crate::run::PyRunResult> {
+        let _answering = Advancing::enter(slf)?;
+        let this = &mut *slf.try_borrow_mut()?;
+        let now = this.sim.time();
         let last = *times
             .last()
             .ok_or_else(|| PyValueError::new_err("record needs at least one time"))?;
@@ -267,13 +291,13 @@ impl PySimulator {
             end: last,
             periods: 0,
         };
-        let mut sink = crate::run::table_sink(times.len() as u64, self.n_links());
-        let report = match self.torque_fn.as_ref() {
+        let mut sink = crate::run::table_sink(times.len() as u64, this.n_links());
+        let report = match this.torque_fn.as_ref() {
             Some(f) => {
                 let f = f.bind(py).clone();
-                let mut law = PyTorqueLaw::new(py, &f, self.n_links() - 1);
+                let mut law = PyTorqueLaw::new(py, &f, this.n_links() - 1);
                 let result =
-                    self.sim
+                    this.sim
                         .run_with(times.as_slice(), Some(window), &mut sink, None, &mut law);
                 if let Some(e) = law.take_error() {
                     return Err(e);
@@ -281,15 +305,15 @@ impl PySimulator {
                 result
             }
             None => {
-                let sim = &mut self.sim;
+                let sim = &mut this.sim;
                 let sink = &mut sink;
                 let times = &times;
                 py.detach(move || sim.run(times.as_slice(), Some(window), sink))
             }
         }
         .map_err(|e| crate::run::run_error(py, e))?;
-        let guidance = snake_core::record::GuidanceColumns::of(self.sim.model());
-        crate::run::PyRunResult::from_table(self.scenario.clone(), sink.data, report, guidance)
+        let guidance = snake_core::record::GuidanceColumns::of(this.sim.model());
+        crate::run::PyRunResult::from_table(this.scenario.clone(), sink.data, report, guidance)
     }
 
     /// Sets the joint torques u (N·m), n − 1 values, held constant until the
@@ -317,25 +341,53 @@ impl PySimulator {
         PyArray1::from_slice(py, &self.sim.observe().torques)
     }
 
-    /// The gait's joint references at time `t` (default: now) as
+    /// The gait's joint references at time `t` (s; default: now) as
     /// (φ_ref, φ̇_ref) arrays of length n − 1 (rad, rad/s), from the
     /// scenario's gait whatever the controller, so that an external
-    /// controller can track the same serpenoid.
+    /// controller can track the same serpenoid. Raises ValueError for a
+    /// non-finite `t`.
+    ///
+    /// It also answers from inside this simulator's own `torque_fn` (a
+    /// tracking law `u = kp (φ_ref(t) − φ) + …`): there `t` must be given
+    /// (the time the function received; the simulator is between the
+    /// stages of a step, so "now" is not defined) and the other methods
+    /// of the simulator are not available (RuntimeError).
     #[pyo3(signature = (t = None))]
     fn joint_references<'py>(
-        &mut self,
+        slf: &Bound<'py, Self>,
         py: Python<'py>,
         t: Option<f64>,
-    ) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
-        let t = t.unwrap_or_else(|| self.sim.time());
-        self.sim
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        if let Some(t) = t.filter(|t| !t.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "joint_references: t = {t} is not finite (give a time in seconds)"
+            )));
+        }
+        let Ok(mut this) = slf.try_borrow_mut() else {
+            // Borrowed: called from inside an advance of this simulator.
+            let Some(answer) = Advancing::answer_for(slf) else {
+                return Err(busy("joint_references"));
+            };
+            let t = t.ok_or_else(|| {
+                PyRuntimeError::new_err(
+                    "joint_references() was called from inside this Simulator's torque_fn \
+                     without a time: pass the t the function received, joint_references(t)",
+                )
+            })?;
+            let (mut phi, mut rate) = (vec![0.0; answer.joints], vec![0.0; answer.joints]);
+            answer.gait.joint_references(t, &mut phi, &mut rate);
+            return Ok((phi.into_pyarray(py), rate.into_pyarray(py)));
+        };
+        let this = &mut *this;
+        let t = t.unwrap_or_else(|| this.sim.time());
+        this.sim
             .model()
             .gait()
-            .joint_references(t, &mut self.phi_ref, &mut self.phi_ref_rate);
-        (
-            PyArray1::from_slice(py, &self.phi_ref),
-            PyArray1::from_slice(py, &self.phi_ref_rate),
-        )
+            .joint_references(t, &mut this.phi_ref, &mut this.phi_ref_rate);
+        Ok((
+            PyArray1::from_slice(py, &this.phi_ref),
+            PyArray1::from_slice(py, &this.phi_ref_rate),
+        ))
     }
 
     /// Link CM positions (x, y) (m), two arrays of length n.
@@ -486,6 +538,21 @@ impl PySimulator {
         self.scenario.clone()
     }
 
+    /// A Simulator does not pickle (nor copy): its integrator's state (the
+    /// step-size controller's memory, the stored derivative, the method
+    /// switch, the active path segment) and its `torque_fn` are not
+    /// data that can be saved and restored faithfully. Raises TypeError
+    /// saying what to pickle instead.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(PyTypeError::new_err(
+            "a snake_rs.Simulator cannot be pickled or copied: its integrator's internal state \
+             (step-size memory, stored derivative, method switch, path segment) and its torque_fn \
+             are not saved. Pickle what you need instead: sim.scenario and sim.state (a new \
+             Simulator(scenario) then set_state(state) starts from that state at t = 0), or the \
+             Result of sim.record(times), which pickles with its arrays and metrics",
+        ))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "<snake_rs.Simulator: {} links at t = {} s, controller {:?}, {} steps>",
@@ -497,10 +564,120 @@ impl PySimulator {
     }
 }
 
-/// How often `advance_to` looks for Ctrl-C, and how many steps it takes
-/// between looks at the clock.
+/// How often `advance_to` looks for Ctrl-C.
 const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
-const STEPS_PER_CHUNK: u64 = 64;
+
+/// How long one chunk of steps between looks at the clock should take.
+const CHUNK_TARGET: Duration = Duration::from_millis(5);
+
+/// The number of steps `advance_to` takes between looks at the clock:
+/// doubled while a chunk takes less than [`CHUNK_TARGET`], halved (down to
+/// one step) when it takes more than twice that, so that the clock costs
+/// nothing on a short snake and a chunk of slow steps (the stiff method
+/// on a long snake: ~0.2 s a step at 1,000 links) never delays Ctrl-C by
+/// more than about one step.
+#[derive(Debug, Clone, Copy)]
+struct ChunkSize {
+    steps: u64,
+}
+
+impl Default for ChunkSize {
+    fn default() -> Self {
+        ChunkSize { steps: 1 }
+    }
+}
+
+impl ChunkSize {
+    /// The largest chunk (steps).
+    const MAX: u64 = 1 << 12;
+
+    fn adapt(&mut self, took: Duration) {
+        if took < CHUNK_TARGET {
+            self.steps = (self.steps * 2).min(Self::MAX);
+        } else if took > 2 * CHUNK_TARGET {
+            self.steps = (self.steps / 2).max(1);
+        }
+    }
+}
+
+thread_local! {
+    /// The gaits of the simulators this thread is advancing, by object
+    /// address: what `joint_references` answers from while the simulator
+    /// itself is borrowed (called from its own `torque_fn`).
+    static ADVANCING: RefCell<Vec<Answer>> = const { RefCell::new(Vec::new()) };
+}
+
+/// What `joint_references` needs of a simulator being advanced: its
+/// object's address, its gait and its number of joints.
+#[derive(Debug, Clone, Copy)]
+struct Answer {
+    key: usize,
+    gait: Serpenoid,
+    joints: usize,
+}
+
+/// An entry of [`ADVANCING`] while `advance_to`, `step` or `record` runs;
+/// removed when dropped.
+struct Advancing {
+    key: usize,
+}
+
+impl Advancing {
+    fn enter(slf: &Bound<'_, PySimulator>) -> PyResult<Advancing> {
+        let this = slf
+            .try_borrow()
+            .map_err(|_| busy("advance_to, step or record"))?;
+        let answer = Answer {
+            key: slf.as_ptr() as usize,
+            gait: *this.sim.model().gait(),
+            joints: this.n_links() - 1,
+        };
+        ADVANCING.with_borrow_mut(|a| a.push(answer));
+        Ok(Advancing { key: answer.key })
+    }
+
+    /// The gait and joint count of `slf` if this thread is advancing it.
+    fn answer_for(slf: &Bound<'_, PySimulator>) -> Option<Answer> {
+        let key = slf.as_ptr() as usize;
+        ADVANCING.with_borrow(|a| a.iter().rev().find(|e| e.key == key).copied())
+    }
+}
+
+impl Drop for Advancing {
+    fn drop(&mut self) {
+        ADVANCING.with_borrow_mut(|a| {
+            if let Some(i) = a.iter().rposition(|e| e.key == self.key) {
+                a.remove(i);
+            }
+        });
+    }
+}
+
+/// Adds a note to pyo3's "Already mutably borrowed" raised by a
+/// simulator's method called from inside its own `torque_fn`, saying what
+/// works there instead (Python ≥ 3.11 shows notes with the traceback).
+fn explain_borrow(py: Python<'_>, e: &PyErr) {
+    if e.is_instance_of::<PyRuntimeError>(py) && e.to_string().contains("Already mutably borrowed")
+    {
+        let _ = e.value(py).call_method1(
+            "add_note",
+            (
+                "a Simulator's methods are not available inside its own torque_fn (it is between \
+              the stages of a step): use the (t, state) the function receives, and \
+              sim.joint_references(t) for the gait's references",
+            ),
+        );
+    }
+}
+
+/// The error of a method called while the simulator is advancing.
+fn busy(what: &str) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "{what}: this Simulator is busy advancing (called from inside its own torque_fn, \
+         or from another thread while it runs); inside torque_fn use the (t, state) it \
+         receives and sim.joint_references(t)"
+    ))
+}
 
 /// The `torque_fn` of a simulator, checked: callable, and only with
 /// external control.
@@ -576,7 +753,10 @@ impl<'a, 'py> PyTorqueLaw<'a, 'py> {
             self.py.check_signals()?;
         }
         let state = PyArray1::from_slice(self.py, state);
-        let out = self.f.call1((t, state))?;
+        let out = self
+            .f
+            .call1((t, state))
+            .inspect_err(|e| explain_borrow(self.py, e))?;
         let v: Vec<f64> = out.extract().map_err(|_| {
             PyValueError::new_err(format!(
                 "torque_fn must return a sequence of {} numbers (one torque per joint, N·m)",

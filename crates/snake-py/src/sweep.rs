@@ -21,6 +21,10 @@ use snake_study::{Chunk, Design, ErrorKind, KeyKind, Summary, Sweep};
 use crate::errors::{io_error, output_error, ScenarioError};
 use crate::scenario::{resolve, PyScenario};
 
+/// The source of a sweep built from keywords (`Sweep(base, parameters)`),
+/// which its messages start with.
+const KEYWORD_SOURCE: &str = "Sweep";
+
 /// How often a waiting run looks for Ctrl-C.
 const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
 
@@ -204,7 +208,7 @@ impl PySweep {
         let inner = Sweep::from_parts(
             scenario.inner,
             base_path,
-            "Sweep",
+            KEYWORD_SOURCE,
             params,
             &set,
             design,
@@ -314,14 +318,22 @@ impl PySweep {
             ));
         }
         let sweep = &slf.get().inner;
-        let show = match progress {
-            Some(p) => p,
-            None => py
-                .import("sys")?
-                .getattr("stderr")?
-                .call_method0("isatty")
-                .and_then(|r| r.extract())
-                .unwrap_or(false),
+        let terminal = py
+            .import("sys")?
+            .getattr("stderr")?
+            .call_method0("isatty")
+            .and_then(|r| r.extract())
+            .unwrap_or(false);
+        let show = progress.unwrap_or(terminal);
+        // On a terminal one line redrawn in place; elsewhere (a log file, a
+        // notebook's captured stderr) whole lines, so that none runs into
+        // the next output.
+        let line = |text: String| {
+            if terminal {
+                eprint!("\r{text}");
+            } else {
+                eprintln!("{text}");
+            }
         };
         let pool = snake_study::thread_pool(threads).map_err(study_error)?;
         let cancel = AtomicBool::new(false);
@@ -334,11 +346,11 @@ impl PySweep {
                 let mut last = last.lock().expect("not poisoned");
                 if last.elapsed() >= Duration::from_millis(500) {
                     *last = Instant::now();
-                    eprint!(
-                        "\rsnake_rs: {}/{total} cases, {:.1} s",
+                    line(format!(
+                        "snake_rs: {}/{total} cases, {:.1} s",
                         done.load(Ordering::Relaxed),
                         started.elapsed().as_secs_f64()
-                    );
+                    ));
                 }
             }
         };
@@ -353,10 +365,13 @@ impl PySweep {
             &tick,
         )?;
         if show {
-            eprintln!(
-                "\rsnake_rs: {total}/{total} cases, {:.1} s",
+            line(format!(
+                "snake_rs: {total}/{total} cases, {:.1} s",
                 started.elapsed().as_secs_f64()
-            );
+            ));
+            if terminal {
+                eprintln!();
+            }
         }
         let table = snake_study::summary(sweep, &results);
         let result = PySweepResult::new(table, column_kinds(sweep));
@@ -439,10 +454,16 @@ impl PySweep {
             .unwrap_or(false)
     }
 
+    /// `<snake_rs.Sweep from "file.toml": …>` for a sweep file;
+    /// `<snake_rs.Sweep: …>` for one built from keywords.
     fn __repr__(&self) -> String {
+        let from = if self.inner.source == KEYWORD_SOURCE {
+            String::new()
+        } else {
+            format!(" from {:?}", self.inner.source)
+        };
         format!(
-            "<snake_rs.Sweep from {:?}: {} cases over {} ({})>",
-            self.inner.source,
+            "<snake_rs.Sweep{from}: {} cases over {} ({})>",
             self.inner.cases.len(),
             self.inner
                 .parameters
@@ -796,8 +817,12 @@ impl PySweepResult {
                 ))),
             })
             .collect::<PyResult<Vec<_>>>()?;
-        if header.first().map(String::as_str) != Some("case")
-            || !header.iter().any(|h| h == "status")
+        // A sweep's table starts with `case`, an optimisation history
+        // (`OptimizationResult.history`) with `generation`.
+        if !matches!(
+            header.first().map(String::as_str),
+            Some("case" | "generation")
+        ) || !header.iter().any(|h| h == "status")
         {
             return Err(PyValueError::new_err("not a SweepResult state"));
         }
@@ -832,16 +857,4 @@ pub fn _reduce_scenario<'py>(
     let rebuild = py.import("snake_rs._pickle")?.getattr("scenario")?;
     let source: String = scenario.getattr("source")?.extract()?;
     (rebuild, (scenario.get().inner.to_toml_string(), source)).into_pyobject(py)
-}
-
-/// `copyreg` reducer of `Result`: it pickles as its scenario and is run
-/// again when unpickled. The run is deterministic, so the rebuilt result
-/// has the same numbers bit for bit (but unpickling costs the run).
-#[pyfunction]
-pub fn _reduce_run_result<'py>(
-    py: Python<'py>,
-    result: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyTuple>> {
-    let rebuild = py.import("snake_rs._pickle")?.getattr("run_result")?;
-    (rebuild, (result.getattr("scenario")?,)).into_pyobject(py)
 }

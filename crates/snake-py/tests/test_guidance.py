@@ -25,7 +25,10 @@ def test_a_course_from_python_equals_the_cli(cli, paper_toml, tmp_path):
     assert r["t"][-1] == r.stopped_at
     assert r["segment"][-1] == 1.0 and r["segment"][0] == 0.0
     # The course ends before the default window: no metrics, said plainly.
-    assert r.metrics is None
+    assert not r.has_metrics
+    with pytest.raises(AttributeError, match="no metrics: an event ended it at t = "):
+        r.metrics
+    assert getattr(r, "metrics", None) is None
     ours = tmp_path / "py.csv"
     r.to_csv(ours)
     theirs = tmp_path / "cli.csv"

@@ -133,7 +133,10 @@ class Scenario:
 
 @final
 class Metrics:
-    """Steady-state metrics over the CLI's window (whole gait periods at the end)."""
+    """Steady-state metrics over the CLI's window (whole gait periods at the end).
+
+    Picklable (as ``to_dict()``); equal when every value is.
+    """
 
     @property
     def window_start(self) -> float:
@@ -188,10 +191,12 @@ class Metrics:
         """Cross-track error at the end of the run (m); None without path following."""
     def to_dict(self) -> dict[str, Any]:
         """The metrics as a dict."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal when every value is."""
 
 @final
 class SolverStats:
-    """Counters of the integrator's work."""
+    """Counters of the integrator's work. Picklable (as ``to_dict()``)."""
 
     @property
     def accepted_steps(self) -> int:
@@ -229,6 +234,10 @@ class Result:
     ``result["px"]`` is a column (1-D); ``result["theta"]`` (and ``dtheta``,
     ``phi``, ``phi_ref``, ``u``, ``x``, ``y``) a (samples × n) or
     (samples × (n − 1)) array. Every array is a fresh copy.
+
+    Picklable as what it holds (scenario, table, metrics, statistics): a
+    result of ``Simulator.record``, of a ``torque_fn`` or of held torques
+    unpickles as the same run, without running anything.
     """
 
     def __getitem__(self, key: str, /) -> _Array:
@@ -255,9 +264,18 @@ class Result:
     def links(self) -> int:
         """Number of links n."""
     @property
-    def metrics(self) -> Optional[Metrics]:
-        """Summary metrics (as ``snake-cli run`` reports them); None when an
-        event ended the run before its metrics window."""
+    def metrics(self) -> Metrics:
+        """Summary metrics (as ``snake-cli run`` reports them).
+
+        Every run has them unless an event (``guidance.stop_at_end``) ended
+        it before its metrics window began: then reading ``metrics`` raises
+        AttributeError saying so (test ``has_metrics`` first, or use
+        ``getattr(result, "metrics", None)`` for an ``Optional[Metrics]``).
+        """
+    @property
+    def has_metrics(self) -> bool:
+        """Whether ``metrics`` is there (False only when an event ended the
+        run before its metrics window began)."""
     @property
     def stopped_at(self) -> Optional[float]:
         """When an event ended the run early (s), e.g. ``guidance.stop_at_end``."""
@@ -302,6 +320,14 @@ class Simulator:
     tolerance), or ``set_joint_torques(u)`` held constant until changed
     (for a policy acting at a control interval; holding a stiff PD law
     samples the loop and can make it unstable).
+
+    Inside its own ``torque_fn`` the simulator is between the stages of a
+    step: there ``sim.joint_references(t)`` (with the ``t`` the function
+    received) works, and every other method raises RuntimeError (use the
+    ``(t, state)`` passed in).
+
+    Not picklable (TypeError): its integrator's state is not data; pickle
+    ``scenario`` and ``state``, or the ``Result`` of ``record``.
     """
 
     def __new__(
@@ -355,13 +381,15 @@ class Simulator:
     def advance_to(self, t: float) -> None:
         """Advances exactly to ``t`` (s), releasing the interpreter lock.
 
-        Ctrl-C stops it (KeyboardInterrupt). ValueError if ``t`` is in the
-        past or not finite; SimulationError if the integrator fails.
+        Ctrl-C stops it within about one step and 50 ms, at any size
+        (KeyboardInterrupt; the simulator stays at the time it reached).
+        ValueError if ``t`` is in the past or not finite; SimulationError
+        if the integrator fails.
         """
     def record(self, times: Sequence[float]) -> Result:
         """Advances through ``times`` (increasing, the last after now) and
         returns the trajectory sampled at exactly those times and the
-        metrics over [now, last time]."""
+        metrics over [now, last time]. Ctrl-C stops it."""
     def step(self) -> float:
         """Takes one accepted adaptive step; returns the new time (s)."""
     def set_joint_torques(self, u: _Floats) -> None:
@@ -372,7 +400,11 @@ class Simulator:
     def joint_torques(self) -> _Array:
         """The joint torques applied at the current state (N·m)."""
     def joint_references(self, t: Optional[float] = None) -> Tuple[_Array, _Array]:
-        """The gait's (φ_ref, φ̇_ref) at ``t`` (default: now), whatever the controller."""
+        """The gait's (φ_ref, φ̇_ref) at ``t`` (s; default: now), whatever the
+        controller (rad, rad/s; ValueError for a non-finite ``t``).
+
+        Also works inside this simulator's own ``torque_fn``, where ``t``
+        must be given (the time the function received)."""
     def link_positions(self) -> Tuple[_Array, _Array]:
         """Link CM positions (x, y) (m), two arrays of length n."""
     def forward_velocity(self) -> float:
@@ -538,7 +570,7 @@ class OptimizationResult:
     ``restart``, the parameters, ``status``, ``feasible`` ("true" or
     "false"), ``objective``, ``best_so_far``, ``violation``, the metrics,
     ``message``. The ``best_*`` attributes are None when no evaluation
-    succeeded.
+    succeeded. Picklable (its history and its best evaluation).
     """
 
     @property

@@ -1,11 +1,16 @@
 """Rebuilders of pickled snake_rs objects (``__reduce__`` points here).
 
-A ``Scenario`` pickles as its TOML text, a run ``Result`` as its scenario
-(it is simulated again when unpickled: the run is deterministic, so the
-numbers are the same bit for bit, at the cost of the run), a ``Sweep`` as its state text
-(base scenario, parameters, design), a ``SweepResult`` as its table. Each
-rebuild validates again, so a tampered pickle cannot give an invalid
-object (but, as with any pickle, load only pickles you trust).
+A ``Scenario`` pickles as its TOML text; a run ``Result`` as what it
+holds (its scenario, its table of float64 values, metrics, solver
+statistics and stop time), so that a result of ``Simulator.record``, a
+``torque_fn`` or held torques comes back as the same run, without running
+anything; ``Metrics`` and ``SolverStats`` as their ``to_dict()``; a
+``Sweep`` as its state text (base scenario, parameters, design); a
+``SweepResult`` as its table; an ``OptimizationResult`` as its history
+and its best evaluation. A ``Simulator`` does not pickle (TypeError: its
+integrator's state is not data). Each rebuild validates again, so a
+tampered pickle cannot give an invalid object (but, as with any pickle,
+load only pickles you trust).
 """
 
 
@@ -30,8 +35,31 @@ def sweep_result(header, rows, kinds):
     return SweepResult._from_state(header, rows, kinds)
 
 
-def run_result(scenario):
-    """A run Result, by running its scenario again (deterministic)."""
-    from . import run
+def run_result(scenario, guidance, rows, data, metrics, stopped_at, stats):
+    """A run Result from its scenario, guidance columns ("none", "heading"
+    or "path"), row count, table (little-endian float64 bytes, row-major),
+    Metrics (or None), stop time (or None) and SolverStats."""
+    from . import Result
 
-    return run(scenario)
+    return Result._from_state(scenario, guidance, rows, data, metrics, stopped_at, stats)
+
+
+def metrics(values):
+    """Metrics from ``Metrics.to_dict()``."""
+    from . import Metrics
+
+    return Metrics._from_dict(values)
+
+
+def solver_stats(values):
+    """SolverStats from ``SolverStats.to_dict()``."""
+    from . import SolverStats
+
+    return SolverStats._from_dict(values)
+
+
+def optimization_result(state):
+    """An OptimizationResult from its state (see ``OptimizationResult.__reduce__``)."""
+    from . import OptimizationResult
+
+    return OptimizationResult._from_state(*state)

@@ -62,6 +62,10 @@ class _Progress:
         self.done = 0
         self.started = time.monotonic()
         self.last = 0.0
+        try:
+            self.terminal = bool(sys.stderr.isatty())
+        except (AttributeError, ValueError):  # a replaced or closed stream
+            self.terminal = False
 
     def add(self, cases):
         self.done += cases
@@ -70,11 +74,13 @@ class _Progress:
         now = time.monotonic()
         if now - self.last >= 0.5 or self.done == self.total:
             self.last = now
-            sys.stderr.write(
-                f"\rsnake_rs: {self.done}/{self.total} cases, {now - self.started:.1f} s"
-            )
-            if self.done == self.total:
-                sys.stderr.write("\n")
+            text = f"snake_rs: {self.done}/{self.total} cases, {now - self.started:.1f} s"
+            if self.terminal:
+                # One line redrawn in place, ended at the last update.
+                sys.stderr.write("\r" + text + ("\n" if self.done == self.total else ""))
+            else:
+                # A log or a captured stream: whole lines only.
+                sys.stderr.write(text + "\n")
             sys.stderr.flush()
 
 
