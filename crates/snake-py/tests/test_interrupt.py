@@ -36,14 +36,13 @@ CHILD = textwrap.dedent(
     """
 )
 
-# Steps at these sizes take from ~0.1 ms (dopri5, 1,500 links) to tens of
-# milliseconds (the stiff method's dense Jacobian and LU at 400 links), so
-# that a fixed batch of steps between looks for Ctrl-C (64, as before)
-# would take seconds.
+# Steps at these sizes take from ~0.1 ms (dopri5, 1,500 links) to ~0.1 s
+# (the stiff method's dense Jacobian and LU at 800 links), so that a fixed
+# batch of steps between looks for Ctrl-C (64, as before) takes seconds.
 CASES = [
     (1500, "dopri5", "advance_to"),
-    (400, "stiff", "advance_to"),
-    (400, "stiff", "record"),
+    (800, "stiff", "advance_to"),
+    (800, "stiff", "record"),
 ]
 
 
