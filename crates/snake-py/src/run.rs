@@ -963,6 +963,10 @@ mod tests {
             }
         }
         obs.power = next();
+        // Not a column: rebuilt from the torques and the link rates.
+        obs.absolute_power = (0..links - 1)
+            .map(|i| (obs.torques[i] * (obs.theta_rate[i] - obs.theta_rate[i + 1])).abs())
+            .sum();
         let mut row = Vec::new();
         obs.append_row(&mut row);
         assert_eq!(row.len(), column_names(links).len());
