@@ -357,7 +357,7 @@ impl PySimulator {
         slf: &Bound<'py, Self>,
         py: Python<'py>,
         t: Option<f64>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<ArrayPair<'py>> {
         if let Some(t) = t.filter(|t| !t.is_finite()) {
             return Err(PyValueError::new_err(format!(
                 "joint_references: t = {t} is not finite (give a time in seconds)"
@@ -563,6 +563,9 @@ impl PySimulator {
         )
     }
 }
+
+/// Two float64 arrays (φ_ref, φ̇_ref).
+type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// How often `advance_to` looks for Ctrl-C.
 const SIGNAL_CHECK_INTERVAL: Duration = Duration::from_millis(50);
