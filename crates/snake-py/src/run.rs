@@ -454,8 +454,9 @@ impl PyRunResult {
         self.metrics.clone().ok_or_else(|| {
             pyo3::exceptions::PyAttributeError::new_err(format!(
                 "this run has no metrics: an event ended it at t = {} s, before its metrics \
-                 window began (check result.has_metrics first; for metrics, end the window \
-                 before the stop with [metrics] periods, or run longer)",
+                 window began (the window is placed at the end of simulation.duration; a \
+                 duration closer to the stop puts it inside the run). Check \
+                 result.has_metrics first, or use getattr(result, \"metrics\", None)",
                 self.stopped_at.map_or("?".to_string(), |t| t.to_string())
             ))
         })
