@@ -482,6 +482,22 @@ impl PyRunResult {
         self.stats.clone()
     }
 
+    /// Two results are equal when they hold the same run: scenario, table
+    /// (every value), metrics, solver statistics and stop time.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        let Ok(other) = other.cast::<PyRunResult>() else {
+            return false;
+        };
+        let o = other.get();
+        self.scenario.inner == o.scenario.inner
+            && self.guidance == o.guidance
+            && self.rows == o.rows
+            && self.data == o.data
+            && self.metrics == o.metrics
+            && self.stopped_at == o.stopped_at
+            && self.stats == o.stats
+    }
+
     /// A Result pickles as what it holds: its scenario, its table (the
     /// exact float64 values), metrics, solver statistics and stop time,
     /// whatever produced it (`run`, `Simulator.record`, a `torque_fn`,

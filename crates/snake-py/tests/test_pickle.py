@@ -41,6 +41,7 @@ def same_result(back, result):
         assert back.metrics.to_dict() == result.metrics.to_dict()
     assert back.stats == result.stats
     assert back.stopped_at == result.stopped_at
+    assert back == result
 
 
 def test_a_record_driven_by_a_torque_fn_unpickles_as_the_same_run():
@@ -96,9 +97,10 @@ def test_metrics_and_solver_stats_pickle():
     assert copy.deepcopy(result.metrics) == result.metrics
     stats = pickle.loads(pickle.dumps(result.stats))
     assert stats == result.stats and stats.accepted_steps > 0
-    # Different metrics are not equal.
-    other = snake_rs.run(Scenario.paper(), {"simulation.duration": 9.0}).metrics
-    assert other != result.metrics
+    # Different metrics (and results) are not equal.
+    longer = snake_rs.run(Scenario.paper(), {"simulation.duration": 9.0})
+    assert longer.metrics != result.metrics
+    assert longer != result and result != result.metrics
 
 
 def test_an_optimization_result_pickles():

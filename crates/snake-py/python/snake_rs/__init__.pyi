@@ -282,6 +282,9 @@ class Result:
     @property
     def stats(self) -> SolverStats:
         """The integrator's work over the run."""
+    def __eq__(self, other: object, /) -> bool:
+        """Equal when they hold the same run (scenario, every table value,
+        metrics, statistics, stop time)."""
 
 _TorqueFn = Callable[[float, npt.NDArray[np.float64]], _Floats]
 
