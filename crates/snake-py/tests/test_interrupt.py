@@ -1,5 +1,5 @@
-"""Ctrl-C: a real SIGINT to a Python process stops Simulator.advance_to and
-Simulator.record within 0.5 s, however slow a step is (a long snake, the
+"""Ctrl-C: a real SIGINT to a Python process stops Simulator.advance_to,
+Simulator.record and run within 0.5 s, however slow a step is (a long snake, the
 stiff method), and leaves the simulator usable."""
 
 import signal
@@ -27,8 +27,11 @@ CHILD = textwrap.dedent(
     try:
         if call == "advance_to":
             sim.advance_to(1.0e6)
-        else:
+        elif call == "record":
             sim.record(np.linspace(sim.t, 1.0e3, 1000))
+        else:
+            snake_rs.run(sim.scenario, {"simulation.duration": 1.0e3,
+                                        "simulation.output_interval": 1.0})
     except KeyboardInterrupt:
         print("interrupted", time.monotonic(), sim.t, sim.stats.accepted_steps, flush=True)
         sim.step()  # still usable
@@ -43,6 +46,7 @@ CASES = [
     (1500, "dopri5", "advance_to"),
     (800, "stiff", "advance_to"),
     (800, "stiff", "record"),
+    (800, "stiff", "run"),
 ]
 
 
@@ -67,5 +71,6 @@ def test_sigint_stops_within_half_a_second(links, method, call):
     finally:
         child.kill()
         child.wait()
-    assert steps > 1 and 0.0 < t < 1.0e3
+    if call != "run":  # the simulator stopped mid-way, where it had reached
+        assert steps > 1 and 0.0 < t < 1.0e3
     assert stopped - sent < 0.5, f"KeyboardInterrupt {stopped - sent:.2f} s after SIGINT"
