@@ -111,6 +111,8 @@ def test_an_optimization_result_pickles():
         cmaes={"seed": 3, "population": 4, "max_evaluations": 8},
         threads=1,
     )
+    # Its history table pickles on its own too.
+    assert pickle.loads(pickle.dumps(result.history)) == result.history
     back = pickle.loads(pickle.dumps(result))
     assert back.history == result.history
     assert back.keys == result.keys

@@ -34,6 +34,25 @@ GOOD = textwrap.dedent(
     sim = snake_rs.Simulator(snake_rs.Scenario.paper(), {"controller.kind": "external"}, torque_fn=law)
     sim.advance_to(0.5)
     recorded: snake_rs.Result = sim.record([0.5, 0.6])
+    sim.set_state(sim.state)
+    x, y = sim.link_positions()
+    row = sim.observe()
+
+    sweep = snake_rs.Sweep(snake_rs.Scenario.paper(), {"friction.cn": [1.0, 2.0]},
+                           fixed={"simulation.duration": 2.0})
+    table: snake_rs.SweepResult = sweep.run(threads=1)
+    column = table["mean_forward_velocity"]
+    failed: list[tuple[int, str]] = table.failed
+    points = snake_rs.evaluate_many(snake_rs.Scenario.paper(), ["friction.cn"], np.array([[1.0], [2.0]]),
+                                    overrides={"simulation.duration": 2.0})
+    best = snake_rs.optimize(
+        base=snake_rs.Scenario.paper().with_overrides({"simulation.duration": 2.0}),
+        parameters={"gait.amplitude_deg": (20.0, 40.0)},
+        maximize="mean_forward_velocity",
+        cmaes={"seed": 1, "population": 4, "max_evaluations": 4},
+    )
+    objective: Optional[float] = best.best_objective
+    history: snake_rs.SweepResult = best.history
     """
 )
 
