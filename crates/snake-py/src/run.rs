@@ -37,15 +37,6 @@ fn group_len(per_link: bool, links: usize) -> usize {
     }
 }
 
-/// The name of a table's guidance columns in a pickle.
-fn guidance_name(g: GuidanceColumns) -> &'static str {
-    match g {
-        GuidanceColumns::None => "none",
-        GuidanceColumns::Heading => "heading",
-        GuidanceColumns::Path => "path",
-    }
-}
-
 /// The inverse of `Observation::append_row`: refills `obs` from one row.
 fn fill_observation(row: &[f64], guidance: GuidanceColumns, obs: &mut Observation) {
     let (scalars, mut rest) = row.split_at(SCALARS.len());
@@ -512,7 +503,6 @@ impl PyRunResult {
         };
         let state = (
             self.scenario.clone(),
-            guidance_name(self.guidance),
             self.rows,
             PyBytes::new(py, &bytes),
             metrics,
@@ -527,7 +517,6 @@ impl PyRunResult {
     #[allow(clippy::too_many_arguments)]
     fn _from_state(
         scenario: PyRef<'_, PyScenario>,
-        guidance: &str,
         rows: usize,
         data: &[u8],
         metrics: Option<PyRef<'_, PyMetrics>>,
@@ -537,12 +526,8 @@ impl PyRunResult {
         let bad = |what: String| {
             PyValueError::new_err(format!("cannot unpickle a snake_rs.Result: {what}"))
         };
-        let guidance = match guidance {
-            "none" => GuidanceColumns::None,
-            "heading" => GuidanceColumns::Heading,
-            "path" => GuidanceColumns::Path,
-            other => return Err(bad(format!("unknown guidance columns {other:?}"))),
-        };
+        // The guidance columns are the scenario's.
+        let guidance = scenario.inner.guidance_columns();
         let links = scenario.inner.robot.links as usize;
         let columns = column_names_with(links, guidance);
         let expected = rows

@@ -141,15 +141,19 @@ def test_a_simulator_refuses_to_pickle_and_says_what_to_pickle():
 def test_a_tampered_result_pickle_is_refused():
     result = snake_rs.run(Scenario.paper(), {"simulation.duration": 1.0})
     rebuild, state = result.__reduce__()
-    scenario, guidance, rows, data, metrics, stopped_at, stats = state
+    scenario, rows, data, metrics, stopped_at, stats = state
     with pytest.raises(ValueError, match="bytes of table"):
-        rebuild(scenario, guidance, rows + 1, data, metrics, stopped_at, stats)
-    with pytest.raises(ValueError, match="guidance"):
-        rebuild(scenario, "sideways", rows, data, metrics, stopped_at, stats)
+        rebuild(scenario, rows + 1, data, metrics, stopped_at, stats)
+    # A table of another scenario's columns (heading guidance adds two).
+    heading = scenario.with_overrides(
+        {"gait.applied_to": "joints", "guidance.kind": "heading"}
+    )
+    with pytest.raises(ValueError, match="bytes of table"):
+        rebuild(heading, rows, data, metrics, stopped_at, stats)
     nan = bytearray(data)
     nan[0:8] = np.float64("nan").tobytes()
     with pytest.raises(ValueError, match="not finite"):
-        rebuild(scenario, guidance, rows, bytes(nan), metrics, stopped_at, stats)
+        rebuild(scenario, rows, bytes(nan), metrics, stopped_at, stats)
     values = result.metrics.to_dict()
     with pytest.raises(ValueError, match="missing"):
         snake_rs.Metrics._from_dict({k: v for k, v in values.items() if k != "energy"})

@@ -35,13 +35,13 @@ def sweep_result(header, rows, kinds):
     return SweepResult._from_state(header, rows, kinds)
 
 
-def run_result(scenario, guidance, rows, data, metrics, stopped_at, stats):
-    """A run Result from its scenario, guidance columns ("none", "heading"
-    or "path"), row count, table (little-endian float64 bytes, row-major),
-    Metrics (or None), stop time (or None) and SolverStats."""
+def run_result(scenario, rows, data, metrics, stopped_at, stats):
+    """A run Result from its scenario, row count, table (little-endian
+    float64 bytes, row-major, the scenario's CSV columns), Metrics (or
+    None), stop time (or None) and SolverStats."""
     from . import Result
 
-    return Result._from_state(scenario, guidance, rows, data, metrics, stopped_at, stats)
+    return Result._from_state(scenario, rows, data, metrics, stopped_at, stats)
 
 
 def metrics(values):
