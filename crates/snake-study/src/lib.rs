@@ -37,6 +37,8 @@
 pub mod design;
 mod error;
 mod evaluate;
+pub mod fit;
+pub mod fit_solve;
 mod optimize;
 mod optimize_history;
 pub mod rng;
@@ -47,6 +49,8 @@ mod sweep;
 pub use design::Design;
 pub use error::{Error, ErrorKind};
 pub use evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};
+pub use fit::{FitSpec, TIME_OFFSET_KEY};
+pub use fit_solve::{fitted_scenario_toml, run_fit, simulate_columns, FitProgress, FitResult};
 pub use optimize::{
     best_scenario_toml, run_optimization, CmaesSettings, Constraint, Evaluation, Generation,
     History, Judgement, Objective, OptParameter, OptimizeSpec, Relation, Sense,

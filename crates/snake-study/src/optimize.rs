@@ -89,7 +89,7 @@ struct OptFile {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ParamFile {
+pub(crate) struct ParamFile {
     key: String,
     min: toml::Value,
     max: toml::Value,
@@ -325,7 +325,7 @@ pub struct OptimizeSpec {
     pub cmaes: CmaesSettings,
 }
 
-fn number(v: &toml::Value) -> Option<f64> {
+pub(crate) fn number(v: &toml::Value) -> Option<f64> {
     match v {
         toml::Value::Integer(i) => Some(*i as f64),
         toml::Value::Float(f) => Some(*f),
@@ -398,72 +398,7 @@ impl OptimizeSpec {
                 "no [[parameter]]: give at least one table with `key`, `min` and `max`".into(),
             ));
         }
-        let keys: Vec<String> = file.parameter.iter().map(|p| p.key.clone()).collect();
-        // Key names and types, checked once (unknown, text, twice).
-        let plan = PointKeys::new(&base, &keys, &format!("{source} [[parameter]]"))?;
-        let mut parameters = Vec::new();
-        for (i, p) in file.parameter.iter().enumerate() {
-            let what = format!("[[parameter]] {} (`{}`)", i + 1, p.key);
-            let min = number(&p.min).filter(|x| x.is_finite()).ok_or_else(|| {
-                bad(format!(
-                    "{what}: `min` = {}: must be a finite number",
-                    p.min
-                ))
-            })?;
-            let max = number(&p.max).filter(|x| x.is_finite()).ok_or_else(|| {
-                bad(format!(
-                    "{what}: `max` = {}: must be a finite number",
-                    p.max
-                ))
-            })?;
-            if min >= max {
-                return Err(bad(format!(
-                    "{what}: `min` = {} must be below `max` = {}",
-                    format_number(min),
-                    format_number(max)
-                )));
-            }
-            let log = match p.scale.as_deref() {
-                None | Some("linear") => false,
-                Some("log") => true,
-                Some(other) => {
-                    return Err(bad(format!(
-                        "{what}: `scale` = \"{other}\": allowed values are \"linear\" and \"log\""
-                    )))
-                }
-            };
-            if log && min <= 0.0 {
-                return Err(bad(format!(
-                    "{what}: `scale` = \"log\" needs `min` > 0 (got {})",
-                    format_number(min)
-                )));
-            }
-            let integer = plan.is_integer(i);
-            if integer && (min.fract() != 0.0 || max.fract() != 0.0) {
-                return Err(bad(format!(
-                    "{what}: `{}` takes integers: `min` and `max` must be whole numbers",
-                    p.key
-                )));
-            }
-            parameters.push(OptParameter {
-                key: p.key.clone(),
-                min,
-                max,
-                log,
-                integer,
-            });
-        }
-        // Both corners of the box make valid scenarios (a range that
-        // reaches an invalid value fails here, not after hours).
-        for corner in [0.0, 1.0] {
-            let values: Vec<f64> = parameters.iter().map(|p| p.value(corner)).collect();
-            plan.scenario(&values, 0).map_err(|m| {
-                bad(format!(
-                    "the box corner at every `{}` is not a valid scenario: {m}",
-                    if corner == 0.0 { "min" } else { "max" }
-                ))
-            })?;
-        }
+        let parameters = parse_parameters(&file.parameter, &base, source)?;
 
         let c = &file.cmaes;
         let seed = match &c.seed {
@@ -621,7 +556,88 @@ impl OptimizeSpec {
     }
 }
 
-fn base_value(base: &Scenario, key: &str) -> Option<f64> {
+/// Parses `[[parameter]]` tables against `base` (after `[set]`): every
+/// key a numeric scenario key, given once; `min` < `max`, both finite;
+/// `scale` "linear" or "log" (then `min` > 0); whole bounds for an integer
+/// key; both corners of the box valid scenarios. Shared by optimisation and
+/// fit files; every error names `source`, the table and the key.
+pub(crate) fn parse_parameters(
+    tables: &[ParamFile],
+    base: &Scenario,
+    source: &str,
+) -> Result<Vec<OptParameter>, Error> {
+    let bad = |message: String| Error::input(format!("{source}: {message}"));
+    let keys: Vec<String> = tables.iter().map(|p| p.key.clone()).collect();
+    // Key names and types, checked once (unknown, text, twice).
+    let plan = PointKeys::new(base, &keys, &format!("{source} [[parameter]]"))?;
+    let mut parameters = Vec::new();
+    for (i, p) in tables.iter().enumerate() {
+        let what = format!("[[parameter]] {} (`{}`)", i + 1, p.key);
+        let min = number(&p.min).filter(|x| x.is_finite()).ok_or_else(|| {
+            bad(format!(
+                "{what}: `min` = {}: must be a finite number",
+                p.min
+            ))
+        })?;
+        let max = number(&p.max).filter(|x| x.is_finite()).ok_or_else(|| {
+            bad(format!(
+                "{what}: `max` = {}: must be a finite number",
+                p.max
+            ))
+        })?;
+        if min >= max {
+            return Err(bad(format!(
+                "{what}: `min` = {} must be below `max` = {}",
+                format_number(min),
+                format_number(max)
+            )));
+        }
+        let log = match p.scale.as_deref() {
+            None | Some("linear") => false,
+            Some("log") => true,
+            Some(other) => {
+                return Err(bad(format!(
+                    "{what}: `scale` = \"{other}\": allowed values are \"linear\" and \"log\""
+                )))
+            }
+        };
+        if log && min <= 0.0 {
+            return Err(bad(format!(
+                "{what}: `scale` = \"log\" needs `min` > 0 (got {})",
+                format_number(min)
+            )));
+        }
+        let integer = plan.is_integer(i);
+        if integer && (min.fract() != 0.0 || max.fract() != 0.0) {
+            return Err(bad(format!(
+                "{what}: `{}` takes integers: `min` and `max` must be whole numbers",
+                p.key
+            )));
+        }
+        parameters.push(OptParameter {
+            key: p.key.clone(),
+            min,
+            max,
+            log,
+            integer,
+        });
+    }
+    // Both corners of the box make valid scenarios (a range that
+    // reaches an invalid value fails here, not after hours).
+    for corner in [0.0, 1.0] {
+        let values: Vec<f64> = parameters.iter().map(|p| p.value(corner)).collect();
+        plan.scenario(&values, 0).map_err(|m| {
+            bad(format!(
+                "the box corner at every `{}` is not a valid scenario: {m}",
+                if corner == 0.0 { "min" } else { "max" }
+            ))
+        })?;
+    }
+
+    Ok(parameters)
+}
+
+pub(crate) fn base_value(base: &Scenario, key: &str) -> Option<f64> {
     let (section, field) = key.split_once('.')?;
     let table = toml::Table::try_from(base).ok()?;
     number(table.get(section)?.get(field)?)
