@@ -18,6 +18,7 @@ use snake_core::{Method, RunError, SampleSink, Scenario, Simulation, ValidScenar
 
 mod common;
 mod csv_thread;
+mod fit;
 mod interrupt;
 mod optimize;
 mod plot;
@@ -74,6 +75,9 @@ enum Command {
     /// Search gait or controller parameters by CMA-ES (maximise or
     /// minimise a metric under constraints) and write every evaluation.
     Optimize(optimize::OptimizeArgs),
+    /// Fit scenario parameters (friction, gains) to a measured trajectory
+    /// by least squares and write the estimates with their errors.
+    Fit(fit::FitArgs),
     /// Draw figures (PNG and SVG) of a run or of a sweep summary.
     Plot(plot::PlotArgs),
 }
@@ -102,6 +106,7 @@ fn main() -> ExitCode {
         } => show::command(&scenario, &overrides),
         Command::Sweep(args) => sweep::main(&args),
         Command::Optimize(args) => optimize::main(&args),
+        Command::Fit(args) => fit::main(&args),
         Command::Plot(args) => plot::main(&args),
     };
     match result {

@@ -315,6 +315,22 @@ pub enum PlotCommand {
         #[arg(long)]
         title: Option<String>,
     },
+    /// Draw a fit (`snake-cli fit`): each measured column against the
+    /// fitted simulation, and the residuals.
+    Fit {
+        /// The fit file.
+        fit: PathBuf,
+        /// Estimates CSV written by `snake-cli fit -o` (default: the
+        /// start values).
+        estimates: Option<PathBuf>,
+        /// Figure file, `.png` or `.svg` (default: the fit file's name with
+        /// the extension `.png`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Figure title.
+        #[arg(long)]
+        title: Option<String>,
+    },
 }
 
 /// `snake-cli plot`.
@@ -363,5 +379,16 @@ pub fn main(args: &PlotArgs) -> Result<(), Failure> {
             output,
             title,
         } => crate::optimize::plot_command(history, output.as_deref(), title.as_deref()),
+        PlotCommand::Fit {
+            fit,
+            estimates,
+            output,
+            title,
+        } => crate::fit::plot_command(
+            fit,
+            estimates.as_deref(),
+            output.as_deref(),
+            title.as_deref(),
+        ),
     }
 }

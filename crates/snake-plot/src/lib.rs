@@ -28,7 +28,9 @@ use snake_core::scenario::GuidanceKind;
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 use snake_study::{metrics_window, Error, Summary};
 
+mod fit;
 mod optimize;
+pub use fit::{fit_figure, MAX_FIT_ROWS};
 pub use optimize::optimize_figure;
 
 /// Errors of this crate (the study's: a kind and a message).

@@ -590,6 +590,64 @@ impl FitSpec {
         matches!(self.time_offset, TimeOffset::Estimate { .. })
     }
 
+    /// The start values of [`names`](Self::names), in order.
+    pub fn start_values(&self) -> Vec<f64> {
+        let mut v = self.start.clone();
+        if let TimeOffset::Estimate { start, .. } = self.time_offset {
+            v.push(start);
+        }
+        v
+    }
+
+    /// The values of [`names`](Self::names) read from an estimates CSV
+    /// (`snake-cli fit -o`: columns `key` and `estimate`); every name must
+    /// have a row, with a finite estimate.
+    pub fn read_estimates(&self, path: &Path) -> Result<Vec<f64>, Error> {
+        let shown = path.display();
+        let bad = |m: String| Error::input(format!("{shown}: {m}"));
+        let bytes = snake_core::scenario::read_bounded(path, MAX_DATA_BYTES)
+            .map_err(|e| bad(format!("cannot read the estimates: {e}")))?;
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        let header = reader
+            .headers()
+            .map_err(|e| bad(format!("cannot read its header: {e}")))?
+            .clone();
+        let col = |name: &str| {
+            header.iter().position(|h| h == name).ok_or_else(|| {
+                bad(format!(
+                    "no `{name}` column: this is not an estimates CSV of `snake-cli fit -o`"
+                ))
+            })
+        };
+        let (k, e) = (col("key")?, col("estimate")?);
+        let mut found: Vec<(String, f64)> = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| bad(e.to_string()))?;
+            let key = record.get(k).unwrap_or("").to_string();
+            let v = record
+                .get(e)
+                .and_then(|x| x.trim().parse::<f64>().ok())
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad(format!("the estimate of `{key}` is not a finite number")))?;
+            found.push((key, v));
+        }
+        self.names()
+            .iter()
+            .map(|name| {
+                found
+                    .iter()
+                    .find(|(k, _)| k == name)
+                    .map(|(_, v)| *v)
+                    .ok_or_else(|| {
+                        bad(format!(
+                            "no row for `{name}`, a quantity of the fit {}",
+                            self.source
+                        ))
+                    })
+            })
+            .collect()
+    }
+
     /// The scenario at parameter values `values` (one per parameter; a
     /// trailing time offset is ignored).
     pub fn scenario_at(&self, values: &[f64]) -> Result<Scenario, Error> {

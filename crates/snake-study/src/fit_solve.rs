@@ -394,14 +394,8 @@ fn levenberg_marquardt(
         if free.is_empty() || free.iter().all(|&j| g[j] == 0.0) {
             return Ok("gradient zero".into());
         }
-        let lam = *lambda.get_or_insert_with(|| {
-            1e-3 * free
-                .iter()
-                .map(|&j| a[(j, j)])
-                .fold(0.0f64, f64::max)
-                .max(f64::MIN_POSITIVE)
-        });
-        let mut lam = lam;
+        // D already carries the scale of JᵀJ: λ is dimensionless.
+        let mut lam = *lambda.get_or_insert(1e-3);
         loop {
             let k = free.len();
             let mut m = DMatrix::zeros(k, k);
@@ -725,6 +719,7 @@ fn uncertainty(
             if min > 1e-14 * max {
                 let inv_diag = DMatrix::from_diagonal(&eig.eigenvalues.map(|e| 1.0 / e));
                 let minv = &eig.eigenvectors * inv_diag * eig.eigenvectors.transpose();
+                let minv = (&minv + minv.transpose()) * 0.5;
                 let mut cov = DMatrix::zeros(k, k);
                 for ai in 0..k {
                     for bi in 0..k {
