@@ -75,5 +75,6 @@ nav:
   - Architecture: architecture.md
   - Performance: performance.md
   - Gait optimisation: optimization.md
+  - Fitting to measured data: fitting.md
   - Reproduction: reproduction.md
   - Changelog: changelog.md

@@ -296,3 +296,48 @@ fn bad_fit_files_name_the_key_or_column() {
         e.message
     );
 }
+
+/// The data's clock starts 0.3 s before the simulation: with the offset
+/// estimated in [0, 0.6] from 0.45, the fit recovers it and (ct, cn) from
+/// noise-free data to 1e-6.
+#[test]
+fn an_estimated_time_offset_is_recovered() {
+    let d = dir("offset");
+    let obs = truth(4.0, 0.02, &[("friction.ct", 0.5), ("friction.cn", 3.0)]);
+    write_data(
+        &d.join("data.csv"),
+        &obs,
+        &["px", "py", "theta_2"],
+        &[0.0; 3],
+        &[1.0; 3],
+        1,
+        1,
+        None,
+    );
+    let text = std::fs::read_to_string(d.join("data.csv")).unwrap();
+    let shifted: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                return l.to_string();
+            }
+            let (t, rest) = l.split_once(',').unwrap();
+            format!("{:?},{rest}", t.parse::<f64>().unwrap() + 0.3)
+        })
+        .collect();
+    std::fs::write(d.join("data.csv"), shifted.join("\n")).unwrap();
+    let path = write_fit(
+        &d,
+        4.0,
+        &format!(
+            "columns = [\"t\", \"px\", \"py\", \"theta_2\"]\ntime_offset = {{ min = 0.0, max = 0.6, start = 0.45 }}\n{FRICTION}"
+        ),
+    );
+    let r = fit(&path);
+    eprintln!("{}", r.summary_lines().join("\n"));
+    assert_eq!(r.names[2], "time_offset");
+    assert!((r.estimates[2] - 0.3).abs() < 1e-6, "offset {}", r.estimates[2]);
+    assert!((r.estimates[0] / 0.5 - 1.0).abs() < 1e-6);
+    assert!((r.estimates[1] / 3.0 - 1.0).abs() < 1e-6);
+}
