@@ -82,6 +82,11 @@ fn load_scenario_quietly(path: &Path, overrides: &[String]) -> Result<Scenario, 
                 path.display(),
                 path.display()
             )),
+            Some(FileKind::Fit) => Failure::input(format!(
+                "{}: this is a fit file (it has `base`, `data` and `[[parameter]]`), not a scenario; run it with `snake-cli fit {}`",
+                path.display(),
+                path.display()
+            )),
             _ => Failure::input(e),
         })?
         .with_overrides_str(overrides, "--set")
@@ -163,6 +168,8 @@ pub enum FileKind {
     Sweep,
     /// An optimisation: a sweep-like file with `maximize` or `minimize`.
     Optimization,
+    /// A fit: a sweep-like file with `data` (a measured CSV).
+    Fit,
 }
 
 /// The kind of the TOML file at `path`, or None if it is not readable
@@ -173,6 +180,9 @@ pub fn file_kind(path: &Path) -> Option<FileKind> {
     let table: toml::Table = toml::from_str(&text).ok()?;
     if table.contains_key("maximize") || table.contains_key("minimize") {
         return Some(FileKind::Optimization);
+    }
+    if table.contains_key("data") && table.contains_key("base") {
+        return Some(FileKind::Fit);
     }
     if table.contains_key("base") || table.contains_key("parameter") {
         return Some(FileKind::Sweep);

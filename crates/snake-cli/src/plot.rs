@@ -187,6 +187,9 @@ pub fn sweep_command(opts: &SweepPlotOptions) -> Result<(), Failure> {
                 Some(crate::common::FileKind::Optimization) => format!(
                     "this is an optimisation file; run it first: `snake-cli optimize {shown} -o history.csv`, then `snake-cli plot optimize history.csv`"
                 ),
+                Some(crate::common::FileKind::Fit) => format!(
+                    "this is a fit file; draw it with `snake-cli plot fit {shown} ESTIMATES.csv`"
+                ),
                 None => "not a sweep summary CSV (written by `snake-cli sweep`)".to_string(),
             };
             return Err(Failure::input(format!("{shown}: {hint}")));

@@ -16,6 +16,7 @@ use pyo3::prelude::*;
 
 mod envcore;
 mod errors;
+mod fit;
 mod optimize;
 mod run;
 mod scenario;
@@ -73,6 +74,8 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(optimize::evaluate_many, m)?)?;
     m.add_function(wrap_pyfunction!(optimize::optimize, m)?)?;
     m.add_class::<optimize::PyOptimizationResult>()?;
+    m.add_function(wrap_pyfunction!(fit::fit, m)?)?;
+    m.add_class::<fit::PyFitResult>()?;
     // Scenario pickles as its TOML text (snake_rs._pickle rebuilds it).
     py.import("copyreg")?.call_method1(
         "pickle",
@@ -96,6 +99,7 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
         [
             "__version__",
             "EnvStepper",
+            "FitResult",
             "Metrics",
             "OptimizationResult",
             "Result",
@@ -109,6 +113,7 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
             "VecEnvStepper",
             "column_names",
             "evaluate_many",
+            "fit",
             "optimize",
             "run",
             "run_many",

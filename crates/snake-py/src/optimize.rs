@@ -186,7 +186,7 @@ pub fn evaluate_many(
 
 /// A Python value as TOML for the optimisation text: a mapping becomes a
 /// table, a sequence (not a str) an array, anything else a scalar.
-fn toml_any(what: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub(crate) fn toml_any(what: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     if value.hasattr("items")? && !value.is_instance_of::<PyString>() {
         let mut table = toml::Table::new();
         for (k, v) in mapping_items(what, value)? {
@@ -210,7 +210,7 @@ fn toml_any(what: &str, value: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 /// `parameters` as `[[parameter]]` tables: a sequence of mappings
 /// {"key", "min", "max", optional "scale"}, or a mapping {key: (min, max)}
 /// or {key: {"min", "max", "scale"}}.
-fn parameter_tables(parameters: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+pub(crate) fn parameter_tables(parameters: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     let mut tables = Vec::new();
     if parameters.hasattr("items")? {
         for (key, spec) in mapping_items("parameters", parameters)? {
@@ -246,7 +246,7 @@ fn parameter_tables(parameters: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
 }
 
 /// Removes a temporary file when dropped.
-struct TempFile(PathBuf);
+pub(crate) struct TempFile(pub(crate) PathBuf);
 
 impl Drop for TempFile {
     fn drop(&mut self) {

@@ -337,7 +337,60 @@ fn an_estimated_time_offset_is_recovered() {
     let r = fit(&path);
     eprintln!("{}", r.summary_lines().join("\n"));
     assert_eq!(r.names[2], "time_offset");
-    assert!((r.estimates[2] - 0.3).abs() < 1e-6, "offset {}", r.estimates[2]);
+    assert!(
+        (r.estimates[2] - 0.3).abs() < 1e-6,
+        "offset {}",
+        r.estimates[2]
+    );
     assert!((r.estimates[0] / 0.5 - 1.0).abs() < 1e-6);
     assert!((r.estimates[1] / 3.0 - 1.0).abs() < 1e-6);
+}
+
+/// With the CMA-ES stage (40 evaluations) before Levenberg–Marquardt, a
+/// truth far from the start (ct = 0.15, cn = 9 from 0.8, 2.0) is still
+/// recovered to 1e-6, and the stage's evaluations are counted.
+#[test]
+fn the_cmaes_stage_runs_first_and_the_fit_still_converges() {
+    let d = dir("cmaes");
+    let obs = truth(3.0, 0.05, &[("friction.ct", 0.15), ("friction.cn", 9.0)]);
+    write_data(
+        &d.join("data.csv"),
+        &obs,
+        &["px", "py"],
+        &[0.0; 2],
+        &[1.0; 2],
+        1,
+        1,
+        None,
+    );
+    let path = write_fit(
+        &d,
+        3.0,
+        &format!(
+            "columns = [\"t\", \"px\", \"py\"]\n{FRICTION}\n[fit]\nglobal = \"cmaes\"\ncmaes_evaluations = 40\nseed = 3\n"
+        ),
+    );
+    let mut stages = Vec::new();
+    let spec = FitSpec::from_file(&path).unwrap();
+    let pool = thread_pool(Some(2)).unwrap();
+    let r = run_fit(
+        &pool,
+        &spec,
+        &mut |p| stages.push(p.stage),
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_eq!(stages.first(), Some(&"cmaes"));
+    assert_eq!(stages.last(), Some(&"lm"));
+    assert!(r.simulations >= 40);
+    assert!(
+        (r.estimates[0] / 0.15 - 1.0).abs() < 1e-6,
+        "{:?}",
+        r.estimates
+    );
+    assert!(
+        (r.estimates[1] / 9.0 - 1.0).abs() < 1e-6,
+        "{:?}",
+        r.estimates
+    );
 }

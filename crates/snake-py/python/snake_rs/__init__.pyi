@@ -612,6 +612,103 @@ def optimize(
     settings, before anything runs.
     """
 
+# --- Fitting to a measured trajectory (snake-cli fit) ------------------------
+
+@final
+class FitResult:
+    """The result of ``fit``: estimates, standard errors, correlations."""
+
+    @property
+    def names(self) -> list[str]:
+        """The estimated quantities: parameter keys, then "time_offset" if estimated."""
+    @property
+    def estimates(self) -> dict[str, float]:
+        """{name: estimate}, in the keys' units."""
+    @property
+    def x(self) -> _Array:
+        """The estimates in ``names`` order."""
+    @property
+    def std_errors(self) -> dict[str, Optional[float]]:
+        """{name: standard error}; None on a bound or when not identifiable."""
+    @property
+    def intervals(self) -> dict[str, Optional[tuple[float, float]]]:
+        """{name: 95 % interval (in ln for a log-scaled parameter)}."""
+    @property
+    def correlation(self) -> Optional[_Array]:
+        """p × p correlation matrix; None if some quantity has no standard error."""
+    @property
+    def at_bound(self) -> dict[str, bool]:
+        """{name: held on a bound at the optimum}."""
+    @property
+    def residual_rms(self) -> dict[str, float]:
+        """{column: RMS of measured − simulated} (the data's units)."""
+    @property
+    def sigma(self) -> dict[str, Optional[float]]:
+        """{column: σ used, given or estimated} (None with weights)."""
+    @property
+    def samples(self) -> int:
+        """N: measured values fitted."""
+    @property
+    def dof(self) -> int:
+        """N − p."""
+    @property
+    def s2(self) -> float:
+        """s² of the covariance (1 with noise levels given)."""
+    @property
+    def reduced_chi2(self) -> float:
+        """Σ r²/(N − p) of the weighted residuals."""
+    @property
+    def cost(self) -> float:
+        """½ Σ r² at the optimum."""
+    @property
+    def simulations(self) -> int:
+        """Simulations run."""
+    @property
+    def iterations(self) -> int:
+        """Levenberg–Marquardt iterations."""
+    @property
+    def termination(self) -> str:
+        """Why the fit stopped."""
+    @property
+    def fitted_scenario(self) -> Optional[Scenario]:
+        """The base scenario with the estimates."""
+    @property
+    def fitted_toml(self) -> Optional[str]:
+        """The text of ``snake-cli fit --best``."""
+    def to_csv(self, path: Optional[_Path] = None) -> str:
+        """The estimates CSV of ``snake-cli fit -o`` (also written to ``path``)."""
+    def summary(self) -> str:
+        """The summary lines ``snake-cli fit`` prints."""
+
+def fit(
+    path: Optional[_Path] = None,
+    *,
+    base: Optional[Union[Scenario, _Path]] = None,
+    data: Optional[Union[_Path, Mapping[str, Sequence[float]]]] = None,
+    columns: Optional[Sequence[str]] = None,
+    parameters: Optional[_Parameters] = None,
+    set: Optional[Mapping[str, _Value]] = None,
+    noise: Optional[Mapping[str, float]] = None,
+    weights: Optional[Mapping[str, float]] = None,
+    units: Optional[Mapping[str, str]] = None,
+    time_span: Optional[Sequence[float]] = None,
+    time_offset: Optional[Union[float, Mapping[str, float]]] = None,
+    fit: Optional[Mapping[str, Union[int, float, str]]] = None,
+    title: Optional[str] = None,
+    threads: Optional[int] = None,
+    progress: Optional[Callable[[dict[str, Any]], Any]] = None,
+) -> FitResult:
+    """Least-squares fit of scenario keys to a measured trajectory, as ``snake-cli fit``.
+
+    ``path``: a fit file; or its content as keywords (``base``, ``data`` a
+    CSV path or {column: values} with "t", ``columns``, ``parameters``
+    {key: (min, max)} or {key: {"min", "max", "scale": "log"}}, optional
+    ``set``, ``noise``, ``weights``, ``units``, ``time_span``,
+    ``time_offset``, ``fit``). Levenberg–Marquardt with parallel
+    finite-difference Jacobians (GIL released, Ctrl-C stops it).
+    ScenarioError for bad settings or data, before anything runs.
+    """
+
 # --- Reinforcement learning: the engines of snake_rs.gym -------------------
 # snake_rs.gym.SnakeEnv and SnakeVectorEnv (gymnasium) are thin layers over
 # these two classes, which need no gymnasium. ``config`` is the dict of every
