@@ -91,7 +91,7 @@ fn write_data(
                 cells[0] = String::new();
                 text.push_str(&format!("{:?},{}\n", o.t, cells.join(",")));
             }
-            Some(d) if line % d == 0 && line > 0 => {} // an absent row
+            Some(d) if line.is_multiple_of(d) && line > 0 => {} // an absent row
             _ => text.push_str(&format!("{:?},{}\n", o.t, noisy.join(","))),
         }
     }
