@@ -53,6 +53,7 @@ PAGES = [
     ("optimization-python.md", None, "docs/optimization-python.md", None, ""),
     ("rl.md", None, "docs/rl.md", None, ""),
     ("optimization.md", None, "docs/optimization.md", None, ""),
+    ("fitting.md", None, "docs/fitting.md", None, ""),
     ("reproduction.md", None, "docs/reproduction.md", None, ""),
     ("changelog.md", None, "CHANGELOG.md", None, ""),
 ]
