@@ -373,9 +373,12 @@ impl FitSpec {
                     p.key
                 )));
             }
-            if p.key == "solver.rtol" || p.key == "solver.atol" {
+            if ["solver.", "simulation.", "metrics."]
+                .iter()
+                .any(|s| p.key.starts_with(s))
+            {
                 return Err(bad(format!(
-                    "{what}: `{}` is a solver setting, not a model parameter (use [fit] rtol/atol)",
+                    "{what}: `{}` is a run setting, not a model parameter; a fit estimates robot, friction, gait, controller, initial or guidance keys (the solver's tolerances are [fit] rtol and atol)",
                     p.key
                 )));
             }
@@ -648,9 +651,27 @@ impl FitSpec {
             .collect()
     }
 
-    /// The scenario at parameter values `values` (one per parameter; a
-    /// trailing time offset is ignored).
+    /// Checks that `values` has one value per [`names`](Self::names).
+    pub fn check_values(&self, values: &[f64]) -> Result<(), Error> {
+        let names = self.names();
+        if values.len() == names.len() {
+            Ok(())
+        } else {
+            Err(Error::input(format!(
+                "{}: {} values for the {} quantities of the fit ({})",
+                self.source,
+                values.len(),
+                names.len(),
+                names.join(", ")
+            )))
+        }
+    }
+
+    /// The scenario at values `values` (as [`names`](Self::names): one per
+    /// parameter, then the time offset when it is estimated, which does not
+    /// enter the scenario).
     pub fn scenario_at(&self, values: &[f64]) -> Result<Scenario, Error> {
+        self.check_values(values)?;
         self.keys
             .scenario(&values[..self.parameters.len()], 0)
             .map_err(Error::input)
@@ -796,6 +817,18 @@ fn read_data(
     }
     if rows_read == 0 {
         return Err(bad("it has no data rows".into()));
+    }
+    if !times.is_empty() {
+        if let Some((c, _)) = columns
+            .iter()
+            .zip(&values)
+            .find(|(_, v)| v.iter().all(|x| x.is_nan()))
+        {
+            return Err(bad(format!(
+                "column `{}` has no measured sample in the fit's time range (every cell is missing)",
+                c.name
+            )));
+        }
     }
     if times.is_empty() {
         return Err(bad(format!(

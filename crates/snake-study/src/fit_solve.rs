@@ -825,6 +825,7 @@ pub fn simulate_columns(
     values: &[f64],
     times: &[f64],
 ) -> Result<Vec<Vec<f64>>, Error> {
+    spec.check_values(values)?;
     let cancel = AtomicBool::new(false);
     let problem = Problem::new(spec, &cancel);
     let offset = problem.offset(values);

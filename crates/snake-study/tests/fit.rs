@@ -394,3 +394,74 @@ fn the_cmaes_stage_runs_first_and_the_fit_still_converges() {
         r.estimates
     );
 }
+
+/// More bad input: a run setting as a parameter, a column with every
+/// sample missing, values of the wrong length for the scenario or the
+/// simulated columns (errors, no panic).
+#[test]
+fn run_settings_empty_columns_and_wrong_lengths_are_errors() {
+    let d = dir("bad2");
+    let obs = truth(2.0, 0.05, &[]);
+    write_data(
+        &d.join("data.csv"),
+        &obs,
+        &["px", "py"],
+        &[0.0; 2],
+        &[1.0; 2],
+        1,
+        1,
+        None,
+    );
+    let good = format!("columns = [\"t\", \"px\", \"py\"]\n{FRICTION}");
+    let path = write_fit(
+        &d,
+        2.0,
+        &good.replace(
+            "key = \"friction.ct\"\nmin = 0.05\nmax = 5.0\nscale = \"log\"",
+            "key = \"simulation.duration\"\nmin = 1.0\nmax = 5.0",
+        ),
+    );
+    let e = FitSpec::from_file(&path).unwrap_err();
+    assert!(
+        e.message.contains("simulation.duration") && e.message.contains("run setting"),
+        "{}",
+        e.message
+    );
+    let text = std::fs::read_to_string(d.join("data.csv")).unwrap();
+    let blank: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            if i == 0 {
+                l.to_string()
+            } else {
+                let cells: Vec<&str> = l.split(',').collect();
+                format!("{},{},", cells[0], cells[1])
+            }
+        })
+        .collect();
+    std::fs::write(d.join("data.csv"), blank.join("\n")).unwrap();
+    let path = write_fit(&d, 2.0, &good);
+    let e = FitSpec::from_file(&path).unwrap_err();
+    assert!(
+        e.message.contains("column `py` has no measured sample"),
+        "{}",
+        e.message
+    );
+    write_data(
+        &d.join("data.csv"),
+        &obs,
+        &["px", "py"],
+        &[0.0; 2],
+        &[1.0; 2],
+        1,
+        1,
+        None,
+    );
+    let spec = FitSpec::from_file(&write_fit(&d, 2.0, &good)).unwrap();
+    assert!(spec.scenario_at(&[0.5]).is_err());
+    assert!(snake_study::simulate_columns(&spec, &[], &[0.1]).is_err());
+    let cols = snake_study::simulate_columns(&spec, &[0.5, 3.0], &[0.0, 0.5, 1.0]).unwrap();
+    assert_eq!(cols.len(), 2);
+    assert_eq!(cols[0].len(), 3);
+}
