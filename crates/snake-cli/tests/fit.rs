@@ -162,3 +162,27 @@ fn bad_fit_files_exit_2_naming_the_key_and_write_nothing() {
         assert!(!dir.join("best.toml").exists(), "{what}: best written");
     }
 }
+
+/// The estimates do not depend on the number of threads (the Jacobian's
+/// columns are computed in parallel but assembled in order).
+#[test]
+fn the_estimates_do_not_depend_on_the_thread_count() {
+    let dir = example("fit-threads");
+    for n in ["1", "2"] {
+        let out = snake(
+            &[
+                "fit",
+                "fit.toml",
+                "-o",
+                &format!("est{n}.csv"),
+                "--threads",
+                n,
+            ],
+            &dir,
+        );
+        assert!(out.status.success(), "{}", stderr(&out));
+    }
+    let one = fs::read(dir.join("est1.csv")).unwrap();
+    let two = fs::read(dir.join("est2.csv")).unwrap();
+    assert_eq!(one, two);
+}

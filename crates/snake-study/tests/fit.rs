@@ -465,3 +465,33 @@ fn run_settings_empty_columns_and_wrong_lengths_are_errors() {
     assert_eq!(cols.len(), 2);
     assert_eq!(cols[0].len(), 3);
 }
+
+/// A joint gain and the friction together: kp = 100 N·m/rad with ct, cn
+/// from joint angles and the CM (noise-free, start kp = 60), each to 1e-6.
+#[test]
+fn a_controller_gain_is_recovered_with_the_friction() {
+    let d = dir("gain");
+    let obs = truth(3.0, 0.02, &[("friction.ct", 0.5), ("friction.cn", 3.0)]);
+    write_data(
+        &d.join("data.csv"),
+        &obs,
+        &["px", "py", "phi_1", "phi_3"],
+        &[0.0; 4],
+        &[1.0; 4],
+        1,
+        1,
+        None,
+    );
+    let path = write_fit(
+        &d,
+        3.0,
+        &format!(
+            "columns = [\"t\", \"px\", \"py\", \"phi_1\", \"phi_3\"]\n[set]\ncontroller.kp = 60.0\n\n{FRICTION}\n[[parameter]]\nkey = \"controller.kp\"\nmin = 10.0\nmax = 500.0\nscale = \"log\"\n"
+        ),
+    );
+    let r = fit(&path);
+    eprintln!("{}", r.summary_lines().join("\n"));
+    for (est, truth) in r.estimates.iter().zip([0.5, 3.0, 100.0]) {
+        assert!((est / truth - 1.0).abs() < 1e-6, "{:?}", r.estimates);
+    }
+}
