@@ -72,3 +72,26 @@ def test_bad_input_names_the_column_or_key():
                      columns=["t", "px"], parameters={"friction.ct": (0.1, 1.0)})
     with pytest.raises(TypeError):
         snake_rs.fit(str(EXAMPLE / "fit.toml"), columns=["t", "px"])
+
+
+def test_fit_names_are_public_documented_and_stubbed():
+    import importlib.resources
+    import inspect
+
+    stub = importlib.resources.files("snake_rs").joinpath("__init__.pyi").read_text()
+    missing = []
+    for name in ("fit", "FitResult"):
+        assert name in snake_rs.__all__, name
+        assert f"def {name}(" in stub or f"class {name}:" in stub, name
+        obj = getattr(snake_rs, name)
+        if not (obj.__doc__ or "").strip():
+            missing.append(name)
+        if inspect.isclass(obj):
+            for attr, member in vars(obj).items():
+                if attr.startswith("_"):
+                    continue
+                if not (getattr(member, "__doc__", None) or "").strip():
+                    missing.append(f"{name}.{attr}")
+                if f"def {attr}(" not in stub:
+                    missing.append(f"stub of {name}.{attr}")
+    assert not missing, missing
