@@ -744,7 +744,7 @@ fn read_data(
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
-        .from_reader(bytes.as_slice());
+        .from_reader(bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(&bytes));
     let header: Vec<String> = reader
         .headers()
         .map_err(|e| bad(format!("cannot read its header: {e}")))?
