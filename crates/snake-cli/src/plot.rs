@@ -187,6 +187,9 @@ pub fn sweep_command(opts: &SweepPlotOptions) -> Result<(), Failure> {
                 Some(crate::common::FileKind::Optimization) => format!(
                     "this is an optimisation file; run it first: `snake-cli optimize {shown} -o history.csv`, then `snake-cli plot optimize history.csv`"
                 ),
+                Some(crate::common::FileKind::Fit) => format!(
+                    "this is a fit file; draw it with `snake-cli plot fit {shown} ESTIMATES.csv`"
+                ),
                 None => "not a sweep summary CSV (written by `snake-cli sweep`)".to_string(),
             };
             return Err(Failure::input(format!("{shown}: {hint}")));
@@ -315,6 +318,22 @@ pub enum PlotCommand {
         #[arg(long)]
         title: Option<String>,
     },
+    /// Draw a fit (`snake-cli fit`): each measured column against the
+    /// fitted simulation, and the residuals.
+    Fit {
+        /// The fit file.
+        fit: PathBuf,
+        /// Estimates CSV written by `snake-cli fit -o` (default: the
+        /// start values).
+        estimates: Option<PathBuf>,
+        /// Figure file, `.png` or `.svg` (default: the fit file's name with
+        /// the extension `.png`).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Figure title.
+        #[arg(long)]
+        title: Option<String>,
+    },
 }
 
 /// `snake-cli plot`.
@@ -363,5 +382,16 @@ pub fn main(args: &PlotArgs) -> Result<(), Failure> {
             output,
             title,
         } => crate::optimize::plot_command(history, output.as_deref(), title.as_deref()),
+        PlotCommand::Fit {
+            fit,
+            estimates,
+            output,
+            title,
+        } => crate::fit::plot_command(
+            fit,
+            estimates.as_deref(),
+            output.as_deref(),
+            title.as_deref(),
+        ),
     }
 }
