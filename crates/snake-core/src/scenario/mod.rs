@@ -24,7 +24,10 @@
 //! type; `warnings.rs` the settings that do nothing
 //! ([`Scenario::warnings`]). A new section is one new file, plus its field
 //! in [`Scenario`], its keys in [`KEYS`] and its name in the section list
-//! (a test checks that `KEYS` matches what a scenario serialises).
+//! (a test checks that `KEYS` matches what a scenario serialises). Every
+//! key has one entry in `keys.rs` ([`KEY_DOCS`]: meaning, unit, range),
+//! from which the reference page, `snake-cli keys` and the JSON Schema are
+//! generated; a test fails for a key without one.
 
 mod controller;
 mod file;
@@ -33,6 +36,7 @@ mod gait;
 mod guidance;
 mod initial;
 mod integer;
+mod keys;
 mod metrics;
 mod output_times;
 mod overrides;
@@ -50,9 +54,10 @@ pub use gait::{AppliedTo, GaitSection};
 pub use guidance::{GuidanceKind, GuidanceSection};
 pub use initial::InitialSection;
 pub use integer::{integer, integral_float, optional_integer};
+pub use keys::{key_doc, Allowed, KeyDoc, KEY_DOCS};
 pub use metrics::{check_periods, MetricsSection, MAX_PERIODS};
 pub use output_times::{OutputTimes, OutputTimesError};
-use overrides::{fmt_f64, key_line, parse_error};
+use overrides::{fmt_f64, key_line, parse_error, value_text};
 pub use overrides::{
     nearest_key, nearest_keys, parse_override, plain_toml_error, plain_words, ScenarioError,
 };
