@@ -11,16 +11,19 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 use snake_core::record::ColumnSelection;
 use snake_core::run::{run_prepared, RunOptions};
 use snake_core::{Method, RunError, SampleSink, Scenario, Simulation, ValidScenario};
 
 mod common;
+mod completions;
 mod csv_thread;
 mod interrupt;
+mod keys;
 mod optimize;
 mod plot;
+mod schema;
 mod show;
 mod sweep;
 
@@ -76,6 +79,43 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Draw figures (PNG and SVG) of a run or of a sweep summary.
     Plot(plot::PlotArgs),
+    /// Print every scenario key with its default, allowed values, unit and
+    /// meaning (optionally of one section or key).
+    Keys {
+        /// A section (`robot`) or key (`robot.links`) to show alone.
+        prefix: Option<String>,
+    },
+    /// Print the JSON Schema of a scenario, sweep or optimisation file,
+    /// for editors (Taplo, Even Better TOML: `#:schema FILE` on line 1).
+    Schema {
+        /// Which file the schema describes.
+        #[arg(long = "file", value_enum, default_value = "scenario")]
+        kind: schema::FileKind,
+        /// Write it to this file instead of standard output.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Print the shell completion script (e.g. `snake-cli completions bash
+    /// > ~/.local/share/bash-completion/completions/snake-cli`).
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page snake-cli(1), or write one page per command
+    /// into a directory.
+    Man {
+        /// Directory for snake-cli.1, snake-cli-run.1, … (must exist).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Write the generated reference pages and schemas into DIR (the
+    /// project's docs/).
+    #[command(hide = true)]
+    Reference {
+        /// Output directory (docs/).
+        dir: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -103,6 +143,11 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::main(&args),
         Command::Optimize(args) => optimize::main(&args),
         Command::Plot(args) => plot::main(&args),
+        Command::Keys { prefix } => keys::keys_text(prefix.as_deref()).map(|t| print!("{t}")),
+        Command::Schema { kind, output } => schema::main(kind, output.as_deref()),
+        Command::Completions { shell } => completions::completions(shell, &mut Cli::command()),
+        Command::Man { output } => completions::man(Cli::command(), output.as_deref()),
+        Command::Reference { dir } => keys::write_reference(&dir),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
