@@ -16,6 +16,7 @@ use snake_core::record::ColumnSelection;
 use snake_core::run::{run_prepared, RunOptions};
 use snake_core::{Method, RunError, SampleSink, Scenario, Simulation, ValidScenario};
 
+mod animate;
 mod common;
 mod completions;
 mod csv_thread;
@@ -79,6 +80,9 @@ enum Command {
     Optimize(optimize::OptimizeArgs),
     /// Draw figures (PNG and SVG) of a run or of a sweep summary.
     Plot(plot::PlotArgs),
+    /// Animate a run (simulated from a scenario, or read from a trajectory
+    /// CSV) as a GIF or MP4: the body to scale, its trail, time and scale.
+    Animate(animate::AnimateArgs),
     /// Print every scenario key with its default, allowed values, unit and
     /// meaning (optionally of one section or key).
     Keys {
@@ -143,6 +147,7 @@ fn main() -> ExitCode {
         Command::Sweep(args) => sweep::main(&args),
         Command::Optimize(args) => optimize::main(&args),
         Command::Plot(args) => plot::main(&args),
+        Command::Animate(args) => animate::main(&args),
         Command::Keys { prefix } => keys::keys_text(prefix.as_deref()).map(|t| print!("{t}")),
         Command::Schema { kind, output } => schema::main(kind, output.as_deref()),
         Command::Completions { shell } => completions::completions(shell, &mut Cli::command()),

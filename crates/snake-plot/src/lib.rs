@@ -14,7 +14,8 @@
 //! path in the run figures and the `guidance` figure), `sweep` (line
 //! plots and heat maps of a summary), `optimize` (an optimisation
 //! history); this file holds the font, the formats and the writing of
-//! figure files.
+//! figure files. `animate` draws animation frames (for `snake-cli animate`
+//! and the Gymnasium environments' rendering) and writes GIF or MP4.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -35,6 +36,7 @@ use snake_core::scenario::GuidanceKind;
 use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
 use snake_study::{metrics_window, Error, Summary};
 
+pub mod animate;
 mod guidance;
 mod optimize;
 mod panel;
