@@ -8,8 +8,9 @@
 # 1. installs MkDocs, Material and mkdocstrings from PyPI into
 #    target/dist-tools/ (scripts/release-tools.sh; skipped when present);
 # 2. stages the pages into target/docs-src/ from where they live
-#    (packages/release-tools/stage_docs.py: docs/*.md, README.md's CLI and
-#    scenario-key sections, the Python and JS READMEs, CHANGELOG.md), links
+#    (packages/release-tools/stage_docs.py: docs/*.md, with the reference
+#    pages `snake-cli reference docs` generates, the Python and JS READMEs,
+#    CHANGELOG.md), links
 #    rewritten for the site;
 # 3. `mkdocs build --strict`: a broken link or anchor in a page fails it;
 #    the Python API page is rendered from the package's docstrings (its

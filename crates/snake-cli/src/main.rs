@@ -72,7 +72,7 @@ enum Command {
         #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
         overrides: Vec<String>,
     },
-    /// Run a base scenario over one or two parameters in parallel and
+    /// Run a base scenario over any number of parameters in parallel and
     /// write one summary row per case.
     Sweep(sweep::SweepArgs),
     /// Search gait or controller parameters by CMA-ES (maximise or
