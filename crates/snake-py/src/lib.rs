@@ -17,6 +17,7 @@ use pyo3::prelude::*;
 mod envcore;
 mod errors;
 mod optimize;
+mod render;
 mod run;
 mod scenario;
 mod simulator;
@@ -66,6 +67,7 @@ fn snake_rs(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vecenv::PyVecEnvStepper>()?;
     m.add_function(wrap_pyfunction!(run::run, m)?)?;
     m.add_function(wrap_pyfunction!(column_names, m)?)?;
+    m.add_function(wrap_pyfunction!(render::_render_frame, m)?)?;
     m.add_class::<sweep::PySweep>()?;
     m.add_class::<sweep::PySweepResult>()?;
     m.add_function(wrap_pyfunction!(sweep::run_many, m)?)?;

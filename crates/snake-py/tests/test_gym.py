@@ -526,7 +526,7 @@ def test_unknown_option_and_bad_scenario():
     with pytest.raises(FileNotFoundError):
         SnakeEnv("/nonexistent/scenario.toml")
     with pytest.raises(ValueError, match="render_mode"):
-        SnakeEnv(render_mode="human")
+        SnakeEnv(render_mode="rgb")
 
 
 def test_controller_must_fit_the_action_mode():

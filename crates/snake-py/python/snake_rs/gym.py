@@ -184,6 +184,75 @@ def _spaces(stepper: Any) -> Tuple[spaces.Box, spaces.Box]:
     return observation_space, action_space
 
 
+#: Size (width, height) in pixels of the frames ``render()`` returns.
+RENDER_SIZE = (480, 480)
+#: Points of the CM trail a rendered frame keeps (the latest ones).
+RENDER_TRAIL = 5000
+
+
+class _Renderer:
+    """Frames of one snake, drawn by ``snake-cli animate``'s code
+    (``snake_rs._render_frame``): the body to scale, its CM trail, the
+    path or the goal, a time stamp and a scale bar. The view follows the
+    CM and shows ``span`` metres across (three robot lengths, at least
+    2 m)."""
+
+    def __init__(self, scenario: Scenario, size: Tuple[int, int] = RENDER_SIZE) -> None:
+        self.half_length = float(scenario["robot.half_length"])
+        self.links = int(scenario["robot.links"])
+        self.span = max(3.0 * 2.0 * self.links * self.half_length, 2.0)
+        self.size = size
+        path = scenario["guidance.kind"] == "path"
+        self.waypoints = [list(p) for p in scenario["guidance.waypoints"]] if path else None
+        self.trail: list = []
+        self._window = None
+        self._image = None
+
+    def restart(self, state: np.ndarray) -> None:
+        self.trail = [(float(state[self.links]), float(state[self.links + 1]))]
+
+    def moved(self, state: np.ndarray) -> None:
+        self.trail.append((float(state[self.links]), float(state[self.links + 1])))
+        if len(self.trail) > RENDER_TRAIL:
+            del self.trail[: len(self.trail) - RENDER_TRAIL]
+
+    def frame(self, state: np.ndarray, time: Optional[float], goal: Optional[Tuple[float, float]] = None) -> np.ndarray:
+        marks = self.waypoints
+        if goal is not None and all(math.isfinite(g) for g in goal):
+            marks = [list(goal)]
+        width, height = self.size
+        return _native._render_frame(
+            [float(v) for v in state], self.half_length, self.trail, marks, None if time is None else float(time),
+            width, height, self.span,
+        )
+
+    def show(self, frame: np.ndarray, fps: float) -> None:
+        """Shows `frame` in a matplotlib window (``render_mode="human"``)."""
+        try:
+            import matplotlib.pyplot as plt
+        except ImportError as error:
+            raise gymnasium.error.DependencyNotInstalled(
+                'render_mode="human" draws with matplotlib: pip install matplotlib'
+            ) from error
+        if self._window is None:
+            plt.ion()
+            self._window, ax = plt.subplots(figsize=(5, 5))
+            ax.set_axis_off()
+            self._image = ax.imshow(frame)
+            self._window.tight_layout()
+        else:
+            self._image.set_data(frame)
+        self._window.canvas.draw_idle()
+        plt.pause(1.0 / fps)
+
+    def close(self) -> None:
+        if self._window is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._window)
+            self._window = None
+
+
 class SnakeEnv(gymnasium.Env):
     """One snake robot as a Gymnasium environment.
 
@@ -242,11 +311,20 @@ class SnakeEnv(gymnasium.Env):
     why, the observation stays the last finite one): ``step`` never raises
     for them.
 
+    Rendering: ``render_mode="rgb_array"`` makes ``render()`` return the
+    current frame, a (480, 480, 3) uint8 array drawn by the same code as
+    ``snake-cli animate`` (the body to scale, the CM trail, the path's
+    waypoints or the goal, a time stamp and a scale bar; the view follows
+    the CM), so that gymnasium's ``RecordVideo`` and stable-baselines3's
+    ``make_vec_env`` (which asks for ``"rgb_array"``) work;
+    ``render_mode="human"`` shows each frame in a matplotlib window at
+    ``metadata["render_fps"]`` during ``reset`` and ``step``.
+
     Pickling an env pickles its configuration: the copy is a new env (call
     ``reset``).
     """
 
-    metadata = {"render_modes": [], "render_fps": 25}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
 
     def __init__(
         self,
@@ -256,16 +334,17 @@ class SnakeEnv(gymnasium.Env):
         config: Optional[SnakeEnvConfig] = None,
         **options: Any,
     ) -> None:
-        if render_mode is not None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode = {render_mode!r}: SnakeEnv has no rendering (use None)"
+                f"render_mode = {render_mode!r}: SnakeEnv renders \"rgb_array\" or \"human\" (or None)"
             )
         if config is None:
             config = SnakeEnvConfig.build(scenario, **options)
         elif scenario is not None or options:
             raise TypeError("pass either config or scenario and options, not both")
-        self.render_mode = None
+        self.render_mode = render_mode
         self.config: SnakeEnvConfig = config
+        self._renderer = _Renderer(config.scenario)
         self._stepper = _native.EnvStepper(config.scenario, config.native_options())
         self._draws = self._stepper.draws_len
         self.observation_space, self.action_space = _spaces(self._stepper)
@@ -279,7 +358,11 @@ class SnakeEnv(gymnasium.Env):
         joint angles and rates, and for the goal task a new goal. Returns
         (observation, info)."""
         super().reset(seed=seed)
-        return self._stepper.reset(self.np_random.random(self._draws))
+        result = self._stepper.reset(self.np_random.random(self._draws))
+        self._renderer.restart(self._stepper.state)
+        if self.render_mode == "human":
+            self.render()
+        return result
 
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, dict]:
         """Advances one control interval under ``action``. Returns
@@ -287,7 +370,27 @@ class SnakeEnv(gymnasium.Env):
         limit is gymnasium's TimeLimit (``max_episode_steps``)."""
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         obs, reward, terminated, info = self._stepper.step(a)
+        self._renderer.moved(self._stepper.state)
+        if self.render_mode == "human":
+            self.render()
         return obs, reward, terminated, False, info
+
+    def render(self) -> Optional[np.ndarray]:
+        """The current frame as a (480, 480, 3) uint8 array with
+        ``render_mode="rgb_array"``; shows it with ``"human"`` (returns
+        None); None without a render mode."""
+        if self.render_mode is None:
+            return None
+        goal = self._stepper.goal if self.config.task == "goal" else None
+        frame = self._renderer.frame(self._stepper.state, self._stepper.time, goal)
+        if self.render_mode == "human":
+            self._renderer.show(frame, self.metadata["render_fps"])
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Closes the ``"human"`` window, if any."""
+        self._renderer.close()
 
     @property
     def time(self) -> float:
@@ -331,7 +434,11 @@ class SnakeVectorEnv(VectorEnv):
     (with TimeLimit) gives them.
     """
 
-    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    metadata = {
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
+        "render_modes": ["rgb_array"],
+        "render_fps": 25,
+    }
 
     def __init__(
         self,
@@ -344,16 +451,17 @@ class SnakeVectorEnv(VectorEnv):
         config: Optional[SnakeEnvConfig] = None,
         **options: Any,
     ) -> None:
-        if render_mode is not None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode = {render_mode!r}: SnakeVectorEnv has no rendering (use None)"
+                f"render_mode = {render_mode!r}: SnakeVectorEnv renders \"rgb_array\" (or None)"
             )
         if config is None:
             config = SnakeEnvConfig.build(scenario, **options)
         elif scenario is not None or options:
             raise TypeError("pass either config or scenario and options, not both")
         self.config: SnakeEnvConfig = config
-        self.render_mode = None
+        self.render_mode = render_mode
+        self._renderer = _Renderer(config.scenario)
         self._stepper = _native.VecEnvStepper(
             config.scenario,
             config.native_options(),
@@ -439,6 +547,13 @@ class SnakeVectorEnv(VectorEnv):
         for row, i in enumerate(pending):
             draws[row] = self._rng(int(i)).random(self._draws)
         return self._stepper.step(a, draws)
+
+    def render(self) -> Optional[Tuple[np.ndarray, ...]]:
+        """With ``render_mode="rgb_array"``: one frame per env (as
+        ``SnakeEnv.render``, without the trail), else None."""
+        if self.render_mode is None:
+            return None
+        return tuple(self._renderer.frame(state, None) for state in self.states)
 
     @property
     def num_threads(self) -> int:
