@@ -396,7 +396,8 @@ pub fn metrics_page() -> String {
          continuous extension with three-point Gauss–Legendre quadrature on every step, so they \
          do not depend on the output interval. `tests/energy_metrics.rs` checks the energy \
          balance: over the window the joint work ∫ Σ u_i φ̇_i dt equals the change in kinetic \
-         energy plus the energy dissipated by friction, both computed independently.\n\n\
+         energy plus the energy dissipated by friction, both computed independently (link \
+         velocities by walking the chain, friction in each link's frame).\n\n\
          | metric | definition | unit |\n| --- | --- | --- |\n",
     );
     for m in METRICS {
