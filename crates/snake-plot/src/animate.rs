@@ -934,7 +934,9 @@ mod tests {
         // Link 1 spans x ∈ [-0.6, 0]: pixels 40 … 100 of row 50.
         assert_eq!(at(60, 50), [BODY.0, BODY.1, BODY.2]);
         assert_eq!(at(100, 50), [BODY.0, BODY.1, BODY.2]);
-        // Off the body: background.
-        assert_eq!(at(60, 20), [255, 255, 255]);
+        // Off the body and the grid (every 0.2 m: columns 60, 80, …):
+        // background; on a grid line, the grid's grey.
+        assert_eq!(at(70, 25), [255, 255, 255]);
+        assert_eq!(at(60, 25), [GRID.0, GRID.1, GRID.2]);
     }
 }
