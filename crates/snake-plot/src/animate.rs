@@ -386,7 +386,7 @@ impl AnimateOptions {
     }
 }
 
-/// What [`animate`] wrote.
+/// What [`animate()`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnimationReport {
     /// The file.
@@ -400,7 +400,7 @@ pub struct AnimationReport {
 }
 
 /// Simulates `scenario` (sampled at least as finely as the frames) and
-/// writes its animation to `out` (see [`animate_observations`]). A set
+/// writes its animation to `out` (as [`animate_csv`] draws a CSV). A set
 /// `cancel` stops it (an `Interrupted` error; nothing is written).
 pub fn animate(
     scenario: &Scenario,
