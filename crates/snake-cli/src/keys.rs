@@ -722,7 +722,8 @@ mod tests {
     #[test]
     fn keys_text_filters_by_section_and_refuses_an_unknown_one() {
         let t = keys_text(Some("robot")).unwrap();
-        assert_eq!(t.lines().count(), 5, "{t}");
+        let robot_keys = KEY_DOCS.iter().filter(|k| k.key.starts_with("robot.")).count();
+        assert_eq!(t.lines().count(), robot_keys + 1, "{t}");
         assert!(t.contains("robot.links") && !t.contains("friction"));
         assert!(keys_text(Some("robo")).is_err());
         assert_eq!(keys_text(None).unwrap().lines().count(), KEY_DOCS.len() + 1);
