@@ -722,7 +722,10 @@ mod tests {
     #[test]
     fn keys_text_filters_by_section_and_refuses_an_unknown_one() {
         let t = keys_text(Some("robot")).unwrap();
-        let robot_keys = KEY_DOCS.iter().filter(|k| k.key.starts_with("robot.")).count();
+        let robot_keys = KEY_DOCS
+            .iter()
+            .filter(|k| k.key.starts_with("robot."))
+            .count();
         assert_eq!(t.lines().count(), robot_keys + 1, "{t}");
         assert!(t.contains("robot.links") && !t.contains("friction"));
         assert!(keys_text(Some("robo")).is_err());

@@ -261,3 +261,67 @@ fn a_bad_output_path_or_format_is_exit_2_with_nothing_written() {
         assert!(left.is_empty(), "{args:?} left {left:?}");
     }
 }
+
+/// With ffmpeg (and ffprobe) on PATH, `.mp4` is an H.264 video with the
+/// frames asked for (its width padded to even); without, it is exit 2.
+#[test]
+fn mp4_through_ffmpeg_when_it_is_on_path() {
+    let dir = scratch("animate-mp4");
+    let paper = repo().join("configs/paper.toml");
+    let args = [
+        "animate",
+        paper.to_str().unwrap(),
+        "-o",
+        "s.mp4",
+        "--end",
+        "3",
+        "--fps",
+        "10",
+        "--width",
+        "321",
+        "--height",
+        "200",
+    ];
+    let has = |tool: &str| {
+        std::process::Command::new(tool)
+            .arg("-version")
+            .output()
+            .is_ok_and(|o| o.status.success())
+    };
+    let out = run_in(&args, &dir);
+    if !has("ffmpeg") {
+        assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+        assert!(stderr(&out).contains("ffmpeg"));
+        return;
+    }
+    assert!(out.status.success(), "{}", stderr(&out));
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names, ["s.mp4"], "no temporary file is left");
+    if !has("ffprobe") {
+        return;
+    }
+    let probe = std::process::Command::new("ffprobe")
+        .args([
+            "-v",
+            "error",
+            "-count_frames",
+            "-select_streams",
+            "v:0",
+            "-show_entries",
+            "stream=codec_name,nb_read_frames,width,height",
+            "-of",
+            "csv=p=0",
+        ])
+        .arg(dir.join("s.mp4"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8(probe.stdout).unwrap();
+    assert_eq!(
+        text.trim(),
+        "h264,322,200,31",
+        "3 s at 10 frames/s: 31 frames"
+    );
+}
