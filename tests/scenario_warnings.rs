@@ -68,7 +68,6 @@ fn each_warned_setting_leaves_the_run_unchanged() {
         ),
         (&[], "friction.mu_t=0.4", "friction.mu_t"),
         (&[], "friction.mu_n=0.9", "friction.mu_n"),
-        (&[], "friction.gravity=3.7", "friction.gravity"),
         (
             &[],
             "friction.smoothing_velocity=0.2",

@@ -218,11 +218,16 @@ impl Summary {
             ));
         }
         if self.report.metrics.is_none() {
-            text.push_str("  no metrics: the run ended before its metrics window began\n");
+            text.push_str("  no metrics: the run covered no time\n");
         }
         if let Some(m) = &self.report.metrics {
+            if let Some(early) = &m.early_end {
+                text.push_str(&format!("  metrics: {}\n", early.describe(&m.window)));
+            }
             let what = if m.window.periods > 0 {
                 format!("the last {} gait periods", m.window.periods)
+            } else if m.early_end.is_some() {
+                "the window".to_string()
             } else {
                 "the last third of the run".to_string()
             };

@@ -53,7 +53,7 @@ pub use integrate::{
     StepController, Stepper,
 };
 pub use io::output;
-pub use metrics::{Metrics, MetricsWindow, MetricsWindowError};
+pub use metrics::{EarlyEnd, Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError};
 pub use robot::{Robot, RobotError, RobotParams};
 pub use scenario::{Scenario, ScenarioError, ScenarioWarning, ValidScenario};
 pub use simulation::{RunError, RunReport, SampleSink, Simulation, TimeGrid, TorqueLaw};

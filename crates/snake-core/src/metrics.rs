@@ -157,11 +157,18 @@ impl MetricsWindow {
 ///   `mean_power` = (1/(t_b − t_a)) ∫ Σ P_i dt (W),
 ///   `mean_absolute_power` = (1/(t_b − t_a)) ∫ Σ |P_i| dt (W),
 ///   `energy` = ∫ Σ |P_i| dt (J),
-///   `cost_of_transport` = energy / (n m g |p(t_b) − p(t_a)|) (none when
-///   the CM did not move over the window),
+///   `cost_of_transport` = energy / (n m g |p(t_b) − p(t_a)|), with the CM
+///   p at the window's own two ends and g the simulation's gravity (none
+///   when the CM did not move over the window),
 ///   `rms_torque` = √((1/(t_b − t_a)) ∫ (1/(n−1)) Σ u_i² dt) (N·m),
 ///   `peak_torque` = max of max_i |u_i| over the window's step ends and
 ///   quadrature points (N·m).
+///
+/// T is the time the run actually ended, p(0) the CM where it began.
+/// A run that ended before its scheduled window did (an event with
+/// [`EventAction::Stop`](crate::integrate::EventAction), e.g. the end of a
+/// course with `guidance.stop_at_end`) is averaged by the rule of
+/// [`EarlyEnd`], which `early_end` reports.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Metrics {
     /// The window averaged over.
@@ -184,8 +191,8 @@ pub struct Metrics {
     pub mean_absolute_power: f64,
     /// ∫ Σ|u_i φ̇_i| dt over the window (J).
     pub energy: f64,
-    /// energy / (n m g · distance over the window) (dimensionless); `None`
-    /// when the CM did not move over the window (never inf or NaN).
+    /// energy / (n m g · |p(t_b) − p(t_a)|) (dimensionless); `None` when
+    /// the CM did not move over the window (never inf or NaN).
     pub cost_of_transport: Option<f64>,
     /// RMS joint torque over the window and the joints (N·m).
     pub rms_torque: f64,
@@ -197,6 +204,77 @@ pub struct Metrics {
     /// The cross-track error e at the end of the run (m), with path
     /// following; `None` otherwise.
     pub cross_track_error_final: Option<f64>,
+    /// Set when the run ended before the end of its scheduled window: the
+    /// scheduled window, the end and how `window` was chosen instead.
+    pub early_end: Option<EarlyEnd>,
+}
+
+/// How the metrics of a run that ended early (at an event that stops it)
+/// are averaged, the one rule of every front end.
+///
+/// The scheduled window is the last K whole gait periods before the
+/// scheduled end t_E (see [`MetricsWindow::last_periods`]). The run keeps
+/// the integrals of every whole period of the grid t_E − jT (j = 0, 1, …)
+/// it passes (a run whose model has event functions, the only kind that
+/// can end early), so that when it ends at t_s < t_E:
+///
+/// * the window is the last K' = min(K, whole periods passed) whole
+///   periods of that grid before t_s (`window.periods` = K' ≤ K: cases of a
+///   sweep that end at different times are still averaged over the same
+///   number of periods when they can be; up to one period before t_s is
+///   not in it);
+/// * if no whole period of the grid fits before t_s (the run is shorter
+///   than one period, or K = 0 for a gait with no period), the window is
+///   the whole run [t_0, t_s] with `window.periods` = 0, or, with K = 0,
+///   the part of the scheduled window the run covered if it reached it;
+///   [`shorter_than_one_period`](Self::shorter_than_one_period) says so.
+///
+/// A run that ends where it starts has no window and no metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EarlyEnd {
+    /// The window the run was scheduled to average over.
+    pub scheduled: MetricsWindow,
+    /// The time the run ended (s).
+    pub ended_at: f64,
+}
+
+impl EarlyEnd {
+    /// Whether the window holds no whole gait period (see the rule above).
+    pub fn shorter_than_one_period(&self, window: &MetricsWindow) -> bool {
+        window.periods == 0
+    }
+
+    /// The rule's outcome in words, for a summary: e.g. "the run ended at
+    /// t = 61.25 s, before its scheduled metrics window [100, 150] s:
+    /// averaged over the last 9 whole gait periods before the end".
+    pub fn describe(&self, window: &MetricsWindow) -> String {
+        let s = self.scheduled;
+        let how = if window.periods > 0 {
+            format!(
+                "averaged over the last {} whole gait period(s) before the end, [{}, {}] s{}",
+                window.periods,
+                Compact(window.start),
+                Compact(window.end),
+                if window.periods < s.periods {
+                    format!(" (fewer than the {} scheduled: no more fit)", s.periods)
+                } else {
+                    String::new()
+                }
+            )
+        } else {
+            format!(
+                "no whole gait period fits: averaged over [{}, {}] s",
+                Compact(window.start),
+                Compact(window.end)
+            )
+        };
+        format!(
+            "the run ended at t = {} s, before the end of its scheduled metrics window [{}, {}] s: {how}",
+            Compact(self.ended_at),
+            Compact(s.start),
+            Compact(s.end)
+        )
+    }
 }
 
 impl Metrics {
@@ -206,198 +284,577 @@ impl Metrics {
     }
 }
 
-/// Accumulates the window integrals of [`Metrics`] step by step from the
-/// integrator's continuous extension (three-point Gauss–Legendre per step
-/// inside the window). One definition for every run path. Allocates only
-/// in [`MetricsAccumulator::new`].
-#[derive(Debug, Clone)]
-pub(crate) struct MetricsAccumulator {
-    window: MetricsWindow,
+/// The integrals of one stretch of time (the window, one gait period, the
+/// whole run): ∫ v_t, ∫ e_i², ∫ Σ P_i, ∫ Σ |P_i|, ∫ mean u², max |u|,
+/// ∫ e_ct². Every metric is a field here, added point by point in
+/// [`Integrals::add_point`]: a new window metric is one field and one
+/// line there (and its formula in [`MetricsAccumulator::metrics`]).
+#[derive(Debug, Clone, PartialEq)]
+struct Integrals {
     vt: f64,
     tracking: Vec<f64>,
     power: f64,
     abs_power: f64,
     torque_sq: f64,
     peak_torque: f64,
-    /// CM at the window start, once the run has passed it.
-    start_position: Option<(f64, f64)>,
-    /// ∫ e² dt over the window, with path following.
     cross_track_sq: Option<f64>,
-    phi_ref: Vec<f64>,
-    torques: Vec<f64>,
 }
 
-impl MetricsAccumulator {
-    pub(crate) fn new(window: MetricsWindow, links: usize) -> Self {
-        let joints = links - 1;
-        MetricsAccumulator {
-            window,
+/// The integrands at one quadrature point.
+#[derive(Debug, Clone)]
+struct Point {
+    forward_velocity: f64,
+    /// φ_ref,i − φ_i (rad).
+    errors: Vec<f64>,
+    power: f64,
+    abs_power: f64,
+    torque_sq: f64,
+    peak: f64,
+    cross_track: Option<f64>,
+}
+
+impl Integrals {
+    fn new(joints: usize) -> Self {
+        Integrals {
             vt: 0.0,
             tracking: vec![0.0; joints],
             power: 0.0,
             abs_power: 0.0,
             torque_sq: 0.0,
             peak_torque: 0.0,
-            start_position: None,
             cross_track_sq: None,
+        }
+    }
+
+    fn clear(&mut self) {
+        self.vt = 0.0;
+        self.tracking.fill(0.0);
+        self.power = 0.0;
+        self.abs_power = 0.0;
+        self.torque_sq = 0.0;
+        self.peak_torque = 0.0;
+        self.cross_track_sq = None;
+    }
+
+    /// Adds the point's integrands with quadrature weight `wt` (s).
+    fn add_point(&mut self, wt: f64, p: &Point) {
+        self.vt += wt * p.forward_velocity;
+        if let Some(e) = p.cross_track {
+            *self.cross_track_sq.get_or_insert(0.0) += wt * e * e;
+        }
+        for (tracking, e) in self.tracking.iter_mut().zip(&p.errors) {
+            *tracking += wt * e * e;
+        }
+        self.power += wt * p.power;
+        self.abs_power += wt * p.abs_power;
+        self.torque_sq += wt * p.torque_sq / p.errors.len() as f64;
+        self.peak_torque = self.peak_torque.max(p.peak);
+    }
+
+    /// Adds another stretch's integrals (a later, adjacent one).
+    fn add(&mut self, other: &Integrals) {
+        self.vt += other.vt;
+        for (a, b) in self.tracking.iter_mut().zip(&other.tracking) {
+            *a += b;
+        }
+        self.power += other.power;
+        self.abs_power += other.abs_power;
+        self.torque_sq += other.torque_sq;
+        self.peak_torque = self.peak_torque.max(other.peak_torque);
+        if let Some(c) = other.cross_track_sq {
+            *self.cross_track_sq.get_or_insert(0.0) += c;
+        }
+    }
+}
+
+/// One whole gait period of the grid t_E − jT passed by a run that may end
+/// early, with its CM at both ends.
+#[derive(Debug, Clone)]
+struct Period {
+    integrals: Integrals,
+    start: f64,
+    end: f64,
+    start_position: (f64, f64),
+    end_position: (f64, f64),
+}
+
+/// What a run that may end early keeps (see [`EarlyEnd`]).
+#[derive(Debug, Clone)]
+struct History {
+    /// Time and CM the run started at.
+    t_start: f64,
+    start_position: (f64, f64),
+    /// Everything since the start.
+    total: Integrals,
+    /// The current, unfinished period.
+    current: Integrals,
+    /// The gait period T (s); the grid is `window.end − j T`.
+    period: f64,
+    /// j of the next grid boundary (counting down to 0 at the scheduled
+    /// end); `None` when the gait has no period (K = 0) or past the end.
+    next: Option<u32>,
+    /// The last grid boundary passed and the CM there.
+    last_boundary: Option<(f64, (f64, f64))>,
+    /// The last K whole periods, a ring: `periods[(first + i) % K]`.
+    periods: Vec<Period>,
+    first: usize,
+}
+
+impl History {
+    fn boundary(&self, window: &MetricsWindow, j: u32) -> f64 {
+        if j == window.periods {
+            // Bit for bit the window's start.
+            window.start
+        } else {
+            window.end - j as f64 * self.period
+        }
+    }
+
+    /// The next grid boundary (s), if any.
+    fn next_boundary(&self, window: &MetricsWindow) -> Option<f64> {
+        self.next.map(|j| self.boundary(window, j))
+    }
+
+    /// Closes the current period at the boundary `t` with the CM at
+    /// `position`.
+    fn pass_boundary(&mut self, t: f64, position: (f64, f64), capacity: usize) {
+        if let Some((start, start_position)) = self.last_boundary {
+            let period = Period {
+                integrals: self.current.clone(),
+                start,
+                end: t,
+                start_position,
+                end_position: position,
+            };
+            if self.periods.len() < capacity {
+                // Capacity reserved up front: no allocation.
+                self.periods.push(period);
+            } else if capacity > 0 {
+                let slot = &mut self.periods[self.first];
+                slot.integrals.clone_from(&period.integrals);
+                slot.start = period.start;
+                slot.end = period.end;
+                slot.start_position = period.start_position;
+                slot.end_position = period.end_position;
+                self.first = (self.first + 1) % capacity;
+            }
+        }
+        self.current.clear();
+        self.last_boundary = Some((t, position));
+        self.next = match self.next {
+            Some(0) | None => None,
+            Some(j) => Some(j - 1),
+        };
+    }
+}
+
+/// Accumulates the window integrals of [`Metrics`] step by step from the
+/// integrator's continuous extension (three-point Gauss–Legendre per step
+/// inside the window, each step cut at the window's ends and, for a run
+/// that may end early, at the gait-period grid of [`EarlyEnd`]). The one
+/// definition of every metric and window, for every run path. Allocates
+/// only in [`MetricsAccumulator::new`].
+#[derive(Debug, Clone)]
+pub struct MetricsAccumulator {
+    window: MetricsWindow,
+    in_window: Integrals,
+    /// CM at the window's start and end, once the run has passed them.
+    start_position: Option<(f64, f64)>,
+    end_position: Option<(f64, f64)>,
+    history: Option<History>,
+    point: Point,
+    phi_ref: Vec<f64>,
+    torques: Vec<f64>,
+}
+
+impl MetricsAccumulator {
+    /// An accumulator for `window` on a model of `links` links. With
+    /// `may_end_early` (the model has event functions, one of which may end
+    /// the run) it also keeps the integrals of the last `window.periods`
+    /// whole gait periods of period `period` (s), for the rule of
+    /// [`EarlyEnd`].
+    pub fn new(window: MetricsWindow, links: usize, may_end_early: bool, period: f64) -> Self {
+        let joints = links - 1;
+        let history = may_end_early.then(|| {
+            let k = window.periods as usize;
+            let with_periods = k > 0 && period.is_finite() && period > 0.0;
+            History {
+                t_start: f64::NAN,
+                start_position: (0.0, 0.0),
+                total: Integrals::new(joints),
+                current: Integrals::new(joints),
+                period,
+                next: None,
+                last_boundary: None,
+                periods: Vec::with_capacity(if with_periods { k } else { 0 }),
+                first: 0,
+            }
+        });
+        MetricsAccumulator {
+            window,
+            in_window: Integrals::new(joints),
+            start_position: None,
+            end_position: None,
+            history,
+            point: Point {
+                forward_velocity: 0.0,
+                errors: vec![0.0; joints],
+                power: 0.0,
+                abs_power: 0.0,
+                torque_sq: 0.0,
+                peak: 0.0,
+                cross_track: None,
+            },
             phi_ref: vec![0.0; joints],
             torques: vec![0.0; joints],
         }
     }
 
+    /// The window the accumulator was made for.
+    pub fn window(&self) -> MetricsWindow {
+        self.window
+    }
+
     /// Called once at the run's start with the initial state.
     /// `prepare(model, t, state)` runs before every evaluation of the
     /// model's torques (it sets the torques of an outside law).
-    pub(crate) fn start(
+    pub fn start(
         &mut self,
         model: &mut SnakeModel,
         t: f64,
         state: &[f64],
         prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
     ) {
+        let layout = model.layout();
+        let position = (state[layout.px()], state[layout.py()]);
+        let window = self.window;
+        if let Some(h) = self.history.as_mut() {
+            h.t_start = t;
+            h.start_position = position;
+            if h.periods.capacity() > 0 {
+                // The first boundary of the grid at or after the start.
+                let span = (window.end - t).max(0.0);
+                let fit = (span / h.period * (1.0 + 1e-12)).floor();
+                let mut j = fit.min(u32::MAX as f64) as u32;
+                while j > 0 && h.boundary(&window, j) < t {
+                    j -= 1;
+                }
+                h.next = Some(j);
+                if h.boundary(&window, j) <= t {
+                    h.pass_boundary(t, position, window.periods as usize);
+                }
+            }
+        }
         if t >= self.window.start {
-            let layout = model.layout();
-            self.start_position = Some((state[layout.px()], state[layout.py()]));
+            self.start_position = Some(position);
             prepare(model, t, state);
-            self.peak_at(model, t, state);
+            let peak = self.peak_at(model, t, state);
+            self.in_window.peak_torque = self.in_window.peak_torque.max(peak);
+            if let Some(h) = self.history.as_mut() {
+                h.total.peak_torque = h.total.peak_torque.max(peak);
+            }
         }
     }
 
     /// Adds the accepted step [`t0`, `t1`]; `dense(t, out)` writes the
-    /// continuous extension at t ∈ [t0, t1]; `scratch` is state-sized.
-    pub(crate) fn add_step(
+    /// continuous extension at t ∈ [t0, t1], `end_state` is the state at
+    /// `t1` itself; `scratch` is state-sized.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_step(
         &mut self,
         model: &mut SnakeModel,
         t0: f64,
         t1: f64,
         mut dense: impl FnMut(f64, &mut [f64]) -> Result<(), SolverError>,
+        end_state: &[f64],
         scratch: &mut [f64],
         prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
     ) -> Result<(), SolverError> {
         let w = self.window;
         let layout = model.layout();
+        // The window's start from the continuous extension, its end from
+        // the step's own end state when it falls there.
+        let mut position_at = |t: f64, scratch: &mut [f64]| -> Result<(f64, f64), SolverError> {
+            if t == t1 && t != w.start {
+                Ok((end_state[layout.px()], end_state[layout.py()]))
+            } else {
+                dense(t, scratch)?;
+                Ok((scratch[layout.px()], scratch[layout.py()]))
+            }
+        };
         if self.start_position.is_none() && t0 <= w.start && w.start <= t1 {
-            dense(w.start, scratch)?;
-            self.start_position = Some((scratch[layout.px()], scratch[layout.py()]));
+            self.start_position = Some(position_at(w.start, scratch)?);
         }
-        let a = t0.max(w.start);
-        let b = t1.min(w.end);
-        if b <= a {
+        if self.end_position.is_none() && t0 <= w.end && w.end <= t1 {
+            self.end_position = Some(position_at(w.end, scratch)?);
+        }
+        drop(position_at);
+        if self.history.is_none() {
+            // The window alone: one piece per step.
+            let a = t0.max(w.start);
+            let b = t1.min(w.end);
+            if b > a {
+                self.add_piece(model, a, b, true, false, &mut dense, scratch, prepare)?;
+                if t1 <= w.end {
+                    self.end_peak(model, t1, &mut dense, scratch, prepare, true, false)?;
+                }
+            }
             return Ok(());
         }
-        let joints = self.tracking.len();
+        // A run that may end early: the step cut at the window's ends and
+        // at the period grid, every piece added to the run's total, the
+        // current period and (inside the window) the window.
+        let mut a = t0;
+        while a < t1 {
+            let h = self.history.as_ref().expect("history");
+            let mut b = t1;
+            let boundary = h.next_boundary(&w).filter(|&tb| tb > a && tb <= t1);
+            if let Some(tb) = boundary {
+                b = tb;
+            }
+            for cut in [w.start, w.end] {
+                if cut > a && cut < b {
+                    b = cut;
+                }
+            }
+            let in_window = a >= w.start && b <= w.end;
+            self.add_piece(model, a, b, in_window, true, &mut dense, scratch, prepare)?;
+            if b == t1 {
+                self.end_peak(model, t1, &mut dense, scratch, prepare, in_window, true)?;
+            }
+            if let Some(tb) = boundary.filter(|&tb| tb == b) {
+                let position = if tb == t1 {
+                    (end_state[layout.px()], end_state[layout.py()])
+                } else {
+                    dense(tb, scratch)?;
+                    (scratch[layout.px()], scratch[layout.py()])
+                };
+                let capacity = w.periods as usize;
+                self.history
+                    .as_mut()
+                    .expect("history")
+                    .pass_boundary(tb, position, capacity);
+            }
+            a = b;
+        }
+        Ok(())
+    }
+
+    /// The peak torque at a step's end `t1` (where the discrete state may
+    /// change, e.g. after an event), for the window and the history.
+    #[allow(clippy::too_many_arguments)]
+    fn end_peak(
+        &mut self,
+        model: &mut SnakeModel,
+        t1: f64,
+        dense: &mut impl FnMut(f64, &mut [f64]) -> Result<(), SolverError>,
+        scratch: &mut [f64],
+        prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
+        in_window: bool,
+        history: bool,
+    ) -> Result<(), SolverError> {
+        dense(t1, scratch)?;
+        prepare(model, t1, scratch);
+        let peak = self.peak_at(model, t1, scratch);
+        if in_window {
+            self.in_window.peak_torque = self.in_window.peak_torque.max(peak);
+        }
+        if let (true, Some(h)) = (history, self.history.as_mut()) {
+            h.total.peak_torque = h.total.peak_torque.max(peak);
+            h.current.peak_torque = h.current.peak_torque.max(peak);
+        }
+        Ok(())
+    }
+
+    /// Three-point Gauss–Legendre on [a, b] into the window's integrals
+    /// (`in_window`) and the history's (`history`).
+    #[allow(clippy::too_many_arguments)]
+    fn add_piece(
+        &mut self,
+        model: &mut SnakeModel,
+        a: f64,
+        b: f64,
+        in_window: bool,
+        history: bool,
+        dense: &mut impl FnMut(f64, &mut [f64]) -> Result<(), SolverError>,
+        scratch: &mut [f64],
+        prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
+    ) -> Result<(), SolverError> {
+        let layout = model.layout();
         for (node, weight) in GAUSS3 {
             let t = a + node * (b - a);
             let wt = weight * (b - a);
             dense(t, scratch)?;
-            self.vt += wt * model.forward_velocity(scratch);
+            let p = &mut self.point;
+            p.forward_velocity = model.forward_velocity(scratch);
             prepare(model, t, scratch);
-            if model.guidance_segment().is_some() {
-                let e = model
+            p.cross_track = model.guidance_segment().map(|_| {
+                model
                     .guidance_output(scratch)
-                    .map_or(0.0, |g| g.cross_track_error);
-                *self.cross_track_sq.get_or_insert(0.0) += wt * e * e;
-            }
+                    .map_or(0.0, |g| g.cross_track_error)
+            });
             // The torques and the references they were computed from, from
             // one evaluation of the gait.
             model.joint_torques_and_references(t, scratch, &mut self.torques, &mut self.phi_ref);
             let theta = &scratch[layout.theta()];
             let rate = &scratch[layout.theta_rate()];
-            let (mut p, mut abs_p, mut u2, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
-            for ((((tracking, phi_ref), &u), theta), rate) in self
-                .tracking
+            let (mut power, mut abs_p, mut u2, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
+            for ((((error, phi_ref), &u), theta), rate) in p
+                .errors
                 .iter_mut()
                 .zip(&self.phi_ref)
                 .zip(&self.torques)
                 .zip(theta.windows(2))
                 .zip(rate.windows(2))
             {
-                let e = phi_ref - (theta[0] - theta[1]);
-                *tracking += wt * e * e;
+                *error = phi_ref - (theta[0] - theta[1]);
                 let pi = u * (rate[0] - rate[1]);
-                p += pi;
+                power += pi;
                 abs_p += pi.abs();
                 u2 += u * u;
                 peak = peak.max(u.abs());
             }
-            self.power += wt * p;
-            self.abs_power += wt * abs_p;
-            self.torque_sq += wt * u2 / joints as f64;
-            self.peak_torque = self.peak_torque.max(peak);
-        }
-        // The step's end inside the window (step ends are where the
-        // discrete state may change, e.g. after an event).
-        if t1 <= w.end {
-            dense(t1, scratch)?;
-            prepare(model, t1, scratch);
-            self.peak_at(model, t1, scratch);
+            p.power = power;
+            p.abs_power = abs_p;
+            p.torque_sq = u2;
+            p.peak = peak;
+            if in_window {
+                self.in_window.add_point(wt, &self.point);
+            }
+            if let (true, Some(h)) = (history, self.history.as_mut()) {
+                h.total.add_point(wt, &self.point);
+                h.current.add_point(wt, &self.point);
+            }
         }
         Ok(())
     }
 
-    /// Whether a run that ended at `t_end` (s) covered part of the window;
-    /// if it ended inside the window, the window is shortened to end there
-    /// (the averages divide by what was covered).
-    pub(crate) fn covered_until(&mut self, t_end: f64) -> bool {
-        if t_end <= self.window.start {
-            return false;
-        }
-        if t_end < self.window.end {
-            self.window.end = t_end;
-            self.window.periods = 0;
-        }
-        true
-    }
-
-    fn peak_at(&mut self, model: &mut SnakeModel, t: f64, state: &[f64]) {
+    fn peak_at(&mut self, model: &mut SnakeModel, t: f64, state: &[f64]) -> f64 {
         model.joint_torques(t, state, &mut self.torques);
-        for &u in &self.torques {
-            self.peak_torque = self.peak_torque.max(u.abs());
-        }
+        self.torques.iter().fold(0.0, |a, &u| a.max(u.abs()))
     }
 
-    /// The metrics, given the run's start and end positions, its final
-    /// state, the largest |py| and the gravity g used for the cost of
-    /// transport (m/s²).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn finish(
+    /// The metrics of a run that started with the CM at `start` and ended
+    /// in `final_state` at `t_end` (s), with the largest |py| and the
+    /// gravity g of the cost of transport (m/s²); `None` when the run
+    /// covered no time at all. A run that ended before the window's end is
+    /// averaged by the rule of [`EarlyEnd`].
+    pub fn metrics(
         &self,
         model: &SnakeModel,
         start: (f64, f64),
+        t_end: f64,
         final_state: &[f64],
         max_abs_py: f64,
         gravity: f64,
-    ) -> Metrics {
-        let w = self.window;
-        let span = w.end - w.start;
+    ) -> Option<Metrics> {
         let layout = model.layout();
         let end = (final_state[layout.px()], final_state[layout.py()]);
+        let w = self.window;
+        let slack = 1e-9 * w.start.abs().max(w.end.abs()).max(1.0);
+        let chosen: (
+            MetricsWindow,
+            std::borrow::Cow<'_, Integrals>,
+            (f64, f64),
+            (f64, f64),
+        );
+        let mut early_end = None;
+        if t_end >= w.end - slack {
+            chosen = (
+                w,
+                std::borrow::Cow::Borrowed(&self.in_window),
+                self.start_position.unwrap_or(start),
+                self.end_position.unwrap_or(end),
+            );
+        } else {
+            early_end = Some(EarlyEnd {
+                scheduled: w,
+                ended_at: t_end,
+            });
+            match &self.history {
+                Some(h) if !h.periods.is_empty() => {
+                    let k = h.periods.len();
+                    let mut sum = Integrals::new(self.point.errors.len());
+                    for i in 0..k {
+                        sum.add(&h.periods[(h.first + i) % k].integrals);
+                    }
+                    let oldest = &h.periods[h.first % k];
+                    let newest = &h.periods[(h.first + k - 1) % k];
+                    chosen = (
+                        MetricsWindow {
+                            start: oldest.start,
+                            end: newest.end,
+                            periods: k as u32,
+                        },
+                        std::borrow::Cow::Owned(sum),
+                        oldest.start_position,
+                        newest.end_position,
+                    );
+                }
+                Some(h) if w.periods > 0 || t_end <= w.start => {
+                    chosen = (
+                        MetricsWindow {
+                            start: h.t_start,
+                            end: t_end,
+                            periods: 0,
+                        },
+                        std::borrow::Cow::Borrowed(&h.total),
+                        h.start_position,
+                        end,
+                    )
+                }
+                _ => {
+                    // No history (a run that cannot end early did), or a
+                    // gait without a period that reached its window: the
+                    // part of the window covered.
+                    if t_end <= w.start {
+                        return None;
+                    }
+                    chosen = (
+                        MetricsWindow {
+                            start: w.start,
+                            end: t_end,
+                            periods: 0,
+                        },
+                        std::borrow::Cow::Borrowed(&self.in_window),
+                        self.start_position.unwrap_or(start),
+                        end,
+                    );
+                }
+            }
+        }
+        let (window, integrals, window_start, window_end) = chosen;
+        let span = window.end - window.start;
+        if !(span > 0.0) {
+            return None;
+        }
         let (dx, dy) = (end.0 - start.0, end.1 - start.1);
         let p = model.robot().params();
-        let window_start = self.start_position.unwrap_or(start);
-        let moved = (end.0 - window_start.0).hypot(end.1 - window_start.1);
+        let moved = (window_end.0 - window_start.0).hypot(window_end.1 - window_start.1);
         let weight = p.links as f64 * p.mass * gravity;
-        let cost_of_transport = Some(self.abs_power / (weight * moved)).filter(|c| c.is_finite());
-        Metrics {
-            window: w,
-            mean_forward_velocity: self.vt / span,
-            rms_tracking_error: self.tracking.iter().map(|v| (v / span).sqrt()).collect(),
+        let i = &*integrals;
+        let cost_of_transport = Some(i.abs_power / (weight * moved)).filter(|c| c.is_finite());
+        Some(Metrics {
+            window,
+            mean_forward_velocity: i.vt / span,
+            rms_tracking_error: i.tracking.iter().map(|v| (v / span).sqrt()).collect(),
             distance: dx.hypot(dy),
             displacement_x: dx,
             final_heading: model.heading(final_state),
             max_abs_py,
-            mean_power: self.power / span,
-            mean_absolute_power: self.abs_power / span,
-            energy: self.abs_power,
+            mean_power: i.power / span,
+            mean_absolute_power: i.abs_power / span,
+            energy: i.abs_power,
             cost_of_transport,
-            rms_torque: (self.torque_sq / span).sqrt(),
-            peak_torque: self.peak_torque,
-            cross_track_error_rms: self.cross_track_sq.map(|v| (v / span).sqrt()),
+            rms_torque: (i.torque_sq / span).sqrt(),
+            peak_torque: i.peak_torque,
+            cross_track_error_rms: i.cross_track_sq.map(|v| (v / span).sqrt()),
             cross_track_error_final: model
                 .guidance_segment()
                 .and_then(|_| model.guidance_output(final_state))
                 .map(|g| g.cross_track_error),
-        }
+            early_end,
+        })
     }
 }
 

@@ -5,8 +5,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::dynamics::{LengthError, Observation, SnakeModel};
 use crate::integrate::{
-    Event, EventAction, EventDirection, Integrator, Method, OdeSystem, SolverError, SolverOptions,
-    SolverStats, StepOutcome, Stepper, WithEvents,
+    Event, EventAction, Integrator, Method, OdeSystem, SolverError, SolverOptions, SolverStats,
+    StepOutcome, Stepper, SystemWrapper, WithEvents,
 };
 use crate::metrics::{
     Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError, STANDARD_GRAVITY,
@@ -62,40 +62,37 @@ struct Governed<'a, L: TorqueLaw + ?Sized> {
     failed: bool,
 }
 
-impl<L: TorqueLaw + ?Sized> OdeSystem for Governed<'_, L> {
-    fn dimension(&self) -> usize {
-        self.model.layout().dimension()
+/// Every hook of the model is forwarded by [`SystemWrapper`]'s one
+/// implementation; the law's torques are set before each evaluation. The
+/// model's analytic Jacobian treats the torques as constant and the law
+/// sees the whole state, so neither the Jacobian nor the independence of
+/// the CM position hold through a law (finite differences are used);
+/// q' = v does.
+impl<L: TorqueLaw + ?Sized> SystemWrapper for Governed<'_, L> {
+    type Inner = SnakeModel;
+    fn inner(&self) -> &SnakeModel {
+        self.model
     }
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+    fn inner_mut(&mut self) -> &mut SnakeModel {
+        self.model
+    }
+    fn prepare(&mut self, t: f64, y: &[f64]) -> bool {
         if self.failed || !self.law.torques(t, y, self.torques) {
             self.failed = true;
-            dydt.fill(f64::NAN);
-            return;
+            return false;
         }
         if self.model.set_external_torques(self.torques).is_err() {
             // The law's torques have n − 1 values by construction.
             self.failed = true;
-            dydt.fill(f64::NAN);
-            return;
+            return false;
         }
-        OdeSystem::rhs(self.model, t, y, dydt);
+        true
     }
-    fn event_count(&self) -> usize {
-        self.model.event_count()
+    fn keeps_jacobian(&self) -> bool {
+        false
     }
-    fn event_values(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
-        self.model.event_values(t, y, g)
-    }
-    fn event_direction(&self, index: usize) -> EventDirection {
-        self.model.event_direction(index)
-    }
-    fn handle_event(&mut self, index: usize, t: f64, y: &mut [f64]) -> EventAction {
-        self.model.handle_event(index, t, y)
-    }
-    // q' = v holds whatever the law; independence of the CM position does
-    // not (the law sees the whole state), so it is not forwarded.
-    fn kinematic_split(&self) -> Option<usize> {
-        self.model.kinematic_split()
+    fn keeps_independence(&self) -> bool {
+        false
     }
 }
 
@@ -215,6 +212,10 @@ pub struct Simulation {
     gravity: f64,
     /// Torques of a [`TorqueLaw`] (n − 1).
     law_torques: Vec<f64>,
+    /// Set when an event with [`EventAction::Stop`] ended the run: the
+    /// time (s). Latched: stepping again is [`SolverError::Stopped`] until
+    /// the state or the guidance is replaced.
+    stopped: Option<f64>,
 }
 
 impl Simulation {
@@ -251,6 +252,7 @@ impl Simulation {
             observation: Observation::new(n),
             gravity: STANDARD_GRAVITY,
             law_torques: vec![0.0; n - 1],
+            stopped: None,
             model,
             stepper,
         })
@@ -333,10 +335,49 @@ impl Simulation {
         self.stepper.set_options(options)
     }
 
-    /// Replaces the state at the current time.
+    /// Replaces the state at the current time. Clears a latched stop
+    /// ([`stopped_at`](Self::stopped_at)).
     pub fn set_state(&mut self, state: &[f64]) -> Result<(), SolverError> {
         let t = self.time();
-        self.stepper.set_state(t, state)
+        self.stepper.set_state(t, state)?;
+        self.stopped = None;
+        Ok(())
+    }
+
+    /// The time (s) at which an event whose action is
+    /// [`EventAction::Stop`] ended the run (the end of a course with
+    /// `guidance.stop_at_end`), if one did. The stop is latched: every
+    /// later [`step`](Self::step), [`advance_to`](Self::advance_to) (and
+    /// their variants) and [`run`](Self::run) is the error
+    /// [`SolverError::Stopped`] and changes nothing, until
+    /// [`set_state`](Self::set_state) or
+    /// [`set_guidance`](Self::set_guidance) (also through
+    /// [`apply_scenario`](Self::apply_scenario) with a changed guidance)
+    /// replaces what ended it.
+    pub fn stopped_at(&self) -> Option<f64> {
+        self.stopped
+    }
+
+    /// [`SolverError::Stopped`] once the run has stopped.
+    fn check_running(&self) -> Result<(), SolverError> {
+        match self.stopped {
+            Some(time) => Err(SolverError::Stopped { time }),
+            None => Ok(()),
+        }
+    }
+
+    /// Latches the stop if the step just taken ended at a stopping event.
+    fn latch(&mut self, outcome: StepOutcome) -> StepOutcome {
+        if let StepOutcome::Event { time, .. } = outcome {
+            if self
+                .stepper
+                .last_event()
+                .is_some_and(|e| e.action == EventAction::Stop)
+            {
+                self.stopped = Some(time);
+            }
+        }
+        outcome
     }
 
     /// Applies a changed scenario to the running simulation without
@@ -351,6 +392,8 @@ impl Simulation {
             return Ok(false);
         }
         self.stepper.set_options(scenario.solver_options())?;
+        // g lives once: the friction's and the cost of transport's.
+        self.set_gravity(scenario.friction.gravity);
         let model = self.model_mut();
         model.set_friction(scenario.friction_model());
         model.set_gait(scenario.serpenoid());
@@ -374,6 +417,7 @@ impl Simulation {
     /// state (the first segment, moved past any whose end the CM is beyond).
     pub fn set_guidance(&mut self, guidance: Option<crate::guidance::Guidance>) {
         self.stepper.invalidate_derivative();
+        self.stopped = None;
         self.model.set_guidance(guidance);
         self.model.reset_guidance(self.stepper.y());
     }
@@ -384,16 +428,25 @@ impl Simulation {
         self.model_mut().set_external_torques(torques)
     }
 
-    /// Takes one accepted adaptive step; returns the new time.
+    /// Takes one accepted adaptive step; returns the new time. After a
+    /// stop, [`SolverError::Stopped`] (see [`stopped_at`](Self::stopped_at)).
     pub fn step(&mut self) -> Result<f64, SolverError> {
-        self.stepper.step(&mut self.model, None)?;
+        self.check_running()?;
+        let outcome = self.stepper.step(&mut self.model, None)?;
+        self.latch(outcome);
         Ok(self.stepper.t())
     }
 
     /// Advances exactly to `t` (s), or to an earlier event whose handler
-    /// ends the run (see [`last_event`](Self::last_event)).
+    /// ends the run (see [`last_event`](Self::last_event) and
+    /// [`stopped_at`](Self::stopped_at)); after such a stop, any further
+    /// advance is [`SolverError::Stopped`].
     pub fn advance_to(&mut self, t: f64) -> Result<(), SolverError> {
-        self.stepper.advance_to(&mut self.model, t).map(|_| ())
+        self.check_running()?;
+        if let Some(event) = self.stepper.advance_to(&mut self.model, t)? {
+            self.stopped = Some(event.time);
+        }
+        Ok(())
     }
 
     /// Like [`advance_to`](Self::advance_to), but takes at most
@@ -403,7 +456,8 @@ impl Simulation {
     /// those `advance_to(t)` would take, so calling again continues the
     /// same sequence.
     pub fn advance_to_within(&mut self, t: f64, max_steps: u64) -> Result<bool, SolverError> {
-        if t < self.time() {
+        self.check_running()?;
+        if !(t >= self.time()) {
             return Err(SolverError::TimeInPast {
                 time: self.time(),
                 requested: t,
@@ -414,8 +468,13 @@ impl Simulation {
             if taken >= max_steps {
                 return Ok(false);
             }
-            self.stepper.step(&mut self.model, Some(t))?;
+            let outcome = self.stepper.step(&mut self.model, Some(t))?;
             taken += 1;
+            if let StepOutcome::Event { .. } = self.latch(outcome) {
+                if self.stopped.is_some() {
+                    return Ok(false);
+                }
+            }
         }
         Ok(true)
     }
@@ -435,6 +494,7 @@ impl Simulation {
         law: &mut L,
     ) -> Result<(), SolverError> {
         self.check_law()?;
+        self.check_running()?;
         self.stepper.invalidate_derivative();
         let mut governed = Governed {
             model: &mut self.model,
@@ -445,13 +505,17 @@ impl Simulation {
         let result = self.stepper.advance_to(&mut governed, t);
         // The derivative stored by the last step includes the law.
         self.stepper.invalidate_derivative();
-        result.map(|_| ())
+        if let Some(event) = result? {
+            self.stopped = Some(event.time);
+        }
+        Ok(())
     }
 
     /// Takes one accepted adaptive step with the torques of `law` (see
     /// [`advance_to_with`](Self::advance_to_with)); returns the new time.
     pub fn step_with<L: TorqueLaw + ?Sized>(&mut self, law: &mut L) -> Result<f64, SolverError> {
         self.check_law()?;
+        self.check_running()?;
         self.stepper.invalidate_derivative();
         let mut governed = Governed {
             model: &mut self.model,
@@ -461,7 +525,8 @@ impl Simulation {
         };
         let result = self.stepper.step(&mut governed, None);
         self.stepper.invalidate_derivative();
-        result.map(|_| self.stepper.t())
+        self.latch(result?);
+        Ok(self.stepper.t())
     }
 
     fn check_law(&self) -> Result<(), SolverError> {
@@ -484,13 +549,18 @@ impl Simulation {
     /// `max_steps` steps are taken per call; returns whether `t` was
     /// passed.
     pub fn step_past(&mut self, t: f64, max_steps: u64) -> Result<bool, SolverError> {
+        self.check_running()?;
         let mut taken = 0;
         while self.time() < t {
             if taken >= max_steps {
                 return Ok(false);
             }
-            self.stepper.step(&mut self.model, None)?;
+            let outcome = self.stepper.step(&mut self.model, None)?;
+            self.latch(outcome);
             taken += 1;
+            if self.stopped.is_some() {
+                return Ok(false);
+            }
         }
         Ok(true)
     }
@@ -601,6 +671,7 @@ impl Simulation {
         cancel: Option<&AtomicBool>,
         mut law: Option<&mut L>,
     ) -> Result<RunReport, RunError<S::Error>> {
+        self.check_running()?;
         let t_start = self.time();
         if times.count() == 0 {
             return Err(SolverError::InvalidOptions("no output times given").into());
@@ -631,7 +702,10 @@ impl Simulation {
         let layout = self.model.layout();
         let start = (self.state()[layout.px()], self.state()[layout.py()]);
         let mut max_abs_py = start.1.abs();
-        let mut metrics = window.map(|w| MetricsAccumulator::new(w, self.model.links()));
+        let may_end_early = self.model.event_count() > 0;
+        let period = self.model.gait().period();
+        let mut metrics =
+            window.map(|w| MetricsAccumulator::new(w, self.model.links(), may_end_early, period));
         if law.is_some() {
             self.stepper.invalidate_derivative();
         }
@@ -717,7 +791,7 @@ impl Simulation {
             }
             max_abs_py = max_abs_py.max(self.state()[layout.py()].abs());
             if let Some(acc) = metrics.as_mut() {
-                let stepper = &mut self.stepper;
+                let stepper = &self.stepper;
                 let torques = &mut self.law_torques;
                 let (t0, t1) = (stepper.t_previous(), stepper.t());
                 acc.add_step(
@@ -725,6 +799,7 @@ impl Simulation {
                     t0,
                     t1,
                     |t, out| stepper.interpolate(t, out),
+                    stepper.y(),
                     &mut self.interpolated,
                     &mut |m: &mut SnakeModel, t: f64, y: &[f64]| {
                         SegmentCut::select(cut, m, t);
@@ -751,15 +826,15 @@ impl Simulation {
             // The last stored derivative includes the law.
             self.stepper.invalidate_derivative();
         }
-        // A run that stopped before its metrics window ended averages over
-        // the part of the window it covered; one that stopped before the
-        // window began has no metrics.
+        // A run that stopped before its metrics window ended is averaged
+        // by the rule of `EarlyEnd` (the accumulator's).
         let t_reached = self.stepper.t();
-        let metrics = metrics.and_then(|mut acc| acc.covered_until(t_reached).then_some(acc));
-        let metrics = metrics.map(|acc| {
-            acc.finish(
+        self.stopped = stopped_at;
+        let metrics = metrics.and_then(|acc| {
+            acc.metrics(
                 &self.model,
                 start,
+                t_reached,
                 self.stepper.y(),
                 max_abs_py,
                 self.gravity,

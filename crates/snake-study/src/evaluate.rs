@@ -31,7 +31,7 @@ use rayon::prelude::*;
 use snake_core::{Scenario, SolverStats};
 
 use crate::run::{run_case, CaseResult};
-use crate::summary::{header_for, row_cells, METRIC_COLUMNS};
+use crate::summary::{header_for, metric_values, row_cells, METRIC_COLUMNS};
 use crate::sweep::{apply_set, key_kind, value_text, KeyKind};
 use crate::{format_number, Error};
 
@@ -273,7 +273,8 @@ pub fn evaluate_points(
         .collect())
 }
 
-/// A point's result from its case result, through the summary row.
+/// A point's result from its case result: its summary row, and its
+/// metrics from the typed [`snake_core::Metrics`].
 fn point_result(
     index: usize,
     values: &[String],
@@ -288,10 +289,17 @@ fn point_result(
     } else {
         PointStatus::Failed
     };
-    let metrics = row[status_col + 1..status_col + 1 + METRIC_COLUMNS.len()]
-        .iter()
-        .map(|cell| cell.parse::<f64>().ok().filter(|v| v.is_finite()))
-        .collect();
+    // The typed metrics, not the row's text read back.
+    let metrics = match &result.outcome {
+        Ok(report) => match &report.metrics {
+            Some(m) => metric_values(m)
+                .iter()
+                .map(|v| v.filter(|x| x.is_finite()))
+                .collect(),
+            None => vec![None; METRIC_COLUMNS.len()],
+        },
+        Err(_) => vec![None; METRIC_COLUMNS.len()],
+    };
     let message = match &result.outcome {
         Ok(_) => String::new(),
         Err(m) => m.clone(),

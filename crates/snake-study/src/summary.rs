@@ -101,6 +101,37 @@ pub fn row(sweep: &Sweep, index: usize, result: &CaseResult) -> Vec<String> {
     row_cells(case.index, &values, sweep.max_joints(), result)
 }
 
+/// The values of the [`METRIC_COLUMNS`] of `m`, in that order (units as
+/// in the summary: m/s, m, rad, W, J, N·m); `None` where the metric has
+/// no value (the cost of transport when the CM did not move, the
+/// cross-track errors without path following). The one place a metric
+/// column is read from [`Metrics`](snake_core::Metrics): the summary
+/// formats these, the optimiser compares them.
+pub fn metric_values(m: &snake_core::Metrics) -> [Option<f64>; METRIC_COUNT] {
+    let max_err = m.rms_tracking_error.iter().cloned().fold(0.0, f64::max);
+    [
+        Some(m.mean_forward_velocity),
+        Some(m.distance),
+        Some(m.displacement_x),
+        Some(m.final_heading),
+        Some(m.max_abs_py),
+        Some(max_err),
+        Some(m.mean_power),
+        Some(m.mean_absolute_power),
+        Some(m.energy),
+        m.cost_of_transport,
+        Some(m.rms_torque),
+        Some(m.peak_torque),
+        m.cross_track_error_rms,
+        m.cross_track_error_final,
+    ]
+}
+
+/// Number of [`METRIC_COLUMNS`].
+pub const METRIC_COUNT: usize = 14;
+
+const _: () = assert!(METRIC_COLUMNS.len() == METRIC_COUNT);
+
 /// A summary row: `case`, the parameter cells, then the status, metrics
 /// (`joints` per-joint columns), window, statistics and message.
 pub fn row_cells(
@@ -117,34 +148,13 @@ pub fn row_cells(
             row.push("ok".into());
             match &report.metrics {
                 Some(m) => {
-                    let max_err = m.rms_tracking_error.iter().cloned().fold(0.0, f64::max);
-                    for v in [
-                        m.mean_forward_velocity,
-                        m.distance,
-                        m.displacement_x,
-                        m.final_heading,
-                        m.max_abs_py,
-                        max_err,
-                        m.mean_power,
-                        m.mean_absolute_power,
-                        m.energy,
-                    ] {
-                        row.push(format_number(v));
-                    }
-                    // Empty when the CM did not move (never inf or NaN).
-                    row.push(m.cost_of_transport.map(format_number).unwrap_or_default());
-                    row.push(format_number(m.rms_torque));
-                    row.push(format_number(m.peak_torque));
-                    // Path following only; empty otherwise.
-                    row.push(
-                        m.cross_track_error_rms
-                            .map(format_number)
-                            .unwrap_or_default(),
-                    );
-                    row.push(
-                        m.cross_track_error_final
-                            .map(format_number)
-                            .unwrap_or_default(),
+                    // Empty cells where a metric has no value (no CoT when
+                    // the CM did not move, no cross-track error without
+                    // path following): never inf or NaN.
+                    row.extend(
+                        metric_values(m)
+                            .iter()
+                            .map(|v| v.map(format_number).unwrap_or_default()),
                     );
                     row.extend(m.rms_tracking_error.iter().map(|&v| format_number(v)));
                     blank(&mut row, joints.saturating_sub(m.rms_tracking_error.len()));

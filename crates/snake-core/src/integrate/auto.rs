@@ -12,6 +12,17 @@ use super::{
 /// quarter, and the switch back comes at most three steps later.
 const CHECK_EVERY: u32 = 4;
 
+/// The shortest stay on a method, in accepted steps, before the run may
+/// switch again (the dwell), before any back-off: see [`AutoSwitch`].
+pub const AUTO_MIN_DWELL_STEPS: u64 = 16;
+
+/// A stay longer than this many dwells is not thrashing: it resets the
+/// back-off of the dwell.
+const DWELL_RESET_FACTOR: u64 = 8;
+
+/// Largest doubling of the dwell (2^20 · 16 steps: beyond any run).
+const MAX_BACKOFF: u32 = 20;
+
 /// Largest state dimension for which `"auto"` hands a stiff run to
 /// Rodas5P; above it the run stays on Dormand–Prince. A Rodas5P step
 /// costs a Jacobian of one right-hand-side evaluation per column and an
@@ -45,6 +56,21 @@ pub const AUTO_MAX_STIFF_DIMENSION: usize = 18;
 ///   threshold; after [`NONSTIFF_STEPS`] consecutive steps below it
 ///   (Dormand–Prince would be stable at the step accuracy allows) the run
 ///   moves back;
+/// * hysteresis by dwell: after a switch, the run stays on the new method
+///   for at least a dwell of accepted steps, [`AUTO_MIN_DWELL_STEPS`] at
+///   first, doubled at every switch that follows a short stay (at most
+///   8 dwells) and reset to the minimum after a long one. A run whose
+///   stiffness comes and goes faster than the test can profit from (the
+///   snake on Coulomb ground, where the smoothed friction stiffens the
+///   system for part of every gait cycle) thus switches O(log N) times in
+///   N steps instead of every few steps: 99 times in 20 s at rtol 1e-6
+///   before, 9 with the dwell (docs/model.md, "Stiffness switching", has
+///   the measurements);
+/// * the test is tolerance-aware by construction: both h·λ on
+///   Dormand–Prince and h·ρ(J) on Rodas5P are taken at the step the
+///   tolerance allows, so at a tight tolerance, where Dormand–Prince's
+///   accuracy-bound step is inside its stability region, it does not
+///   fire;
 /// * a switch happens at the start of the next [`step`](Stepper::step), at
 ///   the current point, so the dense output always belongs to the method
 ///   that took the last step ([`interpolate`](Stepper::interpolate) is
@@ -78,6 +104,10 @@ pub struct AutoSwitch {
     /// move to Rodas5P.
     stiff_allowed: bool,
     switches: u64,
+    /// Accepted steps since the last switch (or the start).
+    steps_since_switch: u64,
+    /// The dwell is [`AUTO_MIN_DWELL_STEPS`] · 2^backoff.
+    backoff: u32,
 }
 
 impl AutoSwitch {
@@ -103,7 +133,15 @@ impl AutoSwitch {
             scratch: vec![0.0; 2 * y0.len()],
             stiff_allowed: y0.len() <= AUTO_MAX_STIFF_DIMENSION,
             switches: 0,
+            steps_since_switch: 0,
+            backoff: 0,
         })
+    }
+
+    /// The current dwell: the fewest accepted steps on a method before the
+    /// next switch.
+    pub fn dwell(&self) -> u64 {
+        AUTO_MIN_DWELL_STEPS << self.backoff
     }
 
     /// The method that took the last step ([`Method::Dopri5`] or
@@ -183,6 +221,12 @@ impl AutoSwitch {
         self.on_stiff = !self.on_stiff;
         self.pending = false;
         self.switches += 1;
+        self.backoff = if self.steps_since_switch > DWELL_RESET_FACTOR * self.dwell() {
+            0
+        } else {
+            (self.backoff + 1).min(MAX_BACKOFF)
+        };
+        self.steps_since_switch = 0;
         Ok(())
     }
 }
@@ -233,13 +277,16 @@ impl Stepper for AutoSwitch {
         };
         if self.on_stiff {
             let outcome = self.stiff.step(system, t_stop).map_err(relabel)?;
+            self.steps_since_switch += 1;
             self.since_check += 1;
             if self.nonstiff_steps > 0 || self.since_check >= CHECK_EVERY {
                 self.since_check = 0;
                 let ratio = self.stiff.stiffness_ratio(&mut self.scratch);
                 if ratio < AUTO_H_LAMBDA {
                     self.nonstiff_steps += 1;
-                    if self.nonstiff_steps >= NONSTIFF_STEPS {
+                    if self.nonstiff_steps >= NONSTIFF_STEPS
+                        && self.steps_since_switch >= self.dwell()
+                    {
                         self.pending = true;
                     }
                 } else {
@@ -249,8 +296,10 @@ impl Stepper for AutoSwitch {
             Ok(outcome)
         } else {
             let outcome = self.explicit.step(system, t_stop).map_err(relabel)?;
+            self.steps_since_switch += 1;
             if self.detector.observe(self.explicit.stiffness_estimate()) == Stiffness::Stiff
                 && self.stiff_allowed
+                && self.steps_since_switch >= self.dwell()
             {
                 self.pending = true;
             }

@@ -56,7 +56,7 @@ mod rosenbrock;
 pub mod rosenbrock_tableau;
 pub mod tableau;
 
-pub use auto::{AutoSwitch, AUTO_MAX_STIFF_DIMENSION};
+pub use auto::{AutoSwitch, AUTO_MAX_STIFF_DIMENSION, AUTO_MIN_DWELL_STEPS};
 pub use dopri5::DormandPrince;
 pub use events::{Event, EventLocator, WithEvents, EVENT_TIME_TOLERANCE};
 pub use rosenbrock::{
@@ -159,6 +159,103 @@ pub trait OdeSystem {
     ) -> bool {
         let _ = (t, y, dydt, rows, jacobian, dfdt);
         false
+    }
+}
+
+/// A system that wraps another and changes only how it is driven (inputs
+/// set before each evaluation, a shifted clock): the model with a torque
+/// law in front ([`crate::Simulation::advance_to_with`]), the Gymnasium
+/// env's drive. Implementing this trait gives the wrapper its
+/// [`OdeSystem`] by one blanket implementation that forwards **every**
+/// hook of [`OdeSystem`] to the inner system, so none can be forgotten
+/// when a hook is added (the test `every_hook_is_forwarded` reads the
+/// trait's hooks from this file and fails if the blanket implementation
+/// lacks one). A wrapper says which of the inner system's claims its
+/// drive keeps: [`keeps_jacobian`](Self::keeps_jacobian) and
+/// [`keeps_independence`](Self::keeps_independence).
+pub trait SystemWrapper {
+    /// The wrapped system.
+    type Inner: OdeSystem + ?Sized;
+    /// The wrapped system.
+    fn inner(&self) -> &Self::Inner;
+    /// The wrapped system, to evaluate it.
+    fn inner_mut(&mut self) -> &mut Self::Inner;
+    /// The inner system's time at the wrapper's time `t` (s): `t` by
+    /// default; a clock offset for a drive that shifts the gait's phase.
+    fn inner_time(&self, t: f64) -> f64 {
+        t
+    }
+    /// Sets the inner system's inputs for an evaluation at (t, y), before
+    /// [`OdeSystem::rhs`] and [`OdeSystem::jacobian`]; `false` aborts the
+    /// evaluation (the derivative is NaN, so the step fails with
+    /// [`SolverError::NonFiniteState`]). Must not allocate. Default: no
+    /// inputs, `true`.
+    fn prepare(&mut self, t: f64, y: &[f64]) -> bool {
+        let _ = (t, y);
+        true
+    }
+    /// Whether the inner system's analytic Jacobian is the wrapper's:
+    /// false when [`prepare`](Self::prepare) makes the inputs depend on
+    /// the state (a feedback law the inner Jacobian does not
+    /// differentiate), so that finite differences are used. Default true.
+    fn keeps_jacobian(&self) -> bool {
+        true
+    }
+    /// Whether the inner system's independence claims
+    /// ([`OdeSystem::is_independent_of`]) hold for the wrapper: false when
+    /// the inputs may depend on any component of the state. Default true.
+    fn keeps_independence(&self) -> bool {
+        true
+    }
+}
+
+/// Every hook forwarded (see [`SystemWrapper`]).
+impl<W: SystemWrapper> OdeSystem for W {
+    fn dimension(&self) -> usize {
+        self.inner().dimension()
+    }
+    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
+        if !self.prepare(t, y) {
+            dydt.fill(f64::NAN);
+            return;
+        }
+        let ti = self.inner_time(t);
+        self.inner_mut().rhs(ti, y, dydt);
+    }
+    fn event_count(&self) -> usize {
+        self.inner().event_count()
+    }
+    fn event_values(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
+        let ti = self.inner_time(t);
+        self.inner_mut().event_values(ti, y, g);
+    }
+    fn event_direction(&self, index: usize) -> EventDirection {
+        self.inner().event_direction(index)
+    }
+    fn handle_event(&mut self, index: usize, t: f64, y: &mut [f64]) -> EventAction {
+        let ti = self.inner_time(t);
+        self.inner_mut().handle_event(index, ti, y)
+    }
+    fn kinematic_split(&self) -> Option<usize> {
+        self.inner().kinematic_split()
+    }
+    fn is_independent_of(&self, index: usize) -> bool {
+        self.keeps_independence() && self.inner().is_independent_of(index)
+    }
+    fn jacobian(
+        &mut self,
+        t: f64,
+        y: &[f64],
+        dydt: &[f64],
+        rows: usize,
+        jacobian: &mut [f64],
+        dfdt: &mut [f64],
+    ) -> bool {
+        if !self.keeps_jacobian() || !self.prepare(t, y) {
+            return false;
+        }
+        let ti = self.inner_time(t);
+        self.inner_mut().jacobian(ti, y, dydt, rows, jacobian, dfdt)
     }
 }
 
@@ -725,6 +822,15 @@ pub enum SolverError {
     /// Options out of range (tolerances ≤ 0, non-finite values …).
     #[error("invalid solver option: {0}")]
     InvalidOptions(&'static str),
+    /// The simulation ended at an event whose action is
+    /// [`EventAction::Stop`] (e.g. the end of a course with
+    /// `guidance.stop_at_end`) and was asked to go on: the stop is latched
+    /// until the state or the guidance is replaced.
+    #[error("the run has ended at t = {} s at an event that stops it (e.g. the end of the course with guidance.stop_at_end); replace the state or the guidance to go on", Compact(*.time))]
+    Stopped {
+        /// Time the run ended (s).
+        time: f64,
+    },
 }
 
 /// Checks the options common to every method: tolerances finite and
@@ -778,5 +884,171 @@ pub(crate) fn next_up(x: f64) -> f64 {
         f64::from_bits(1)
     } else {
         f64::from_bits(x.to_bits() + 1)
+    }
+}
+
+#[cfg(test)]
+mod wrapper_tests {
+    use super::*;
+
+    /// The names of the `fn`s directly inside the block that starts at the
+    /// first occurrence of `opening` in this file.
+    fn functions_in(opening: &str) -> Vec<String> {
+        let source = include_str!("mod.rs");
+        let start = source.find(opening).expect("block") + opening.len();
+        let mut depth = 1;
+        let mut names = Vec::new();
+        let mut rest = &source[start..];
+        while depth > 0 {
+            let next = rest.find(['{', '}', '\n']).expect("closed block");
+            let line_part = &rest[..next];
+            if depth == 1 {
+                if let Some(i) = line_part.find("fn ") {
+                    let name: String = line_part[i + 3..]
+                        .chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect();
+                    if !line_part.trim_start().starts_with("//") {
+                        names.push(name);
+                    }
+                }
+            }
+            match rest.as_bytes()[next] {
+                b'{' => depth += 1,
+                b'}' => depth -= 1,
+                _ => {}
+            }
+            rest = &rest[next + 1..];
+        }
+        names.sort();
+        names.dedup();
+        names
+    }
+
+    /// Every hook of `OdeSystem` has its forwarding in the blanket
+    /// implementation for `SystemWrapper`: adding a hook to the trait
+    /// without forwarding it fails here.
+    #[test]
+    fn every_hook_is_forwarded() {
+        let hooks = functions_in("pub trait OdeSystem {");
+        let forwarded = functions_in("impl<W: SystemWrapper> OdeSystem for W {");
+        assert!(hooks.len() >= 9, "{hooks:?}");
+        assert!(hooks.contains(&"jacobian".to_string()));
+        assert_eq!(hooks, forwarded);
+    }
+
+    /// Counts each hook it is asked, and answers recognisably.
+    #[derive(Default)]
+    struct Recorder {
+        calls: std::collections::BTreeMap<&'static str, f64>,
+    }
+
+    impl Recorder {
+        fn called(&mut self, hook: &'static str, t: f64) {
+            self.calls.insert(hook, t);
+        }
+    }
+
+    impl OdeSystem for Recorder {
+        fn dimension(&self) -> usize {
+            4
+        }
+        fn rhs(&mut self, t: f64, _: &[f64], dydt: &mut [f64]) {
+            self.called("rhs", t);
+            dydt.fill(1.0);
+        }
+        fn event_count(&self) -> usize {
+            3
+        }
+        fn event_values(&mut self, t: f64, _: &[f64], g: &mut [f64]) {
+            self.called("event_values", t);
+            g.fill(2.0);
+        }
+        fn event_direction(&self, _: usize) -> EventDirection {
+            EventDirection::Falling
+        }
+        fn handle_event(&mut self, _: usize, t: f64, _: &mut [f64]) -> EventAction {
+            self.called("handle_event", t);
+            EventAction::Stop
+        }
+        fn kinematic_split(&self) -> Option<usize> {
+            Some(2)
+        }
+        fn is_independent_of(&self, index: usize) -> bool {
+            index == 1
+        }
+        fn jacobian(
+            &mut self,
+            t: f64,
+            _: &[f64],
+            _: &[f64],
+            _: usize,
+            jacobian: &mut [f64],
+            _: &mut [f64],
+        ) -> bool {
+            self.called("jacobian", t);
+            jacobian.fill(3.0);
+            true
+        }
+    }
+
+    struct Shifted {
+        inner: Recorder,
+        prepared: u32,
+    }
+
+    impl SystemWrapper for Shifted {
+        type Inner = Recorder;
+        fn inner(&self) -> &Recorder {
+            &self.inner
+        }
+        fn inner_mut(&mut self) -> &mut Recorder {
+            &mut self.inner
+        }
+        fn inner_time(&self, t: f64) -> f64 {
+            t + 100.0
+        }
+        fn prepare(&mut self, _: f64, _: &[f64]) -> bool {
+            self.prepared += 1;
+            true
+        }
+    }
+
+    /// Each hook answered through the wrapper is the inner system's, at the
+    /// inner system's time.
+    #[test]
+    fn a_wrapper_answers_every_hook_with_the_inner_systems_answer() {
+        let mut w = Shifted {
+            inner: Recorder::default(),
+            prepared: 0,
+        };
+        let y = [0.0; 4];
+        let mut out = [0.0; 4];
+        let mut jac = [0.0; 8];
+        let mut dfdt = [0.0; 4];
+        assert_eq!(w.dimension(), 4);
+        w.rhs(1.0, &y, &mut out);
+        assert_eq!(out, [1.0; 4]);
+        assert_eq!(w.event_count(), 3);
+        let mut g = [0.0; 3];
+        w.event_values(2.0, &y, &mut g);
+        assert_eq!(g, [2.0; 3]);
+        assert_eq!(w.event_direction(0), EventDirection::Falling);
+        assert_eq!(w.handle_event(0, 3.0, &mut out), EventAction::Stop);
+        assert_eq!(w.kinematic_split(), Some(2));
+        assert!(w.is_independent_of(1) && !w.is_independent_of(0));
+        assert!(w.jacobian(4.0, &y, &out, 2, &mut jac, &mut dfdt));
+        assert_eq!(jac, [3.0; 8]);
+        assert_eq!(w.prepared, 2, "prepared before rhs and jacobian");
+        let times: Vec<(&str, f64)> = w.inner.calls.iter().map(|(k, v)| (*k, *v)).collect();
+        assert_eq!(
+            times,
+            vec![
+                ("event_values", 102.0),
+                ("handle_event", 103.0),
+                ("jacobian", 104.0),
+                ("rhs", 101.0)
+            ]
+        );
     }
 }

@@ -49,6 +49,15 @@ impl GaitSection {
     pub(super) fn validate(&self, check: &Check) -> Result<(), ScenarioError> {
         check.finite("gait.amplitude_deg", self.amplitude_deg)?;
         check.finite("gait.angular_frequency", self.angular_frequency)?;
+        if self.angular_frequency.abs() > MAX_ANGULAR_FREQUENCY {
+            return Err(check.invalid(
+                "gait.angular_frequency",
+                fmt_f64(self.angular_frequency),
+                format!(
+                    "must be a number from -{MAX_ANGULAR_FREQUENCY:e} to {MAX_ANGULAR_FREQUENCY:e} rad/s (a gait period of at least 2π/{MAX_ANGULAR_FREQUENCY:e} s)"
+                ),
+            ));
+        }
         check.finite("gait.phase_shift_deg", self.phase_shift_deg)?;
         check.finite("gait.offset_deg", self.offset_deg)
     }
@@ -58,9 +67,8 @@ impl GaitSection {
         Some(match field {
             "kind" => "\"lateral_undulation\" or \"eel_like\"",
             "applied_to" => "\"links\" or \"joints\"",
-            "amplitude_deg" | "angular_frequency" | "phase_shift_deg" | "offset_deg" => {
-                "a finite number"
-            }
+            "amplitude_deg" | "phase_shift_deg" | "offset_deg" => "a finite number",
+            "angular_frequency" => "a number from -1e4 to 1e4",
             _ => return None,
         })
     }

@@ -195,7 +195,7 @@ impl GuidanceSection {
         Ok(match self.kind {
             GuidanceKind::None => None,
             GuidanceKind::Heading => Some(Guidance::heading(
-                self.heading_deg.to_radians(),
+                wrap_degrees(self.heading_deg).to_radians(),
                 gain,
                 max_offset,
             )?),

@@ -105,6 +105,31 @@ pub const MAX_OUTPUT_VALUES: u64 = 200_000_000;
 /// Smallest relative tolerance accepted (a hundred times f64's epsilon).
 pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
 
+/// Largest |ω| of `gait.angular_frequency` (rad/s): a gait period of
+/// 2π/10⁴ s ≈ 0.6 ms. Faster gaits leave no gait period the integrator and
+/// the metrics window can resolve (at ω = 10³⁰⁰ a period is below the
+/// spacing of floating-point times).
+pub const MAX_ANGULAR_FREQUENCY: f64 = 1e4;
+
+/// Largest m·l²/J of a link (`robot.mass`·`robot.half_length`²/`robot.inertia`):
+/// a uniform rod has 3, a dumbbell 1. A link far lighter in rotation makes
+/// the rotational time scale so short that the run cannot finish; the
+/// bound is 10⁶, i.e. J ≥ 10⁻⁶·m·l².
+pub const MAX_MASS_LENGTH_SQUARED_OVER_INERTIA: f64 = 1e6;
+
+/// An angle in degrees reduced to (−360, 360) when it lies outside it,
+/// exactly (the remainder of a division by 360 is exact in floating
+/// point); smaller angles are returned unchanged. A heading of 10³⁰⁰°
+/// converted to radians without it would be a number whose sine and
+/// cosine carry no information.
+pub fn wrap_degrees(angle: f64) -> f64 {
+    if angle.abs() < 360.0 {
+        angle
+    } else {
+        angle % 360.0
+    }
+}
+
 /// A complete, validated description of one run. Every field has the
 /// paper's value by default (`Scenario::default()` is the paper's scenario).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
@@ -273,7 +298,7 @@ impl Scenario {
     /// CM at (px, py), every link at the heading.
     pub fn initial_state(&self, model: &SnakeModel) -> Vec<f64> {
         let i = &self.initial;
-        model.initial_state(i.px, i.py, i.heading_deg.to_radians())
+        model.initial_state(i.px, i.py, wrap_degrees(i.heading_deg).to_radians())
     }
 
     /// The joint controller.

@@ -42,14 +42,30 @@ impl RobotSection {
         }
         check.positive("robot.half_length", self.half_length)?;
         check.positive("robot.mass", self.mass)?;
-        check.positive("robot.inertia", self.inertia)
+        check.positive("robot.inertia", self.inertia)?;
+        let floor =
+            self.mass * self.half_length * self.half_length / MAX_MASS_LENGTH_SQUARED_OVER_INERTIA;
+        if self.inertia < floor {
+            return Err(check.invalid(
+                "robot.inertia",
+                fmt_f64(self.inertia),
+                format!(
+                    "must be ≥ 1e-6·m·l² = {} kg·m² for robot.mass = {} and robot.half_length = {} (m·l²/J at most 1e6; a uniform rod has 3): a link so light in rotation gives time scales too short to integrate",
+                    fmt_f64(floor),
+                    fmt_f64(self.mass),
+                    fmt_f64(self.half_length)
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// What each key accepts, in words.
     pub(super) fn allowed(field: &str) -> Option<&'static str> {
         Some(match field {
             "links" => "an integer from 2 to 10000",
-            "half_length" | "mass" | "inertia" => "a finite number > 0",
+            "half_length" | "mass" => "a finite number > 0",
+            "inertia" => "a finite number > 0 and ≥ 1e-6·mass·half_length²",
             _ => return None,
         })
     }

@@ -35,9 +35,11 @@ impl Scenario {
     ///   replaces γ.
     /// - `friction.ct` or `friction.cn` with `friction.model = "coulomb"`
     ///   (`friction.link_torque = false` is not warned about: it says what
-    ///   the Coulomb model does anyway); `friction.mu_t`, `friction.mu_n`,
-    ///   `friction.gravity` or `friction.smoothing_velocity` with
-    ///   `friction.model = "viscous"`: the model does not use them.
+    ///   the Coulomb model does anyway); `friction.mu_t`, `friction.mu_n`
+    ///   or `friction.smoothing_velocity` with `friction.model =
+    ///   "viscous"`: the model does not use them. (`friction.gravity` is
+    ///   never warned about: with every model it is the g of the cost of
+    ///   transport.)
     ///
     /// `controller.kp` and `kd` with `controller.kind = "external"` are not
     /// warned about: the built-in law does not use them, but a caller's law
@@ -72,7 +74,6 @@ impl Scenario {
             for (key, v, d) in [
                 ("friction.mu_t", f.mu_t, df.mu_t),
                 ("friction.mu_n", f.mu_n, df.mu_n),
-                ("friction.gravity", f.gravity, df.gravity),
                 (
                     "friction.smoothing_velocity",
                     f.smoothing_velocity,
