@@ -56,4 +56,4 @@ pub use io::output;
 pub use metrics::{EarlyEnd, Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError};
 pub use robot::{Robot, RobotError, RobotParams};
 pub use scenario::{Scenario, ScenarioError, ScenarioWarning, ValidScenario};
-pub use simulation::{RunError, RunReport, SampleSink, Simulation, TimeGrid, TorqueLaw};
+pub use simulation::{Drive, RunError, RunReport, SampleSink, Simulation, TimeGrid, TorqueLaw};

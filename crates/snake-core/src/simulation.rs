@@ -96,6 +96,63 @@ impl<L: TorqueLaw + ?Sized> SystemWrapper for Governed<'_, L> {
     }
 }
 
+/// How a caller drives the model between its own updates, for
+/// [`Simulation::advance_driven`]: inputs set before every evaluation (a
+/// feedback law on held references) and the model's clock (a gait whose
+/// phase is kept continuous across a change of ω). The Gymnasium env's
+/// action modes are drives.
+pub trait Drive {
+    /// Sets the model's inputs for an evaluation at (t, state); `false`
+    /// aborts the step (as a non-finite state). Must not allocate.
+    fn prepare(&mut self, model: &mut SnakeModel, t: f64, state: &[f64]) -> bool {
+        let _ = (model, t, state);
+        true
+    }
+    /// The model's time at the simulation's time `t` (s); `t` by default.
+    fn model_time(&self, t: f64) -> f64 {
+        t
+    }
+    /// Whether the model's analytic Jacobian is the driven system's (false
+    /// when [`prepare`](Self::prepare) sets inputs that depend on the
+    /// state). Default true.
+    fn keeps_jacobian(&self) -> bool {
+        true
+    }
+    /// Whether the model's independence of the CM position holds (false
+    /// when the inputs may depend on it). Default true.
+    fn keeps_independence(&self) -> bool {
+        true
+    }
+}
+
+/// The model under a [`Drive`]: every hook forwarded by [`SystemWrapper`].
+struct Driven<'a, D: Drive + ?Sized> {
+    model: &'a mut SnakeModel,
+    drive: &'a mut D,
+}
+
+impl<D: Drive + ?Sized> SystemWrapper for Driven<'_, D> {
+    type Inner = SnakeModel;
+    fn inner(&self) -> &SnakeModel {
+        self.model
+    }
+    fn inner_mut(&mut self) -> &mut SnakeModel {
+        self.model
+    }
+    fn inner_time(&self, t: f64) -> f64 {
+        self.drive.model_time(t)
+    }
+    fn prepare(&mut self, t: f64, y: &[f64]) -> bool {
+        self.drive.prepare(self.model, t, y)
+    }
+    fn keeps_jacobian(&self) -> bool {
+        self.drive.keeps_jacobian()
+    }
+    fn keeps_independence(&self) -> bool {
+        self.drive.keeps_independence()
+    }
+}
+
 /// Receives the samples of [`Simulation::run`].
 pub trait SampleSink {
     /// Error type of the sink (I/O, cancellation …).
@@ -527,6 +584,57 @@ impl Simulation {
         self.stepper.invalidate_derivative();
         self.latch(result?);
         Ok(self.stepper.t())
+    }
+
+    /// Advances to exactly `t` (s) under `drive` (see [`Drive`]), taking at
+    /// most `max_steps` accepted steps. Returns whether `t` was reached:
+    /// `false` when the step limit was hit first, or when an event ended
+    /// the run ([`stopped_at`](Self::stopped_at) then says when; the stop
+    /// is latched as for [`advance_to`](Self::advance_to)). The stored
+    /// derivative is re-evaluated at the start and after the last step
+    /// (the drive may change between calls).
+    pub fn advance_driven<D: Drive + ?Sized>(
+        &mut self,
+        t: f64,
+        max_steps: u64,
+        drive: &mut D,
+    ) -> Result<bool, SolverError> {
+        self.check_running()?;
+        if !(t >= self.time()) {
+            return Err(SolverError::TimeInPast {
+                time: self.time(),
+                requested: t,
+            });
+        }
+        self.stepper.invalidate_derivative();
+        let mut taken = 0;
+        let mut result = Ok(true);
+        while self.time() < t {
+            if taken >= max_steps {
+                result = Ok(false);
+                break;
+            }
+            let mut driven = Driven {
+                model: &mut self.model,
+                drive: &mut *drive,
+            };
+            match self.stepper.step(&mut driven, Some(t)) {
+                Ok(outcome) => {
+                    taken += 1;
+                    self.latch(outcome);
+                    if self.stopped.is_some() {
+                        result = Ok(false);
+                        break;
+                    }
+                }
+                Err(e) => {
+                    result = Err(e);
+                    break;
+                }
+            }
+        }
+        self.stepper.invalidate_derivative();
+        result
     }
 
     fn check_law(&self) -> Result<(), SolverError> {

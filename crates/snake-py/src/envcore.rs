@@ -4,12 +4,13 @@
 //! stepped in parallel) both drive [`EnvCore`], so the two are equal step
 //! for step by construction.
 //!
-//! The physics is the core's: a [`SnakeModel`] (built by
-//! [`Simulation::from_scenario`], so any robot, friction model, gait form and
-//! start the scenario describes) integrated by the core's [`Integrator`]
-//! (the method and solver options of that simulation, with the model's
-//! events located by [`WithEvents`] as the simulation does). What this
-//! module adds is how an action drives the model:
+//! The physics and the run loop are the core's: a [`Simulation`] of the
+//! scenario (any robot, friction model, gait form, start, method and
+//! solver options), advanced over each control interval by
+//! [`Simulation::advance_driven`], which locates the model's events and
+//! latches a stop (an episode on a course with `guidance.stop_at_end`
+//! terminates at the course's end). What this module adds is how an
+//! action drives the model (a [`snake_core::Drive`]):
 //!
 //! * [`ActionMode::Torque`]: u = a · `max_torque`, held over the interval
 //!   (the model's external-torque input);
@@ -24,12 +25,14 @@
 //!
 //! Every interval ends exactly on a multiple of the control interval (the
 //! last integrator step is shortened to land there, since the input changes
-//! there). A solver failure, a non-finite state or a non-finite action ends
+//! there). Reaching the end of a course with `guidance.stop_at_end`
+//! terminates the episode (not an error). A solver failure, a non-finite
+//! state or a non-finite action ends
 //! the episode with an error message; nothing here panics on any input and no
 //! NaN reaches an observation.
 
-use snake_core::integrate::{EventAction, EventDirection, Integrator, Method, Stepper, WithEvents};
-use snake_core::{Controller, OdeSystem, Scenario, Simulation, SnakeModel, SolverOptions};
+use snake_core::integrate::{Method, Stepper};
+use snake_core::{Controller, Drive, Scenario, Simulation, SnakeModel, SolverOptions};
 
 /// Number of gait parameters of [`ActionMode::Gait`]: α, ω, β, γ.
 pub const GAIT_PARAMETERS: usize = 4;
@@ -232,8 +235,9 @@ impl EnvConfig {
     }
 }
 
-/// The model with the env's drive: an [`OdeSystem`] whose right-hand side
-/// is the core model's, with the joint torques of the action mode.
+/// The env's drive of the model (a [`Drive`] of the core's
+/// [`Simulation`], so every hook of the model, its analytic Jacobian
+/// included, reaches the integrator through the core's one forwarding).
 ///
 /// Gait phase: the serpenoid is a function of time, φ_ref(ωt + …). Changing
 /// ω at time t would jump its phase by Δω·t, so the model sees the shifted
@@ -241,14 +245,13 @@ impl EnvConfig {
 /// so that ω'(t + offset') = ω(t + offset): the phase is continuous. Nothing
 /// else in the model depends on time.
 #[derive(Debug, Clone)]
-struct EnvSystem {
-    model: SnakeModel,
-    drive: Drive,
+struct EnvDrive {
+    drive: DriveMode,
     time_offset: f64,
 }
 
 #[derive(Debug, Clone)]
-enum Drive {
+enum DriveMode {
     /// The model's external torques, set per interval.
     Torque,
     /// PD tracking of held references; `u` is scratch.
@@ -262,12 +265,12 @@ enum Drive {
     Gait,
 }
 
-impl EnvSystem {
-    /// Under [`Drive::Targets`], sets the model's external torques to the
-    /// PD law at `state`.
-    fn apply_targets(&mut self, state: &[f64]) {
-        if let Drive::Targets { kp, kd, targets, u } = &mut self.drive {
-            let layout = self.model.layout();
+impl Drive for EnvDrive {
+    /// Under [`DriveMode::Targets`], sets the model's external torques to
+    /// the PD law at `state`.
+    fn prepare(&mut self, model: &mut SnakeModel, _t: f64, state: &[f64]) -> bool {
+        if let DriveMode::Targets { kp, kd, targets, u } = &mut self.drive {
+            let layout = model.layout();
             let theta = &state[layout.theta()];
             let rate = &state[layout.theta_rate()];
             for i in 0..u.len() {
@@ -276,42 +279,19 @@ impl EnvSystem {
                 u[i] = *kp * (targets[i] - phi) - *kd * phi_rate;
             }
             // n − 1 torques by construction (the scratch buffer).
-            let _ = self.model.set_external_torques(u);
+            let _ = model.set_external_torques(u);
         }
+        true
     }
 
-    /// The joint torques the model applies at (t, state) (N·m).
-    fn torques(&mut self, t: f64, state: &[f64], u: &mut [f64]) {
-        self.apply_targets(state);
-        self.model.joint_torques(t + self.time_offset, state, u);
-    }
-}
-
-impl OdeSystem for EnvSystem {
-    fn dimension(&self) -> usize {
-        self.model.layout().dimension()
+    fn model_time(&self, t: f64) -> f64 {
+        t + self.time_offset
     }
 
-    fn rhs(&mut self, t: f64, y: &[f64], dydt: &mut [f64]) {
-        self.apply_targets(y);
-        self.model.rhs(t + self.time_offset, y, dydt);
-    }
-
-    // The model's events (if it has any), at the model's time.
-    fn event_count(&self) -> usize {
-        self.model.event_count()
-    }
-
-    fn event_values(&mut self, t: f64, y: &[f64], g: &mut [f64]) {
-        self.model.event_values(t + self.time_offset, y, g);
-    }
-
-    fn event_direction(&self, index: usize) -> EventDirection {
-        self.model.event_direction(index)
-    }
-
-    fn handle_event(&mut self, index: usize, t: f64, y: &mut [f64]) -> EventAction {
-        self.model.handle_event(index, t + self.time_offset, y)
+    // The model's Jacobian holds its external torques constant: not the
+    // PD law of the targets, whose torques depend on the joint state.
+    fn keeps_jacobian(&self) -> bool {
+        !matches!(self.drive, DriveMode::Targets { .. })
     }
 }
 
@@ -365,12 +345,15 @@ pub struct StepInfo {
 #[derive(Debug, Clone)]
 pub struct EnvCore {
     config: EnvConfig,
-    system: EnvSystem,
-    /// The scenario's gait, restored at reset.
+    /// The core's driver: model, stepper, events, the latched stop.
+    sim: Simulation,
+    drive: EnvDrive,
+    /// The scenario's model, gait, solver options and method, restored at
+    /// reset.
+    model0: SnakeModel,
     gait0: snake_core::Serpenoid,
     options: SolverOptions,
     method: Method,
-    stepper: WithEvents<Integrator>,
     /// The scenario's start state, heading θ̄0 and CM.
     start: Vec<f64>,
     heading0: f64,
@@ -406,7 +389,7 @@ impl EnvCore {
         let drive = match config.action {
             ActionMode::Torque => {
                 model.set_controller(Controller::External);
-                Drive::Torque
+                DriveMode::Torque
             }
             ActionMode::JointTargets => {
                 let (kp, kd) = match *model.controller() {
@@ -422,7 +405,7 @@ impl EnvCore {
                     }
                 };
                 model.set_controller(Controller::External);
-                Drive::Targets {
+                DriveMode::Targets {
                     kp,
                     kd,
                     targets: vec![0.0; joints],
@@ -437,21 +420,18 @@ impl EnvCore {
                             .to_string(),
                     );
                 }
-                Drive::Gait
+                DriveMode::Gait
             }
         };
         let heading0 = model.heading(&start);
         let layout = model.layout();
         let origin = (start[layout.px()], start[layout.py()]);
-        let system = EnvSystem {
-            model,
+        let drive = EnvDrive {
             drive,
             time_offset: 0.0,
         };
-        let stepper = WithEvents::new(
-            Integrator::new(method, &system, 0.0, &start, options).map_err(|e| e.to_string())?,
-            &system,
-        );
+        let sim = Simulation::with_method(model.clone(), 0.0, &start, options, method)
+            .map_err(|e| e.to_string())?;
         let obs_len = observation_len(config.task, joints + 1);
         let action_len = action_len(config.action, joints + 1);
         let dim = start.len();
@@ -461,11 +441,12 @@ impl EnvCore {
                 origin.1 + config.goal_distance.0 * heading0.sin(),
             ),
             config,
-            system,
+            sim,
+            drive,
+            model0: model,
             gait0,
             options,
             method,
-            stepper,
             start,
             heading0,
             origin,
@@ -493,7 +474,7 @@ impl EnvCore {
 
     /// Number of links n.
     pub fn links(&self) -> usize {
-        self.system.model.links()
+        self.sim.model().links()
     }
 
     /// Length of the action vector.
@@ -525,17 +506,22 @@ impl EnvCore {
 
     /// The simulated time of the episode (s).
     pub fn time(&self) -> f64 {
-        self.stepper.t()
+        self.sim.time()
     }
 
     /// The state (θ, p, θ̇, ṗ), as the core lays it out.
     pub fn state(&self) -> &[f64] {
-        self.stepper.y()
+        self.sim.state()
     }
 
     /// The integrator's work in this episode.
     pub fn solver_stats(&self) -> snake_core::SolverStats {
-        self.stepper.stats()
+        self.sim.stats()
+    }
+
+    /// The simulation driving the episode (model, stepper, events).
+    pub fn simulation(&self) -> &Simulation {
+        &self.sim
     }
 
     /// The goal point (m).
@@ -565,7 +551,7 @@ impl EnvCore {
             return Err(format!("random draw {i} = {} is not in [0, 1]", draws[i]));
         }
         let n = self.links();
-        let layout = self.system.model.layout();
+        let layout = self.sim.model().layout();
         let s = self.config.reset_noise_scale;
         self.scratch_state.copy_from_slice(&self.start);
         for (range, noise) in [
@@ -601,29 +587,24 @@ impl EnvCore {
             );
         }
         // The drive back to its start: the scenario's gait, zero inputs.
-        self.system.time_offset = 0.0;
-        self.system.model.set_gait(self.gait0);
-        match &mut self.system.drive {
-            Drive::Torque => {}
-            Drive::Targets { targets, .. } => targets.fill(0.0),
-            Drive::Gait => {}
+        self.drive.time_offset = 0.0;
+        match &mut self.drive.drive {
+            DriveMode::Torque => {}
+            DriveMode::Targets { targets, .. } => targets.fill(0.0),
+            DriveMode::Gait => {}
         }
-        self.scratch_u.fill(0.0);
-        let _ = self.system.model.set_external_torques(&self.scratch_u);
         self.action.fill(0.0);
-        // A fresh stepper: the step-size controller's memory is part of the
-        // trajectory, so an episode must not inherit the last one's.
-        self.stepper = WithEvents::new(
-            Integrator::new(
-                self.method,
-                &self.system,
-                0.0,
-                &self.scratch_state,
-                self.options,
-            )
-            .map_err(|e| e.to_string())?,
-            &self.system,
-        );
+        // A fresh simulation of the scenario's model (its gait, zero
+        // external torques, its guidance from the start): the step-size
+        // controller's memory is part of the trajectory, so an episode must
+        // not inherit the last one's.
+        let mut model = self.model0.clone();
+        model.set_gait(self.gait0);
+        self.scratch_u.fill(0.0);
+        let _ = model.set_external_torques(&self.scratch_u);
+        self.sim =
+            Simulation::with_method(model, 0.0, &self.scratch_state, self.options, self.method)
+                .map_err(|e| e.to_string())?;
         self.steps = 0;
         self.ended = None;
         self.refresh();
@@ -665,30 +646,32 @@ impl EnvCore {
             *slot = a.clamp(-1.0, 1.0);
         }
         let dt = self.config.control_interval;
-        let t_start = self.stepper.t();
+        let t_start = self.sim.time();
         let t_end = self.steps as f64 * dt;
         self.apply_action(t_start);
-        self.stepper.invalidate_derivative();
 
         let before = (self.info.x_position, self.info.y_position);
         let distance_before = self.info.distance_to_goal;
-        let mut taken = 0u64;
-        while self.stepper.t() < t_end {
-            if taken >= self.config.max_solver_steps {
+        let steps_before = self.sim.stats().accepted_steps;
+        let reached = self
+            .sim
+            .advance_driven(t_end, self.config.max_solver_steps, &mut self.drive);
+        let taken = self.sim.stats().accepted_steps - steps_before;
+        let course_ended = match reached {
+            Ok(true) => false,
+            Ok(false) if self.sim.stopped_at().is_some() => true,
+            Ok(false) => {
                 return self.fail(format!(
                     "{} integrator steps did not reach the end of the control interval \
                      (t = {} s of {} s): the system is too stiff to step (e.g. gains too high); \
                      max_solver_steps sets the limit",
                     taken,
-                    self.stepper.t(),
+                    self.sim.time(),
                     t_end
                 ));
             }
-            if let Err(e) = self.stepper.step(&mut self.system, Some(t_end)) {
-                return self.fail(format!("simulation failed: {e}"));
-            }
-            taken += 1;
-        }
+            Err(e) => return self.fail(format!("simulation failed: {e}")),
+        };
         self.scratch_obs.copy_from_slice(&self.observation);
         let previous_info = self.info;
         self.refresh();
@@ -697,7 +680,7 @@ impl EnvCore {
             self.info = previous_info;
             return self.fail(format!(
                 "the state became non-finite at t = {} s",
-                self.stepper.t()
+                self.sim.time()
             ));
         }
         let c = &self.config;
@@ -718,9 +701,15 @@ impl EnvCore {
                 self.ended = Some("the goal was reached".into());
             }
         }
+        if course_ended {
+            self.ended = Some(format!(
+                "the end of the course was reached at t = {} s (guidance.stop_at_end)",
+                self.sim.time()
+            ));
+        }
         StepInfo {
             reward: reward_forward + reward_ctrl + reward_progress + reward_goal,
-            terminated: is_success,
+            terminated: is_success || course_ended,
             reward_forward,
             reward_ctrl,
             reward_progress,
@@ -744,31 +733,31 @@ impl EnvCore {
 
     /// Sets the model's inputs from the clipped action, at time `t`.
     fn apply_action(&mut self, t: f64) {
-        match &mut self.system.drive {
-            Drive::Torque => {
+        match &mut self.drive.drive {
+            DriveMode::Torque => {
                 for (u, a) in self.scratch_u.iter_mut().zip(&self.action) {
                     *u = a * self.config.max_torque;
                 }
-                let _ = self.system.model.set_external_torques(&self.scratch_u);
+                let _ = self.sim.set_external_torques(&self.scratch_u);
             }
-            Drive::Targets { targets, .. } => {
+            DriveMode::Targets { targets, .. } => {
                 for (target, a) in targets.iter_mut().zip(&self.action) {
                     *target = a * self.config.max_joint_angle;
                 }
             }
-            Drive::Gait => {
+            DriveMode::Gait => {
                 let (lo, hi) = (self.config.gait_low, self.config.gait_high);
                 let p: [f64; GAIT_PARAMETERS] =
                     std::array::from_fn(|i| lo[i] + 0.5 * (self.action[i] + 1.0) * (hi[i] - lo[i]));
-                let mut gait = *self.system.model.gait();
+                let mut gait = *self.sim.model().gait();
                 // Keep the phase ω (t + offset) continuous across the change.
-                let phase_time = t + self.system.time_offset;
-                self.system.time_offset = gait.angular_frequency * phase_time / p[1] - t;
+                let phase_time = t + self.drive.time_offset;
+                self.drive.time_offset = gait.angular_frequency * phase_time / p[1] - t;
                 gait.amplitude = p[0];
                 gait.angular_frequency = p[1];
                 gait.phase_shift = p[2];
                 gait.offset = p[3];
-                self.system.model.set_gait(gait);
+                self.sim.model_mut().set_gait(gait);
             }
         }
     }
@@ -791,9 +780,9 @@ impl EnvCore {
     /// Recomputes the observation and the state info from the stepper's
     /// state.
     fn refresh(&mut self) {
-        let t = self.stepper.t();
-        let state = self.stepper.y();
-        let model = &self.system.model;
+        let t = self.sim.time();
+        let state = self.sim.state();
+        let model = self.sim.model();
         let layout = model.layout();
         let n = layout.links;
         let theta = &state[layout.theta()];
@@ -820,8 +809,13 @@ impl EnvCore {
         }
         let forward_velocity = model.forward_velocity(state);
         self.scratch_state.copy_from_slice(state);
-        self.system
-            .torques(t, &self.scratch_state, &mut self.scratch_u);
+        // The torques the model applies at (t, state) (N·m), under the drive.
+        {
+            let model = self.sim.model_mut();
+            self.drive.prepare(model, t, &self.scratch_state);
+            let tm = self.drive.model_time(t);
+            model.joint_torques(tm, &self.scratch_state, &mut self.scratch_u);
+        }
         let power = self
             .scratch_u
             .iter()
@@ -946,6 +940,78 @@ mod tests {
         ((k * 7 + i * 13) as f64 * 0.37).sin()
     }
 
+    /// The paper's robot in the joint form on a 0.3 m course that stops at
+    /// its end.
+    fn short_course(sets: &[&str]) -> Scenario {
+        let mut all = vec![
+            "gait.applied_to=joints",
+            "guidance.kind=path",
+            "guidance.waypoints=[[0,0],[0.3,0]]",
+            "guidance.stop_at_end=true",
+        ];
+        all.extend_from_slice(sets);
+        Scenario::paper().with_overrides_str(&all, "test").unwrap()
+    }
+
+    /// The gait action of the paper's α = 30°, ω = 3 rad/s, β = 60°, γ = 0.
+    fn paper_gait_action(c: &EnvConfig) -> Vec<f64> {
+        let p = [30f64.to_radians(), 3.0, 60f64.to_radians(), 0.0];
+        (0..GAIT_PARAMETERS)
+            .map(|i| 2.0 * (p[i] - c.gait_low[i]) / (c.gait_high[i] - c.gait_low[i]) - 1.0)
+            .collect()
+    }
+
+    #[test]
+    fn an_episode_on_a_course_that_stops_at_its_end_terminates_there() {
+        let c = config(Task::Forward, ActionMode::Gait);
+        let action = paper_gait_action(&c);
+        let mut env = EnvCore::new(&short_course(&[]), c).unwrap();
+        let mut ended = None;
+        for k in 0..1000 {
+            let info = env.step(&action);
+            assert_eq!(info.error, None, "step {k}");
+            if info.terminated {
+                ended = Some(k);
+                break;
+            }
+        }
+        let k = ended.expect("the episode terminates at the course's end");
+        let stop = env.simulation().stopped_at().expect("stopped");
+        assert_eq!(env.time(), stop);
+        assert!(stop > k as f64 * 0.04 && stop <= (k + 1) as f64 * 0.04);
+        // The CM is past the end of the course.
+        assert!(env.state_info().x_position >= 0.3 - 1e-9);
+        let again = env.step(&action);
+        assert!(again.terminated);
+        assert!(again.error.unwrap().contains("course"));
+    }
+
+    /// With the stiff method the env's drive keeps the model's analytic
+    /// Jacobian (forwarded by the core's wrapper), so a Jacobian costs no
+    /// right-hand-side evaluations per column: far fewer evaluations than
+    /// finite differences (2n + 4 = 14 per Jacobian) would take.
+    #[test]
+    fn the_stiff_method_uses_the_analytic_jacobian_through_the_drive() {
+        let s = Scenario::paper()
+            .with_overrides_str(&["solver.method=stiff"], "test")
+            .unwrap();
+        let c = config(Task::Forward, ActionMode::Gait);
+        let action = paper_gait_action(&c);
+        let mut env = EnvCore::new(&s, c).unwrap();
+        for _ in 0..25 {
+            assert_eq!(env.step(&action).error, None);
+        }
+        let stats = env.solver_stats();
+        assert!(stats.jacobian_evaluations > 0);
+        let per_step = stats.rhs_evaluations as f64 / stats.accepted_steps as f64;
+        let per_jacobian_fd =
+            14.0 * stats.jacobian_evaluations as f64 / stats.accepted_steps as f64;
+        assert!(
+            per_step < per_jacobian_fd,
+            "{per_step} evaluations per step: the Jacobian is not the analytic one"
+        );
+    }
+
     #[test]
     fn a_step_allocates_nothing() {
         for action in [
@@ -984,14 +1050,14 @@ mod tests {
             // Same amplitude, phase shift and offset; only omega changes.
             let a = [0.3, omega_action, -0.2, 0.1];
             let t = env.time();
-            let gait = *env.system.model.gait();
-            gait.joint_references(t + env.system.time_offset, &mut before, &mut rates);
+            let gait = *env.sim.model().gait();
+            gait.joint_references(t + env.drive.time_offset, &mut before, &mut rates);
             env.action.copy_from_slice(&a);
             env.apply_action(t);
-            let new = *env.system.model.gait();
+            let new = *env.sim.model().gait();
             if k > 0 {
                 assert_ne!(new.angular_frequency, gait.angular_frequency);
-                new.joint_references(t + env.system.time_offset, &mut after, &mut rates);
+                new.joint_references(t + env.drive.time_offset, &mut after, &mut rates);
                 for (x, y) in before.iter().zip(&after) {
                     assert!((x - y).abs() < 1e-9, "{x} vs {y} at t = {t}");
                 }
@@ -1013,7 +1079,7 @@ mod tests {
             .collect();
         env.reset(&draws).unwrap();
         let state = env.state().to_vec();
-        let layout = env.system.model.layout();
+        let layout = env.sim.model().layout();
         for (range, noise) in [
             (layout.theta(), &draws[..n - 1]),
             (layout.theta_rate(), &draws[n - 1..2 * (n - 1)]),
