@@ -266,3 +266,49 @@ fn a_stiff_step_does_not_allocate() {
         }
     }
 }
+
+/// A run with metrics allocates only when it starts (the accumulator),
+/// never per step: a run over 30 s allocates as often as one over 3 s,
+/// with path following and `stop_at_end` (the per-period history of the
+/// early-end rule) and without.
+#[test]
+fn a_run_with_metrics_allocates_only_at_its_start() {
+    struct Discard;
+    impl snake_core::SampleSink for Discard {
+        type Error = std::convert::Infallible;
+        fn sample(&mut self, _: &snake_core::Observation) -> Result<(), Self::Error> {
+            Ok(())
+        }
+        fn discards_samples(&self) -> bool {
+            true
+        }
+    }
+    for sets in [
+        &[][..],
+        &[
+            "gait.applied_to=joints",
+            "guidance.kind=path",
+            "guidance.waypoints=[[0,0],[1,0],[1,1],[30,1]]",
+            "guidance.stop_at_end=true",
+        ][..],
+    ] {
+        let count = |duration: f64| {
+            let mut all = sets.to_vec();
+            let d = format!("simulation.duration={duration}");
+            all.push(&d);
+            let s = Scenario::paper()
+                .with_overrides_str(&all, "test")
+                .unwrap()
+                .to_valid("test")
+                .unwrap();
+            let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
+            let times = s.output_times();
+            let mut sim = Simulation::from_scenario(&s).unwrap();
+            let (count, report) =
+                allocations_in(|| sim.run(&times, Some(window), &mut Discard).unwrap());
+            assert!(report.metrics.is_some());
+            count
+        };
+        assert_eq!(count(3.0), count(30.0), "{sets:?}");
+    }
+}

@@ -351,6 +351,17 @@ impl Integrals {
         self.peak_torque = self.peak_torque.max(p.peak);
     }
 
+    /// Becomes a copy of `other` (of the same joints), without allocating.
+    fn copy_from(&mut self, other: &Integrals) {
+        self.vt = other.vt;
+        self.tracking.copy_from_slice(&other.tracking);
+        self.power = other.power;
+        self.abs_power = other.abs_power;
+        self.torque_sq = other.torque_sq;
+        self.peak_torque = other.peak_torque;
+        self.cross_track_sq = other.cross_track_sq;
+    }
+
     /// Adds another stretch's integrals (a later, adjacent one).
     fn add(&mut self, other: &Integrals) {
         self.vt += other.vt;
@@ -395,9 +406,11 @@ struct History {
     next: Option<u32>,
     /// The last grid boundary passed and the CM there.
     last_boundary: Option<(f64, (f64, f64))>,
-    /// The last K whole periods, a ring: `periods[(first + i) % K]`.
+    /// The last K whole periods, a ring of K slots allocated up front:
+    /// `periods[(first + i) % K]` for i < `count`.
     periods: Vec<Period>,
     first: usize,
+    count: usize,
 }
 
 impl History {
@@ -417,27 +430,25 @@ impl History {
 
     /// Closes the current period at the boundary `t` with the CM at
     /// `position`.
-    fn pass_boundary(&mut self, t: f64, position: (f64, f64), capacity: usize) {
-        if let Some((start, start_position)) = self.last_boundary {
-            let period = Period {
-                integrals: self.current.clone(),
-                start,
-                end: t,
-                start_position,
-                end_position: position,
-            };
-            if self.periods.len() < capacity {
-                // Capacity reserved up front: no allocation.
-                self.periods.push(period);
-            } else if capacity > 0 {
-                let slot = &mut self.periods[self.first];
-                slot.integrals.clone_from(&period.integrals);
-                slot.start = period.start;
-                slot.end = period.end;
-                slot.start_position = period.start_position;
-                slot.end_position = period.end_position;
+    fn pass_boundary(&mut self, t: f64, position: (f64, f64)) {
+        let capacity = self.periods.len();
+        if let (Some((start, start_position)), true) = (self.last_boundary, capacity > 0) {
+            // The oldest slot when the ring is full, else the next free one;
+            // copied into, so nothing is allocated.
+            let index = if self.count < capacity {
+                self.count += 1;
+                (self.first + self.count - 1) % capacity
+            } else {
+                let i = self.first;
                 self.first = (self.first + 1) % capacity;
-            }
+                i
+            };
+            let slot = &mut self.periods[index];
+            slot.integrals.copy_from(&self.current);
+            slot.start = start;
+            slot.end = t;
+            slot.start_position = start_position;
+            slot.end_position = position;
         }
         self.current.clear();
         self.last_boundary = Some((t, position));
@@ -486,8 +497,18 @@ impl MetricsAccumulator {
                 period,
                 next: None,
                 last_boundary: None,
-                periods: Vec::with_capacity(if with_periods { k } else { 0 }),
+                periods: vec![
+                    Period {
+                        integrals: Integrals::new(joints),
+                        start: 0.0,
+                        end: 0.0,
+                        start_position: (0.0, 0.0),
+                        end_position: (0.0, 0.0),
+                    };
+                    if with_periods { k } else { 0 }
+                ],
                 first: 0,
+                count: 0,
             }
         });
         MetricsAccumulator {
@@ -531,7 +552,7 @@ impl MetricsAccumulator {
         if let Some(h) = self.history.as_mut() {
             h.t_start = t;
             h.start_position = position;
-            if h.periods.capacity() > 0 {
+            if !h.periods.is_empty() {
                 // The first boundary of the grid at or after the start.
                 let span = (window.end - t).max(0.0);
                 let fit = (span / h.period * (1.0 + 1e-12)).floor();
@@ -541,7 +562,7 @@ impl MetricsAccumulator {
                 }
                 h.next = Some(j);
                 if h.boundary(&window, j) <= t {
-                    h.pass_boundary(t, position, window.periods as usize);
+                    h.pass_boundary(t, position);
                 }
             }
         }
@@ -629,11 +650,10 @@ impl MetricsAccumulator {
                     dense(tb, scratch)?;
                     (scratch[layout.px()], scratch[layout.py()])
                 };
-                let capacity = w.periods as usize;
                 self.history
                     .as_mut()
                     .expect("history")
-                    .pass_boundary(tb, position, capacity);
+                    .pass_boundary(tb, position);
             }
             a = b;
         }
@@ -772,14 +792,14 @@ impl MetricsAccumulator {
                 ended_at: t_end,
             });
             match &self.history {
-                Some(h) if !h.periods.is_empty() => {
-                    let k = h.periods.len();
+                Some(h) if h.count > 0 => {
+                    let (k, capacity) = (h.count, h.periods.len());
                     let mut sum = Integrals::new(self.point.errors.len());
                     for i in 0..k {
-                        sum.add(&h.periods[(h.first + i) % k].integrals);
+                        sum.add(&h.periods[(h.first + i) % capacity].integrals);
                     }
-                    let oldest = &h.periods[h.first % k];
-                    let newest = &h.periods[(h.first + k - 1) % k];
+                    let oldest = &h.periods[h.first];
+                    let newest = &h.periods[(h.first + k - 1) % capacity];
                     chosen = (
                         MetricsWindow {
                             start: oldest.start,
