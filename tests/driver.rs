@@ -279,3 +279,20 @@ fn absurd_inertia_and_frequency_fail_at_validation_naming_the_key() {
         .to_valid("t")
         .unwrap();
 }
+
+/// `advance_to(1e308)` is refused after one step (its size tells that the
+/// budget cannot get there) instead of spending the whole step budget;
+/// the simulation then steps on normally.
+#[test]
+fn advance_to_a_huge_time_is_refused_without_spending_the_budget() {
+    let valid = scenario(&[]).to_valid("t").unwrap();
+    let mut sim = Simulation::from_scenario(&valid).unwrap();
+    let err = sim.advance_to(1e308).unwrap_err();
+    assert!(matches!(err, SolverError::Unreachable { .. }), "{err:?}");
+    assert!(err.to_string().contains("solver.max_steps"), "{err}");
+    assert!(sim.stats().accepted_steps <= 1, "{:?}", sim.stats());
+    let t = sim.step().unwrap();
+    assert!(t > 0.0 && sim.stats().accepted_steps <= 2);
+    sim.advance_to(2.0).unwrap();
+    assert_eq!(sim.time(), 2.0);
+}

@@ -498,10 +498,48 @@ impl Simulation {
     /// ends the run (see [`last_event`](Self::last_event) and
     /// [`stopped_at`](Self::stopped_at)); after such a stop, any further
     /// advance is [`SolverError::Stopped`].
+    ///
+    /// A time the step budget cannot reach even if the steps grew a
+    /// thousandfold is refused, once the step size is known (after the
+    /// first step), with [`SolverError::Unreachable`], before the budget is
+    /// spent.
     pub fn advance_to(&mut self, t: f64) -> Result<(), SolverError> {
         self.check_running()?;
-        if let Some(event) = self.stepper.advance_to(&mut self.model, t)? {
-            self.stopped = Some(event.time);
+        crate::integrate::check_stop_time(self.time(), t)?;
+        while self.time() < t || self.stepper.locator().has_pending() {
+            self.check_reachable(t)?;
+            let outcome = self.stepper.step(&mut self.model, Some(t))?;
+            if let StepOutcome::Event { .. } = self.latch(outcome) {
+                if self.stopped.is_some() {
+                    break;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// [`SolverError::Unreachable`] if `t` (s) lies beyond 1000 × the
+    /// remaining step budget at the current step size.
+    fn check_reachable(&self, t: f64) -> Result<(), SolverError> {
+        let h = self.stepper.next_step_size();
+        if !(h > 0.0) {
+            return Ok(());
+        }
+        let s = self.stats();
+        let remaining = self
+            .stepper
+            .options()
+            .max_steps
+            .saturating_sub(s.accepted_steps + s.rejected_steps);
+        let needed = (t - self.time()) / h;
+        if needed > 1000.0 * remaining as f64 {
+            return Err(SolverError::Unreachable {
+                time: self.time(),
+                requested: t,
+                step: h,
+                steps_needed: needed,
+                remaining,
+            });
         }
         Ok(())
     }

@@ -90,6 +90,7 @@ pub fn simulation_error(py: Python<'_>, error: &SolverError) -> PyErr {
         | SolverError::DimensionMismatch { .. } => return PyValueError::new_err(error.to_string()),
         SolverError::NonFiniteEvent { time, .. } => ("non_finite_state", Some(time)),
         SolverError::Stopped { time } => ("stopped", Some(time)),
+        SolverError::Unreachable { .. } => return PyValueError::new_err(error.to_string()),
     };
     let err = SimulationError::new_err(format!("simulation failed: {error}"));
     let instance = err.value(py);

@@ -822,6 +822,22 @@ pub enum SolverError {
     /// Options out of range (tolerances ≤ 0, non-finite values …).
     #[error("invalid solver option: {0}")]
     InvalidOptions(&'static str),
+    /// A requested time so far ahead that the step budget cannot reach it
+    /// even if the steps grew a thousandfold (e.g. `advance_to(1e308)`):
+    /// refused before the budget is spent.
+    #[error("t = {} s cannot be reached from t = {} s: at the current step of {} s that takes about {} steps, more than 1000 × the {remaining} steps left in the budget (solver.max_steps); ask for an earlier time or raise solver.max_steps", Compact(*.requested), Compact(*.time), Compact(*.step), crate::display::Count(*.steps_needed))]
+    Unreachable {
+        /// Time reached (s).
+        time: f64,
+        /// Time requested (s).
+        requested: f64,
+        /// The current step size (s).
+        step: f64,
+        /// Steps needed at that size.
+        steps_needed: f64,
+        /// Steps left in the budget.
+        remaining: u64,
+    },
     /// The simulation ended at an event whose action is
     /// [`EventAction::Stop`] (e.g. the end of a course with
     /// `guidance.stop_at_end`) and was asked to go on: the stop is latched
