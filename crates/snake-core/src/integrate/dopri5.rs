@@ -538,7 +538,10 @@ impl Stepper for DormandPrince {
         if !(t > dense.t_start && t <= dense.t_end + dense.slack()) {
             return Err(dense.outside(t));
         }
-        let t = t.min(dense.t_end);
+        if t >= dense.t_end {
+            // At the step's end (to the slack): nothing to cut.
+            return Ok(());
+        }
         dense.eval(t, &mut self.y)?;
         self.dense.t_end = t;
         self.dense.y_end.copy_from_slice(&self.y);

@@ -359,9 +359,19 @@ pub trait Stepper {
     /// [`t()`](Self::t)] (a few ulps of slack), else
     /// [`SolverError::OutsideLastStep`]: nothing is extrapolated.
     fn interpolate(&self, t: f64, out: &mut [f64]) -> Result<(), SolverError>;
-    /// Cuts the last accepted step at t ∈ (t_previous, t]: t and y become
-    /// the dense output there; the dense output stays valid on the
-    /// shortened span; the stored derivative is invalidated (FSAL).
+    /// Cuts the last accepted step at `t`, the one contract of every
+    /// stepper (`tests/truncate.rs` checks each):
+    ///
+    /// * t ∈ (t_previous, t()): [`t()`](Self::t) becomes t and
+    ///   [`y()`](Self::y) the value [`interpolate`](Self::interpolate)`(t)`
+    ///   gave before, bit for bit; the dense output stays valid and
+    ///   unchanged on [t_previous, t]; the stored derivative is
+    ///   invalidated (FSAL); the step stays counted in the statistics
+    ///   (`stiff_time` loses the part cut off);
+    /// * t = t() (to the few ulps of slack `interpolate` allows): nothing
+    ///   changes, the next step is the one that would have been taken;
+    /// * any other t (at or before t_previous, after t(), NaN):
+    ///   [`SolverError::OutsideLastStep`], and nothing changes.
     fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError>;
     /// Replaces the state: at the current time (a jump, e.g. at an event)
     /// the dense output of the last step stays valid on its span (it

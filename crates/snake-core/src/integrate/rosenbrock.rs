@@ -1059,7 +1059,9 @@ impl Stepper for Rosenbrock {
     /// event, say), the extension stays valid on the shortened step, and f
     /// and J are re-evaluated before the next step.
     fn truncate_last_step(&mut self, t: f64) -> Result<(), SolverError> {
-        if t == self.t {
+        let slack = 4.0 * f64::EPSILON * self.t.abs().max(self.t_old.abs());
+        if t >= self.t && t <= self.t + slack {
+            // At the step's end (to the slack): nothing to cut.
             return Ok(());
         }
         if !(t > self.t_old && t < self.t) {
