@@ -244,17 +244,18 @@ impl EarlyEnd {
         window.periods == 0
     }
 
-    /// The rule's outcome in words, for a summary: e.g. "the run ended at
-    /// t = 61.25 s, before its scheduled metrics window [100, 150] s:
-    /// averaged over the last 9 whole gait periods before the end".
+    /// The rule's outcome in words, for a summary (times to the
+    /// millisecond): e.g. "the run ended at t = 84.728 s, before the end of
+    /// its scheduled metrics window [101.829, 150] s: averaged over the
+    /// last 23 whole gait period(s) before the end, [34.808, 82.979] s".
     pub fn describe(&self, window: &MetricsWindow) -> String {
         let s = self.scheduled;
         let how = if window.periods > 0 {
             format!(
                 "averaged over the last {} whole gait period(s) before the end, [{}, {}] s{}",
                 window.periods,
-                Compact(window.start),
-                Compact(window.end),
+                Ms(window.start),
+                Ms(window.end),
                 if window.periods < s.periods {
                     format!(" (fewer than the {} scheduled: no more fit)", s.periods)
                 } else {
@@ -264,16 +265,27 @@ impl EarlyEnd {
         } else {
             format!(
                 "no whole gait period fits: averaged over [{}, {}] s",
-                Compact(window.start),
-                Compact(window.end)
+                Ms(window.start),
+                Ms(window.end)
             )
         };
         format!(
             "the run ended at t = {} s, before the end of its scheduled metrics window [{}, {}] s: {how}",
-            Compact(self.ended_at),
-            Compact(s.start),
-            Compact(s.end)
+            Ms(self.ended_at),
+            Ms(s.start),
+            Ms(s.end)
         )
+    }
+}
+
+/// A time in seconds to the millisecond, trailing zeros dropped.
+struct Ms(f64);
+
+impl std::fmt::Display for Ms {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let text = format!("{:.3}", self.0);
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        f.write_str(text)
     }
 }
 

@@ -518,8 +518,9 @@ impl Simulation {
         Ok(())
     }
 
-    /// [`SolverError::Unreachable`] if `t` (s) lies beyond 1000 × the
-    /// remaining step budget at the current step size.
+    /// [`SolverError::Unreachable`] if `t` (s) lies beyond 10⁹ × the
+    /// remaining step budget at the current step size (the first steps
+    /// may be 10⁻¹⁰ s and grow fast, so only absurd times are refused).
     fn check_reachable(&self, t: f64) -> Result<(), SolverError> {
         let h = self.stepper.next_step_size();
         if !(h > 0.0) {
@@ -532,7 +533,7 @@ impl Simulation {
             .max_steps
             .saturating_sub(s.accepted_steps + s.rejected_steps);
         let needed = (t - self.time()) / h;
-        if needed > 1000.0 * remaining as f64 {
+        if needed > REACH_FACTOR * remaining as f64 {
             return Err(SolverError::Unreachable {
                 time: self.time(),
                 requested: t,
@@ -1013,6 +1014,10 @@ impl SegmentCut {
         }
     }
 }
+
+/// How far beyond the remaining step budget × the current step a time
+/// must lie to be refused as unreachable.
+const REACH_FACTOR: f64 = 1e9;
 
 /// The type of "no torque law" in [`Simulation::run_cancellable`].
 enum NoLaw {}

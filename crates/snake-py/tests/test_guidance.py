@@ -24,8 +24,11 @@ def test_a_course_from_python_equals_the_cli(cli, paper_toml, tmp_path):
     assert r.stopped_at is not None and 30.0 < r.stopped_at < 120.0
     assert r["t"][-1] == r.stopped_at
     assert r["segment"][-1] == 1.0 and r["segment"][0] == 0.0
-    # The course ends before the default window: no metrics, said plainly.
-    assert r.metrics is None
+    # The course ends before the scheduled window: the metrics are over the
+    # last whole gait periods before the stop (the core's early-end rule).
+    m = r.metrics
+    assert m is not None and m.cross_track_error_rms is not None
+    assert m.window_periods >= 1 and m.window_end <= r.stopped_at
     ours = tmp_path / "py.csv"
     r.to_csv(ours)
     theirs = tmp_path / "cli.csv"

@@ -38,8 +38,8 @@ use crate::{format_number, Error};
 /// How one point ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PointStatus {
-    /// The run completed (its metrics may still be missing, e.g. a run
-    /// that ended before its metrics window).
+    /// The run completed (its metrics may still be missing: a run that
+    /// ended where it began has none).
     Ok,
     /// The point's scenario was invalid, or its run failed or was
     /// interrupted; see [`PointResult::message`].

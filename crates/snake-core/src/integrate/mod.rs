@@ -833,9 +833,9 @@ pub enum SolverError {
     #[error("invalid solver option: {0}")]
     InvalidOptions(&'static str),
     /// A requested time so far ahead that the step budget cannot reach it
-    /// even if the steps grew a thousandfold (e.g. `advance_to(1e308)`):
+    /// even if the steps grew 10⁹-fold (e.g. `advance_to(1e308)`):
     /// refused before the budget is spent.
-    #[error("t = {} s cannot be reached from t = {} s: at the current step of {} s that takes about {} steps, more than 1000 × the {remaining} steps left in the budget (solver.max_steps); ask for an earlier time or raise solver.max_steps", Compact(*.requested), Compact(*.time), Compact(*.step), crate::display::Count(*.steps_needed))]
+    #[error("t = {} s cannot be reached from t = {} s: at the current step of {} s that takes about {} steps, more than 10⁹ × the {remaining} steps left in the budget (solver.max_steps); ask for an earlier time or raise solver.max_steps", Compact(*.requested), Compact(*.time), Compact(*.step), crate::display::Count(*.steps_needed))]
     Unreachable {
         /// Time reached (s).
         time: f64,
