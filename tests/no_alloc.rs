@@ -266,3 +266,84 @@ fn a_stiff_step_does_not_allocate() {
         }
     }
 }
+
+/// The world (pegs from a lattice, a wall, a slope, friction patches)
+/// allocates nothing in a right-hand side, in either formulation and with
+/// every controller, nor in an integrator step with its events.
+#[test]
+fn the_world_does_not_allocate() {
+    let world = r#"
+[friction]
+model = "viscous_coulomb"
+[obstacles.lattice]
+spacing = 0.3
+radius = 0.05
+x = [-3.0, 3.0]
+y = [-3.15, 3.15]
+stagger = true
+[[obstacle]]
+center = [0.2, 0.16]
+radius = 0.1
+[[wall]]
+point = [0.0, -0.5]
+normal = [0.0, 1.0]
+[contact]
+friction = 0.3
+[terrain]
+slope_deg = 5.0
+downhill_deg = 30.0
+[[terrain.patch]]
+shape = "circle"
+center = [0.3, 0.0]
+radius = 0.2
+model = "viscous"
+[[terrain.patch]]
+shape = "half_plane"
+point = [0.0, 0.0]
+normal = [1.0, 1.0]
+mu_n = 0.9
+"#;
+    let base = Scenario::from_toml_str(world, "world").unwrap();
+    for form in ["reduced", "banded"] {
+        for controller in ["pd", "feedback_linearizing"] {
+            let s = base
+                .with_override_str(&format!("solver.dynamics={form}"), "test")
+                .unwrap()
+                .with_override_str(&format!("controller.kind={controller}"), "test")
+                .unwrap();
+            let valid = s.to_valid("test").unwrap();
+            let mut model = valid.build_model();
+            let n = s.robot.links as usize;
+            let mut state = s.initial_state(&model);
+            for i in 0..n {
+                state[i] = 0.4 * (i as f64).sin();
+                state[n + 2 + i] = 0.3 * (i as f64).cos();
+            }
+            let mut dydt = vec![0.0; 2 * n + 4];
+            let mut g = vec![0.0; model.event_count()];
+            let (count, _) = allocations_in(|| {
+                for k in 0..10 {
+                    model.rhs(0.1 * k as f64, &state, &mut dydt);
+                    model.event_values(0.1 * k as f64, &state, &mut g);
+                }
+            });
+            assert_eq!(count, 0, "{form}, {controller}: {count} allocations");
+            assert!(dydt.iter().all(|v| v.is_finite()));
+            assert!(
+                model.world().unwrap().touching(),
+                "the test state touches nothing"
+            );
+            let mut sim = Simulation::from_scenario(&valid).unwrap();
+            sim.advance_to(0.5).unwrap();
+            let (count, _) = allocations_in(|| {
+                for _ in 0..20 {
+                    sim.step().unwrap();
+                }
+            });
+            assert_eq!(
+                count, 0,
+                "{form}, {controller}: {count} allocations in 20 steps"
+            );
+        }
+    }
+}

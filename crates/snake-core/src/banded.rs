@@ -57,6 +57,7 @@
 
 use crate::friction::Friction;
 use crate::robot::RobotParams;
+use crate::world::LinkLoads;
 
 /// Preallocated work space of the banded right-hand side: O(n) memory.
 #[derive(Debug, Clone)]
@@ -246,7 +247,41 @@ impl BandedWorkspace {
     ) -> (f64, f64) {
         self.check_lengths(theta, rate, torques, theta_dd);
         let sums = self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
-        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums, None)
+    }
+
+    /// [`accelerations`](Self::accelerations) in a world
+    /// ([`crate::world`]): each link's ground friction is `loads.friction`
+    /// (in place of `friction`, which is then unused), and the loads' extra
+    /// force at its CM and torque about it are added to f_R and τ_R.
+    ///
+    /// # Panics
+    /// As [`accelerations`](Self::accelerations), and if the loads do not
+    /// have n entries.
+    #[allow(clippy::too_many_arguments)]
+    pub fn accelerations_with_loads(
+        &mut self,
+        params: &RobotParams,
+        loads: &LinkLoads,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        torques: &[f64],
+        theta_dd: &mut [f64],
+    ) -> (f64, f64) {
+        self.check_lengths(theta, rate, torques, theta_dd);
+        self.phase.valid = false;
+        let sums = self.velocities_and_loads(params, loads, theta, rate, cm_velocity);
+        let friction = loads.friction[0];
+        self.accelerations_after_phase(
+            params,
+            &friction,
+            rate,
+            torques,
+            theta_dd,
+            sums,
+            Some(loads),
+        )
     }
 
     /// [`accelerations`](Self::accelerations) right after
@@ -274,7 +309,7 @@ impl BandedWorkspace {
             Some(sums) => sums,
             None => self.velocities_and_friction(params, friction, theta, rate, cm_velocity),
         };
-        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums)
+        self.accelerations_after_phase(params, friction, rate, torques, theta_dd, sums, None)
     }
 
     /// Panics unless `theta`, `rate` and `theta_dd` have n entries and
@@ -291,6 +326,7 @@ impl BandedWorkspace {
     /// The rest of an evaluation once the first phase is in the work space
     /// and returned the total friction force `sums`.
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
     fn accelerations_after_phase(
         &mut self,
         params: &RobotParams,
@@ -299,6 +335,7 @@ impl BandedWorkspace {
         torques: &[f64],
         theta_dd: &mut [f64],
         (sum_fx, sum_fy): (f64, f64),
+        loads: Option<&LinkLoads>,
     ) -> (f64, f64) {
         let n = self.sin.len();
         let (m, j) = (params.mass, params.inertia);
@@ -312,6 +349,13 @@ impl BandedWorkspace {
             *b = (u[1] - u[0]) - c_theta_j * w;
         }
         last[0] = (0.0 - torques[n - 2]) - c_theta_j * rate[n - 1];
+        if let Some(loads) = loads {
+            // Each link's own friction torque, and the world's torques.
+            for i in 0..n {
+                let own = loads.friction[i].link_torque_coefficient() * j;
+                torque[i] += (c_theta_j - own) * rate[i] + loads.torque[i];
+            }
+        }
 
         if params.inertia_ratio() > JOINT_FORCE_MAX_INERTIA_RATIO {
             self.augmented(params, rate, theta_dd);
@@ -355,6 +399,28 @@ impl BandedWorkspace {
         }
     }
 
+    /// The first phase in a world: each link's own friction model, plus
+    /// the loads' extra forces; returns Σ f (N).
+    fn velocities_and_loads(
+        &mut self,
+        params: &RobotParams,
+        loads: &LinkLoads,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+    ) -> (f64, f64) {
+        let m = params.mass;
+        let n = self.sin.len();
+        let (friction, fx, fy) = (&loads.friction[..n], &loads.fx[..n], &loads.fy[..n]);
+        let mut i = 0;
+        self.velocities_and_forces(params, theta, rate, cm_velocity, |s, c, vx, vy| {
+            let (a, b) = friction[i].force(m, s, c, vx, vy);
+            let out = (a + fx[i], b + fy[i]);
+            i += 1;
+            out
+        })
+    }
+
     #[inline(always)]
     fn velocities_and_forces(
         &mut self,
@@ -362,7 +428,7 @@ impl BandedWorkspace {
         theta: &[f64],
         rate: &[f64],
         cm_velocity: (f64, f64),
-        force: impl Fn(f64, f64, f64, f64) -> (f64, f64),
+        mut force: impl FnMut(f64, f64, f64, f64) -> (f64, f64),
     ) -> (f64, f64) {
         let n = self.sin.len();
         let l = params.half_length;
@@ -444,6 +510,60 @@ impl BandedWorkspace {
         joint_accelerations: &[f64],
         torques: &mut [f64],
     ) {
+        self.feedback_linearizing_torques_in(
+            params,
+            friction,
+            None,
+            theta,
+            rate,
+            cm_velocity,
+            joint_accelerations,
+            torques,
+        );
+    }
+
+    /// [`feedback_linearizing_torques`](Self::feedback_linearizing_torques)
+    /// in a world: each link's friction and the extra loads as in
+    /// [`accelerations_with_loads`](Self::accelerations_with_loads).
+    ///
+    /// # Panics
+    /// As [`feedback_linearizing_torques`](Self::feedback_linearizing_torques).
+    #[allow(clippy::too_many_arguments)]
+    pub fn feedback_linearizing_torques_with_loads(
+        &mut self,
+        params: &RobotParams,
+        loads: &LinkLoads,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        joint_accelerations: &[f64],
+        torques: &mut [f64],
+    ) {
+        let friction = loads.friction[0];
+        self.feedback_linearizing_torques_in(
+            params,
+            &friction,
+            Some(loads),
+            theta,
+            rate,
+            cm_velocity,
+            joint_accelerations,
+            torques,
+        );
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn feedback_linearizing_torques_in(
+        &mut self,
+        params: &RobotParams,
+        friction: &Friction,
+        loads: Option<&LinkLoads>,
+        theta: &[f64],
+        rate: &[f64],
+        cm_velocity: (f64, f64),
+        joint_accelerations: &[f64],
+        torques: &mut [f64],
+    ) {
         let n = self.sin.len();
         assert!(
             theta.len() == n
@@ -453,10 +573,18 @@ impl BandedWorkspace {
             "slice lengths must match the number of links"
         );
         let (l, m, j) = (params.half_length, params.mass, params.inertia);
-        let (sum_fx, sum_fy) =
-            self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
-        self.phase
-            .store(params, friction, theta, rate, cm_velocity, (sum_fx, sum_fy));
+        let (sum_fx, sum_fy) = match loads {
+            Some(loads) => {
+                self.phase.valid = false;
+                self.velocities_and_loads(params, loads, theta, rate, cm_velocity)
+            }
+            None => {
+                let sums = self.velocities_and_friction(params, friction, theta, rate, cm_velocity);
+                self.phase
+                    .store(params, friction, theta, rate, cm_velocity, sums);
+                sums
+            }
+        };
         let c_theta = friction.link_torque_coefficient();
         let total_mass = n as f64 * m;
         let (pxdd, pydd) = (sum_fx / total_mass, sum_fy / total_mass);
@@ -520,8 +648,15 @@ impl BandedWorkspace {
                 }
             }
             let (s, co) = (sin[i], cos[i]);
-            let res0 = j * c + c_theta * j * rate[i] + l * s * (h0[0] + next0[0])
+            let (c_theta, extra) = match loads {
+                Some(loads) => (loads.friction[i].link_torque_coefficient(), loads.torque[i]),
+                None => (c_theta, 0.0),
+            };
+            let mut res0 = j * c + c_theta * j * rate[i] + l * s * (h0[0] + next0[0])
                 - l * co * (h0[1] + next0[1]);
+            if loads.is_some() {
+                res0 -= extra;
+            }
             let res1 = j + l * s * (h1[0] + next1[0]) - l * co * (h1[1] + next1[1]);
             inverse_fixed[i] = [res0, 0.0];
             inverse_unit[i] = [res1, 0.0];

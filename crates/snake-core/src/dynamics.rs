@@ -14,6 +14,7 @@ use crate::guidance::{Guidance, GuidanceOutput};
 use crate::integrate::{EventAction, EventDirection, OdeSystem};
 use crate::jacobian::{JacobianWorkspace, TorqueLaw};
 use crate::robot::{Robot, RobotParams};
+use crate::world::{World, WorldSpec};
 
 /// Where each quantity sits in the state vector
 /// x = (θ₁…θₙ, px, py, θ̇₁…θ̇ₙ, ṗx, ṗy) of length 2n + 4.
@@ -157,6 +158,9 @@ pub struct Observation {
     /// Whether the guidance is path following (its CSV row has the
     /// `cross_track_error` and `segment` columns).
     pub guidance_path: bool,
+    /// Σ f_n on each link (N), n, when the world has obstacles or walls;
+    /// empty otherwise.
+    pub contact_normal: Vec<f64>,
 }
 
 impl Observation {
@@ -181,6 +185,7 @@ impl Observation {
             absolute_power: 0.0,
             guidance: None,
             guidance_path: false,
+            contact_normal: Vec::new(),
         }
     }
 }
@@ -312,6 +317,9 @@ pub struct SnakeModel {
     banded: BandedWorkspace,
     /// Work space of the analytic Jacobian ([`crate::jacobian`]).
     jacobian: JacobianWorkspace,
+    /// Obstacles, walls, slope and friction patches ([`crate::world`]);
+    /// `None` for the paper's empty, level, uniform floor.
+    world: Option<Box<World>>,
 }
 
 impl SnakeModel {
@@ -356,6 +364,7 @@ impl SnakeModel {
             formulation,
             scratch: Scratch::new(n, dense, controller.is_model_based()),
             banded: BandedWorkspace::new(n),
+            world: None,
         }
     }
 
@@ -391,7 +400,53 @@ impl SnakeModel {
     /// make it so. A stiff integrator skips the Jacobian columns of
     /// independent components.
     pub fn depends_on_position(&self) -> bool {
-        self.guidance.is_some()
+        self.guidance.is_some() || self.world.as_ref().is_some_and(|w| w.depends_on_position())
+    }
+
+    /// The world (obstacles, walls, slope, friction patches), if any.
+    pub fn world(&self) -> Option<&World> {
+        self.world.as_deref()
+    }
+
+    /// Sets the world ([`crate::world`]); `None`, or a spec that
+    /// [`WorldSpec::is_empty`], is the paper's empty level floor (the model
+    /// then computes exactly as without a world). Allocates the world's
+    /// work space and broad phase.
+    pub fn set_world(&mut self, spec: Option<WorldSpec>) {
+        self.world = spec
+            .filter(|s| !s.is_empty())
+            .map(|s| Box::new(World::new(s, self.robot.params(), self.friction)));
+    }
+
+    /// The world's loads at `state` (friction per link, contact and
+    /// gravity forces), into the world's work space.
+    fn evaluate_world(&mut self, state: &[f64]) {
+        let layout = self.layout();
+        if let Some(world) = self.world.as_deref_mut() {
+            world.evaluate(
+                self.robot.params(),
+                &state[layout.theta()],
+                &state[layout.theta_rate()],
+                (state[layout.px()], state[layout.py()]),
+                (state[layout.vx()], state[layout.vy()]),
+            );
+        }
+    }
+
+    /// Calls `each` with every contact at `state` (link, obstacle or wall,
+    /// point, normal, forces); nothing without obstacles or walls.
+    pub fn contacts_at(&mut self, state: &[f64], each: impl FnMut(crate::world::Contact)) {
+        let layout = self.layout();
+        if let Some(world) = self.world.as_deref_mut() {
+            world.evaluate_with(
+                self.robot.params(),
+                &state[layout.theta()],
+                &state[layout.theta_rate()],
+                (state[layout.px()], state[layout.py()]),
+                (state[layout.vx()], state[layout.vy()]),
+                each,
+            );
+        }
     }
 
     /// The guidance (heading control or path following), if on.
@@ -481,6 +536,9 @@ impl SnakeModel {
     /// Replaces the ground friction.
     pub fn set_friction(&mut self, friction: impl Into<Friction>) {
         self.friction = friction.into();
+        if let Some(world) = self.world.as_deref_mut() {
+            world.set_base_friction(self.friction);
+        }
     }
     /// Gait.
     pub fn gait(&self) -> &Serpenoid {
@@ -685,6 +743,7 @@ impl SnakeModel {
     /// controller's torques, or for feedback linearisation the torques that
     /// realise its commanded accelerations, then the torque limit.
     fn compute_torques(&mut self, t: f64, state: &[f64]) {
+        self.evaluate_world(state);
         let layout = self.layout();
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
@@ -734,8 +793,19 @@ impl SnakeModel {
             out,
         );
         if model_based {
-            match self.formulation {
-                Formulation::Banded => self.banded.feedback_linearizing_torques(
+            match (self.formulation, self.world.as_deref()) {
+                (Formulation::Banded, Some(world)) => {
+                    self.banded.feedback_linearizing_torques_with_loads(
+                        self.robot.params(),
+                        world.loads(),
+                        theta,
+                        rate,
+                        (state[layout.vx()], state[layout.vy()]),
+                        &sc.command,
+                        &mut sc.torques,
+                    )
+                }
+                (Formulation::Banded, None) => self.banded.feedback_linearizing_torques(
                     self.robot.params(),
                     &self.friction,
                     theta,
@@ -768,11 +838,19 @@ impl SnakeModel {
         let c_theta = self.friction.link_torque_coefficient();
         let sc = &mut self.scratch;
         let ml2 = p.mass * l * l;
+        let loads = self.world.as_deref().map(World::loads);
         for i in 0..n {
             let w = ml2 * (sc.sin[i] * sc.v_cos_rate_sq[i] - sc.cos[i] * sc.v_sin_rate_sq[i]);
+            let (c_theta, extra) = match loads {
+                Some(loads) => (loads.friction[i].link_torque_coefficient(), loads.torque[i]),
+                None => (c_theta, 0.0),
+            };
             sc.pfl_bias[i] = -c_theta * j * rate[i]
                 + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i])
                 - w;
+            if loads.is_some() {
+                sc.pfl_bias[i] += extra;
+            }
         }
         cholesky_factor_lower(&mut sc.mass_matrix);
         cholesky_solve_factored(&sc.mass_matrix, &mut sc.pfl_bias);
@@ -829,6 +907,14 @@ impl SnakeModel {
         self.link_positions(state, &mut out.x, &mut out.y);
         out.guidance = self.guidance_output;
         out.guidance_path = self.guidance.as_ref().is_some_and(Guidance::is_path);
+        match self.world.as_deref() {
+            Some(world) if world.spec().has_contacts() => {
+                out.contact_normal.clear();
+                out.contact_normal
+                    .extend_from_slice(world.normal_force_sums());
+            }
+            _ => out.contact_normal.clear(),
+        }
     }
 }
 
@@ -859,8 +945,9 @@ impl OdeSystem for SnakeModel {
 
     /// The analytic Jacobian of [`crate::jacobian`] (both formulations),
     /// up to [`crate::jacobian::ANALYTIC_JACOBIAN_MAX_LINKS`] links and for
-    /// every controller but feedback linearisation; otherwise false (the
-    /// integrator takes finite differences).
+    /// every controller but feedback linearisation, on the empty level
+    /// floor; otherwise false (the integrator takes finite differences:
+    /// the documented fallback whenever the model has a world).
     fn jacobian(
         &mut self,
         t: f64,
@@ -871,6 +958,7 @@ impl OdeSystem for SnakeModel {
         dfdt: &mut [f64],
     ) -> bool {
         if !self.jacobian.is_available()
+            || self.world.is_some()
             || self.controller.is_model_based()
             || y.len() != self.layout().dimension()
         {
@@ -895,24 +983,43 @@ impl OdeSystem for SnakeModel {
     /// One event function with path following: s − L_k on the active
     /// segment (m), rising at its end; none otherwise.
     fn event_count(&self) -> usize {
-        self.guidance.as_ref().map_or(0, Guidance::event_count)
+        self.guidance.as_ref().map_or(0, Guidance::event_count) + self.world_event_count()
     }
 
     fn event_values(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
         let layout = self.layout();
+        let first = self.guidance.as_ref().map_or(0, Guidance::event_count);
         if let (Some(guidance), Some(g0)) = (self.guidance.as_ref(), g.first_mut()) {
             *g0 = guidance.event_value(y[layout.px()], y[layout.py()]);
         }
+        if let Some(world) = self.world.as_deref_mut() {
+            world.event_values(
+                &y[layout.theta()],
+                (y[layout.px()], y[layout.py()]),
+                &mut g[first..],
+            );
+        }
     }
 
-    fn event_direction(&self, _index: usize) -> EventDirection {
-        EventDirection::Rising
+    /// The guidance's event rises; the world's (contact onset and end,
+    /// patch crossings) count both ways.
+    fn event_direction(&self, index: usize) -> EventDirection {
+        if index < self.guidance.as_ref().map_or(0, Guidance::event_count) {
+            EventDirection::Rising
+        } else {
+            EventDirection::Both
+        }
     }
 
     /// The CM reached the end of the active segment: the next segment
     /// becomes active, or the run ends at the end of the last one with
     /// `stop_at_end`.
-    fn handle_event(&mut self, _index: usize, _t: f64, y: &mut [f64]) -> EventAction {
+    fn handle_event(&mut self, index: usize, _t: f64, y: &mut [f64]) -> EventAction {
+        if index >= self.guidance.as_ref().map_or(0, Guidance::event_count) {
+            // A world event only ends the step there: the right-hand side
+            // chooses friction and contacts from the state.
+            return EventAction::Continue;
+        }
         let layout = self.layout();
         let (px, py) = (y[layout.px()], y[layout.py()]);
         let stop = self
@@ -928,6 +1035,14 @@ impl OdeSystem for SnakeModel {
 }
 
 impl SnakeModel {
+    /// The world's event functions ([`World::event_values`]), after the
+    /// guidance's.
+    fn world_event_count(&self) -> usize {
+        self.world
+            .as_deref()
+            .map_or(0, |w| w.event_count(self.links()))
+    }
+
     /// The banded O(n) right-hand side; torques already in the scratch.
     fn rhs_banded(&mut self, state: &[f64], dydt: &mut [f64]) {
         let layout = self.layout();
@@ -940,16 +1055,27 @@ impl SnakeModel {
         } else {
             BandedWorkspace::accelerations
         };
-        let (pxdd, pydd) = accelerations_of(
-            &mut self.banded,
-            self.robot.params(),
-            &self.friction,
-            &state[layout.theta()],
-            &state[layout.theta_rate()],
-            (pvx, pvy),
-            &self.scratch.torques,
-            &mut accelerations[..layout.links],
-        );
+        let (pxdd, pydd) = match self.world.as_deref() {
+            Some(world) => self.banded.accelerations_with_loads(
+                self.robot.params(),
+                world.loads(),
+                &state[layout.theta()],
+                &state[layout.theta_rate()],
+                (pvx, pvy),
+                &self.scratch.torques,
+                &mut accelerations[..layout.links],
+            ),
+            None => accelerations_of(
+                &mut self.banded,
+                self.robot.params(),
+                &self.friction,
+                &state[layout.theta()],
+                &state[layout.theta_rate()],
+                (pvx, pvy),
+                &self.scratch.torques,
+                &mut accelerations[..layout.links],
+            ),
+        };
         rates[..layout.links].copy_from_slice(&state[layout.theta_rate()]);
         rates[layout.links] = pvx;
         rates[layout.links + 1] = pvy;
@@ -987,10 +1113,23 @@ impl SnakeModel {
         sc.link_vy.gemv(-l, kt, &sc.cos_rate, 1.0);
         // Friction forces on every link.
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
+        let loads = self.world.as_deref().map(World::loads);
         for i in 0..n {
-            let (fx, fy) =
-                self.friction
-                    .force(m, sc.sin[i], sc.cos[i], sc.link_vx[i], sc.link_vy[i]);
+            let (fx, fy) = match loads {
+                Some(loads) => {
+                    let (fx, fy) = loads.friction[i].force(
+                        m,
+                        sc.sin[i],
+                        sc.cos[i],
+                        sc.link_vx[i],
+                        sc.link_vy[i],
+                    );
+                    (fx + loads.fx[i], fy + loads.fy[i])
+                }
+                None => self
+                    .friction
+                    .force(m, sc.sin[i], sc.cos[i], sc.link_vx[i], sc.link_vy[i]),
+            };
             sc.force_x[i] = fx;
             sc.force_y[i] = fy;
             sum_fx += fx;
@@ -1023,17 +1162,26 @@ impl SnakeModel {
         let ml2 = m * l * l;
         let rate = &state[layout.theta_rate()];
         let c_theta = self.friction.link_torque_coefficient();
+        let loads = self.world.as_deref().map(World::loads);
         let sc = &mut self.scratch;
         // Right-hand side Dᵀu + τ_R + lSK f_Rx − lCK f_Ry − Wθ̇², with
         // (Wθ̇²)_i = ml²(sin θ_i (V Cθ̇²)_i − cos θ_i (V Sθ̇²)_i) and
-        // τ_R = −c_θ J θ̇.
+        // τ_R = −c_θ J θ̇ (each link's own c_θ and the world's torques in
+        // a world).
         for i in 0..n {
             let dtu = if i < n - 1 { sc.torques[i] } else { 0.0 }
                 - if i > 0 { sc.torques[i - 1] } else { 0.0 };
             let w = ml2 * (sc.sin[i] * sc.v_cos_rate_sq[i] - sc.cos[i] * sc.v_sin_rate_sq[i]);
+            let (c_theta, extra) = match loads {
+                Some(loads) => (loads.friction[i].link_torque_coefficient(), loads.torque[i]),
+                None => (c_theta, 0.0),
+            };
             sc.rhs[i] = dtu - c_theta * j * rate[i]
                 + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i])
                 - w;
+            if loads.is_some() {
+                sc.rhs[i] += extra;
+            }
         }
         cholesky_solve_lower(&mut sc.mass_matrix, &mut sc.rhs);
 

@@ -43,6 +43,7 @@ pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod simulation;
+pub mod world;
 
 pub use control::Controller;
 pub use dynamics::{Formulation, LengthError, Observation, SnakeModel, StateLayout};

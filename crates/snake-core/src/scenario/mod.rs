@@ -42,6 +42,7 @@ mod solver;
 mod valid;
 mod validate;
 mod warnings;
+mod world;
 
 pub use controller::{ControllerKind, ControllerSection};
 pub use file::{read_bounded, read_text_bounded, MAX_INPUT_BYTES};
@@ -63,6 +64,11 @@ pub use valid::ValidScenario;
 pub use validate::allowed_values;
 use validate::Check;
 pub use warnings::ScenarioWarning;
+pub use world::{
+    ContactSection, LatticeSection, ObstacleEntry, ObstaclesSection, PatchEntry, PatchShape,
+    TerrainSection, WallEntry, DEFAULT_LINK_RADIUS, MAX_OBSTACLES, MAX_STIFFNESS,
+    MAX_WALLS_OR_PATCHES,
+};
 
 use std::path::Path;
 
@@ -128,6 +134,19 @@ pub struct Scenario {
     pub initial: InitialSection,
     /// `[guidance]`.
     pub guidance: GuidanceSection,
+    /// `[contact]`: the contact law between links and obstacles or walls.
+    pub contact: ContactSection,
+    /// `[terrain]`: the slope and `[[terrain.patch]]` friction patches.
+    pub terrain: TerrainSection,
+    /// `[[obstacle]]`: circular obstacles (pegs).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub obstacle: Vec<ObstacleEntry>,
+    /// `[obstacles]`: obstacle generators (`[obstacles.lattice]`).
+    #[serde(skip_serializing_if = "ObstaclesSection::is_empty")]
+    pub obstacles: ObstaclesSection,
+    /// `[[wall]]`: half-plane walls.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall: Vec<WallEntry>,
 }
 
 /// Every key a scenario accepts, as `section.key`.
@@ -174,10 +193,16 @@ pub const KEYS: &[&str] = &[
     "guidance.heading_gain",
     "guidance.max_offset_deg",
     "guidance.stop_at_end",
+    "robot.radius",
+    "contact.stiffness",
+    "contact.damping",
+    "contact.friction",
+    "terrain.slope_deg",
+    "terrain.downhill_deg",
 ];
 
 /// The section names.
-const SECTIONS: [&str; 9] = [
+const SECTIONS: [&str; 11] = [
     "robot",
     "friction",
     "gait",
@@ -187,6 +212,8 @@ const SECTIONS: [&str; 9] = [
     "metrics",
     "initial",
     "guidance",
+    "contact",
+    "terrain",
 ];
 
 impl Scenario {
@@ -208,7 +235,7 @@ impl Scenario {
                 value,
                 reason,
             } => ScenarioError::Invalid {
-                source_name: match key_line(text, &key) {
+                source_name: match key_line(text, &key).or_else(|| world::key_line(text, &key)) {
                     Some(line) => format!("{source_name}:{line}"),
                     None => source_name,
                 },
@@ -250,23 +277,7 @@ impl Scenario {
 
     /// The ground friction model (`[friction]`).
     pub fn friction_model(&self) -> Friction {
-        let f = &self.friction;
-        let viscous = ViscousFriction {
-            tangential: f.ct,
-            normal: f.cn,
-            link_torque: f.link_torque,
-        };
-        let coulomb = CoulombFriction {
-            mu_t: f.mu_t,
-            mu_n: f.mu_n,
-            gravity: f.gravity,
-            smoothing_velocity: f.smoothing_velocity,
-        };
-        match f.model {
-            FrictionModel::Viscous => Friction::Viscous(viscous),
-            FrictionModel::Coulomb => Friction::Coulomb(coulomb),
-            FrictionModel::ViscousCoulomb => Friction::ViscousCoulomb(viscous, coulomb),
-        }
+        friction_of(&self.friction)
     }
 
     /// The start (`[initial]`) as a state of `model`: straight, at rest,
@@ -299,6 +310,7 @@ impl Scenario {
         );
         model.set_torque_limit(self.controller.max_torque);
         model.set_guidance(self.guidance_law());
+        model.set_world(self.world_spec());
         model
     }
 
@@ -374,5 +386,25 @@ impl Scenario {
     /// The scenario as TOML text (all keys explicit).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")
+    }
+}
+
+/// The ground friction model of a `[friction]` table.
+fn friction_of(f: &FrictionSection) -> Friction {
+    let viscous = ViscousFriction {
+        tangential: f.ct,
+        normal: f.cn,
+        link_torque: f.link_torque,
+    };
+    let coulomb = CoulombFriction {
+        mu_t: f.mu_t,
+        mu_n: f.mu_n,
+        gravity: f.gravity,
+        smoothing_velocity: f.smoothing_velocity,
+    };
+    match f.model {
+        FrictionModel::Viscous => Friction::Viscous(viscous),
+        FrictionModel::Coulomb => Friction::Coulomb(coulomb),
+        FrictionModel::ViscousCoulomb => Friction::ViscousCoulomb(viscous, coulomb),
     }
 }

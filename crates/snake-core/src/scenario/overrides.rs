@@ -95,8 +95,30 @@ impl Scenario {
         value: Option<toml::Value>,
         source_name: &str,
     ) -> Result<Scenario, ScenarioError> {
-        let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
         let mut table = toml::Table::try_from(self).expect("a scenario always serialises");
+        let shown = value
+            .as_ref()
+            .map_or_else(|| "None".to_string(), value_text);
+        let invalid = |reason: String| ScenarioError::Invalid {
+            source_name: source_name.to_string(),
+            key: key.to_string(),
+            value: shown.clone(),
+            reason,
+        };
+        if let Some(steps) = world::nested_key(key) {
+            // A world key inside a list or a sub-table (`terrain.patch.0.mu_n`).
+            world::set_nested(&mut table, &steps, value).map_err(invalid)?;
+            return toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| {
+                    let mut reason = plain_words(e.message().trim());
+                    if let Some(allowed) = allowed_values(key) {
+                        reason.push_str(&format!("; `{key}` takes {allowed}"));
+                    }
+                    invalid(reason)
+                });
+        }
+        let (section, field) = split_key(key).ok_or_else(|| unknown_key(source_name, key))?;
         let section_table = table
             .get_mut(section)
             .and_then(|v| v.as_table_mut())
@@ -200,7 +222,7 @@ pub fn parse_override(
     if key.is_empty() || raw.is_empty() {
         return Err(malformed());
     }
-    if split_key(key).is_none() {
+    if split_key(key).is_none() && world::nested_key(key).is_none() {
         return Err(unknown_key(source_name, key));
     }
     let value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {

@@ -16,6 +16,9 @@ pub struct RobotSection {
     pub mass: f64,
     /// Link moment of inertia about its CM, J (kg·m²), > 0.
     pub inertia: f64,
+    /// Link radius r for contact with obstacles and walls (m), > 0 and
+    /// below the half length: links are capsules; 0.03.
+    pub radius: f64,
 }
 
 impl Default for RobotSection {
@@ -26,6 +29,7 @@ impl Default for RobotSection {
             half_length: p.half_length,
             mass: p.mass,
             inertia: p.inertia,
+            radius: DEFAULT_LINK_RADIUS,
         }
     }
 }

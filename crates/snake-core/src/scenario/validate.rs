@@ -60,6 +60,7 @@ impl Scenario {
         self.initial.validate(&check)?;
         self.guidance
             .validate(&check, &self.gait, &self.initial, self.robot_length())?;
+        self.validate_world(&check)?;
         let r = &self.robot;
         let s = &self.solver;
         if !(s.rtol.is_finite() && (MIN_RTOL..=1.0).contains(&s.rtol)) {
@@ -222,6 +223,9 @@ impl Scenario {
 
 /// What each key accepts, in words (as in the README's table).
 pub fn allowed_values(key: &str) -> Option<&'static str> {
+    if let Some(allowed) = world::allowed(key) {
+        return Some(allowed);
+    }
     let (section, field) = key.split_once('.')?;
     Some(match section {
         "robot" => RobotSection::allowed(field)?,
