@@ -573,3 +573,89 @@ fn patch_crossings_are_located_and_agree_with_small_steps() {
     // the cost of many rejected steps.)
     assert!(errs.iter().all(|&e| e < 1e-7), "{errs:?}");
 }
+
+/// A passive straight snake on a 10° slope slides into a wall below it
+/// and rests there: the wall then carries the whole downhill weight,
+/// Σ f_n = n m g sin σ, shared by both ends of every link, so over the
+/// window contact_impulse = n m g sin σ (t_b − t_a), contact_time_fraction
+/// = 1, max_penetration = m g sin σ / (2k); on its way down, and on a
+/// viscous slope without walls, work_against_gravity is
+/// −n m g sin σ · (distance downhill over the window).
+#[test]
+fn the_world_metrics_have_their_closed_forms() {
+    use snake_core::run::{run_scenario, RunOptions};
+    struct Discard;
+    impl snake_core::SampleSink for Discard {
+        type Error = std::convert::Infallible;
+        fn sample(&mut self, _: &snake_core::Observation) -> Result<(), Self::Error> {
+            Ok(())
+        }
+    }
+    let weight = 9.81 * 10f64.to_radians().sin(); // m g sin σ, m = 1
+    let mut s = passive(10.0, -90.0, "ct = 0.5\ncn = 3.0");
+    s.wall.push(snake_core::scenario::WallEntry {
+        point: [0.0, -0.031],
+        normal: [0.0, 1.0],
+    });
+    s.simulation.duration = 20.0;
+    let done = run_scenario(
+        &s.to_valid("test").unwrap(),
+        &RunOptions::default(),
+        &mut Discard,
+    )
+    .unwrap();
+    let m = done.report.metrics.unwrap();
+    let w = m.world.unwrap();
+    let span = m.window.end - m.window.start;
+    assert!(
+        (w.contact_impulse - 5.0 * weight * span).abs() < 1e-6 * w.contact_impulse,
+        "{w:?}"
+    );
+    assert!((w.contact_time_fraction - 1.0).abs() < 1e-12, "{w:?}");
+    let rest = weight / (2.0 * s.contact.stiffness);
+    // The approach overshoots the rest penetration: at most by the
+    // undamped, frictionless bound v₀ √(m/2k), v₀ = √(2 g sin σ · 1 mm)
+    // the speed after the 1-mm gap.
+    let overshoot = (2.0 * weight * 0.001f64).sqrt() * (1.0 / (2.0 * s.contact.stiffness)).sqrt();
+    assert!(
+        w.max_penetration > rest && w.max_penetration < rest + overshoot,
+        "{w:?} vs {rest} + {overshoot}"
+    );
+    // At rest against the wall: no work against gravity over the window.
+    assert!(w.work_against_gravity.abs() < 1e-9, "{w:?}");
+
+    // Sliding down a viscous slope at the terminal velocity g sin σ / cn.
+    let s = passive(10.0, -90.0, "ct = 0.5\ncn = 3.0");
+    let done = run_scenario(
+        &s.to_valid("test").unwrap(),
+        &RunOptions::default(),
+        &mut Discard,
+    )
+    .unwrap();
+    let m = done.report.metrics.unwrap();
+    let w = m.world.unwrap();
+    let expect = -5.0 * weight * (weight / 3.0) * (m.window.end - m.window.start);
+    assert!(
+        (w.work_against_gravity - expect).abs() < 1e-6 * expect.abs(),
+        "{} vs {expect}",
+        w.work_against_gravity
+    );
+    assert_eq!(
+        (
+            w.contact_impulse,
+            w.contact_time_fraction,
+            w.max_penetration
+        ),
+        (0.0, 0.0, 0.0)
+    );
+    // The paper's flat floor has no world metrics.
+    let mut p = Scenario::paper();
+    p.simulation.duration = 3.0;
+    let done = run_scenario(
+        &p.to_valid("test").unwrap(),
+        &RunOptions::default(),
+        &mut Discard,
+    )
+    .unwrap();
+    assert!(done.report.metrics.unwrap().world.is_none());
+}

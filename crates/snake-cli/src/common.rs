@@ -92,11 +92,17 @@ fn load_scenario_quietly(path: &Path, overrides: &[String]) -> Result<Scenario, 
 pub fn select_columns(scenario: &Scenario, list: Option<&str>) -> Result<ColumnSelection, Failure> {
     let links = scenario.robot.links as usize;
     let guidance = scenario.guidance_columns();
-    match list {
-        None => Ok(ColumnSelection::all(links, guidance)),
+    let selection = match list {
+        None => ColumnSelection::all(links, guidance),
         Some(list) => ColumnSelection::parse(list, links, guidance)
-            .map_err(|e| Failure::input(format!("--columns: {e}"))),
-    }
+            .map_err(|e| Failure::input(format!("--columns: {e}")))?,
+    };
+    // Obstacles or walls: the `contact_fn_*` columns after the others.
+    Ok(if scenario.has_contacts() {
+        selection.with_contact_columns(links, list.is_none())
+    } else {
+        selection
+    })
 }
 
 /// A CSV estimated above this many bytes gets a warning before the run.

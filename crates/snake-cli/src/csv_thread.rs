@@ -39,7 +39,13 @@ impl ThreadedCsvSink {
         columns: &ColumnSelection,
     ) -> io::Result<ThreadedCsvSink> {
         let links = model.links();
-        if columns.table_width() != column_count_with(links, GuidanceColumns::of(model)) {
+        let contact_columns = model
+            .world()
+            .filter(|w| w.spec().has_contacts())
+            .map_or(0, |_| links);
+        if columns.table_width()
+            != column_count_with(links, GuidanceColumns::of(model)) + contact_columns
+        {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
                 "the column selection is of another table than the model's",

@@ -248,6 +248,15 @@ impl Summary {
                     "  cross-track error: RMS {rms:.6} m over the window, final {last:.6} m\n"
                 ));
             }
+            if let Some(w) = m.world {
+                text.push_str(&format!(
+                    "  contact impulse {:.6} N·s, in contact {:.1} % of the window, max penetration {:.3e} m, work against gravity {:.6} J\n",
+                    w.contact_impulse,
+                    100.0 * w.contact_time_fraction,
+                    w.max_penetration,
+                    w.work_against_gravity
+                ));
+            }
         }
         text
     }

@@ -433,6 +433,13 @@ impl SnakeModel {
         }
     }
 
+    /// The world evaluated at `state` (its loads, normal forces and
+    /// penetration), `None` without a world.
+    pub(crate) fn world_at(&mut self, state: &[f64]) -> Option<&World> {
+        self.evaluate_world(state);
+        self.world.as_deref()
+    }
+
     /// Calls `each` with every contact at `state` (link, obstacle or wall,
     /// point, normal, forces); nothing without obstacles or walls.
     pub fn contacts_at(&mut self, state: &[f64], each: impl FnMut(crate::world::Contact)) {

@@ -197,6 +197,10 @@ pub struct Metrics {
     /// The cross-track error e at the end of the run (m), with path
     /// following; `None` otherwise.
     pub cross_track_error_final: Option<f64>,
+    /// Obstacles, walls, slope: `contact_impulse`,
+    /// `contact_time_fraction`, `max_penetration`, `work_against_gravity`
+    /// ([`crate::world::WorldMetrics`]); `None` without a world.
+    pub world: Option<crate::world::WorldMetrics>,
 }
 
 impl Metrics {
@@ -225,6 +229,8 @@ pub(crate) struct MetricsAccumulator {
     cross_track_sq: Option<f64>,
     phi_ref: Vec<f64>,
     torques: Vec<f64>,
+    /// The world's metrics (issue 26), when the model has a world.
+    world: Option<crate::world::WorldAccumulator>,
 }
 
 impl MetricsAccumulator {
@@ -242,6 +248,7 @@ impl MetricsAccumulator {
             cross_track_sq: None,
             phi_ref: vec![0.0; joints],
             torques: vec![0.0; joints],
+            world: None,
         }
     }
 
@@ -255,6 +262,11 @@ impl MetricsAccumulator {
         state: &[f64],
         prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
     ) {
+        // World metrics (issue 26).
+        self.world = model.world().map(|_| Default::default());
+        if let Some(w) = self.world.as_mut() {
+            w.sample(model, state, 0.0);
+        }
         if t >= self.window.start {
             let layout = model.layout();
             self.start_position = Some((state[layout.px()], state[layout.py()]));
@@ -282,6 +294,16 @@ impl MetricsAccumulator {
         }
         let a = t0.max(w.start);
         let b = t1.min(w.end);
+        if let Some(world) = self.world.as_mut() {
+            // World metrics (issue 26): the largest penetration over the
+            // whole run, at the step's quadrature points and end.
+            for (node, _) in GAUSS3 {
+                dense(t0 + node * (t1 - t0), scratch)?;
+                world.sample(model, scratch, 0.0);
+            }
+            dense(t1, scratch)?;
+            world.sample(model, scratch, 0.0);
+        }
         if b <= a {
             return Ok(());
         }
@@ -290,6 +312,9 @@ impl MetricsAccumulator {
             let t = a + node * (b - a);
             let wt = weight * (b - a);
             dense(t, scratch)?;
+            if let Some(world) = self.world.as_mut() {
+                world.sample(model, scratch, wt); // issue 26
+            }
             self.vt += wt * model.forward_velocity(scratch);
             prepare(model, t, scratch);
             if model.guidance_segment().is_some() {
@@ -397,6 +422,13 @@ impl MetricsAccumulator {
                 .guidance_segment()
                 .and_then(|_| model.guidance_output(final_state))
                 .map(|g| g.cross_track_error),
+            world: self.world.as_ref().map(|a| {
+                a.finish(
+                    model,
+                    span,
+                    (end.0 - window_start.0, end.1 - window_start.1),
+                )
+            }),
         }
     }
 }

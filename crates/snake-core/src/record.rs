@@ -236,6 +236,21 @@ impl ColumnSelection {
         })
     }
 
+    /// The selection for the table with the `contact_fn_1 … contact_fn_n`
+    /// columns (Σ f_n on each link, N) after all the others, as a scenario
+    /// with obstacles or walls writes it: for the whole table
+    /// (`all = true`) they are selected too; otherwise only the table
+    /// grows by their n columns (a `--columns` list does not name them).
+    pub fn with_contact_columns(mut self, links: usize, all: bool) -> ColumnSelection {
+        if all {
+            self.names
+                .extend((1..=links).map(|i| format!("contact_fn_{i}")));
+            self.indices.extend(self.width..self.width + links);
+        }
+        self.width += links;
+        self
+    }
+
     /// The selected columns' names, in output order.
     pub fn names(&self) -> &[String] {
         &self.names
@@ -388,7 +403,8 @@ impl<W: Write> CsvWriter<W> {
 
     /// Appends one row.
     pub fn write(&mut self, obs: &Observation) -> io::Result<()> {
-        self.write_values(obs.row_values())
+        // The contact columns (none without obstacles or walls) last.
+        self.write_values(obs.row_values().chain(obs.contact_normal.iter().copied()))
     }
 
     /// Appends one row given as its values in column order (as

@@ -357,6 +357,12 @@ impl Simulation {
         model.set_controller(scenario.joint_controller());
         model.set_torque_limit(scenario.controller.max_torque);
         model.set_formulation(scenario.formulation());
+        // The world (issue 26): rebuilt only when it changed.
+        let world = scenario.world_spec();
+        if world.as_ref() != model.world().map(crate::world::World::spec) {
+            model.set_world(world);
+            self.stepper.invalidate_derivative();
+        }
         // Guidance: an unchanged law keeps its active segment; a changed
         // one starts on its path from the current state.
         let mut law = scenario.guidance_law();

@@ -375,6 +375,13 @@ impl PyScenario {
                     None => Ok(py.None().into_bound(py)),
                 }
             }
+            // A world key inside a list or the lattice (`terrain.patch.0.mu_n`).
+            _ if snake_core::scenario::is_nested_key(key) => {
+                match snake_core::scenario::nested_value(&self.inner, key) {
+                    Some(v) => py_value(py, &v),
+                    None => Ok(py.None().into_bound(py)),
+                }
+            }
             _ => {
                 let error = self
                     .inner

@@ -34,6 +34,10 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "peak_torque",
     "cross_track_error_rms",
     "cross_track_error_final",
+    "contact_impulse",
+    "contact_time_fraction",
+    "max_penetration",
+    "work_against_gravity",
 ];
 
 /// Which way a metric is better, for [`Summary::best`].
@@ -146,6 +150,20 @@ pub fn row_cells(
                             .map(format_number)
                             .unwrap_or_default(),
                     );
+                    // The world's metrics; empty without a world.
+                    match m.world {
+                        Some(w) => {
+                            for v in [
+                                w.contact_impulse,
+                                w.contact_time_fraction,
+                                w.max_penetration,
+                                w.work_against_gravity,
+                            ] {
+                                row.push(format_number(v));
+                            }
+                        }
+                        None => blank(&mut row, 4),
+                    }
                     row.extend(m.rms_tracking_error.iter().map(|&v| format_number(v)));
                     blank(&mut row, joints.saturating_sub(m.rms_tracking_error.len()));
                     row.push(format_number(m.window.start));

@@ -65,9 +65,9 @@ pub use validate::allowed_values;
 use validate::Check;
 pub use warnings::ScenarioWarning;
 pub use world::{
-    ContactSection, LatticeSection, ObstacleEntry, ObstaclesSection, PatchEntry, PatchShape,
-    TerrainSection, WallEntry, DEFAULT_LINK_RADIUS, MAX_OBSTACLES, MAX_STIFFNESS,
-    MAX_WALLS_OR_PATCHES,
+    is_nested_key, nested_value, ContactSection, LatticeSection, ObstacleEntry, ObstaclesSection,
+    PatchEntry, PatchShape, TerrainSection, WallEntry, DEFAULT_LINK_RADIUS, MAX_OBSTACLES,
+    MAX_STIFFNESS, MAX_WALLS_OR_PATCHES,
 };
 
 use std::path::Path;

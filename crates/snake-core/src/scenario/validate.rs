@@ -169,7 +169,10 @@ impl Scenario {
     /// its summary (a sweep without `--keep`) need not call it. The error
     /// names the output interval that would fit.
     pub fn check_output_size(&self, source_name: &str) -> Result<(), ScenarioError> {
-        let columns = column_count_with(self.robot.links as usize, self.guidance_columns());
+        let mut columns = column_count_with(self.robot.links as usize, self.guidance_columns());
+        if self.has_contacts() {
+            columns += self.robot.links as usize; // contact_fn_*
+        }
         self.check_output_size_with(columns, source_name)
     }
 

@@ -260,6 +260,33 @@ pub(super) fn nested_key(key: &str) -> Option<Vec<Step>> {
     }
 }
 
+/// Whether `key` is a nested world key (`obstacles.lattice.spacing`,
+/// `obstacle.0.radius`, `wall.1.normal`, `terrain.patch.0.mu_n`; list
+/// entries counted from 0), whether or not its entry exists.
+pub fn is_nested_key(key: &str) -> bool {
+    nested_key(key).is_some()
+}
+
+/// The value of a nested world key in `scenario`, `None` when its entry or
+/// key is absent (or `key` is not a nested key).
+pub fn nested_value(scenario: &Scenario, key: &str) -> Option<toml::Value> {
+    let steps = nested_key(key)?;
+    let mut here = toml::Value::Table(toml::Table::try_from(scenario).ok()?);
+    for step in steps {
+        here = match step {
+            Step::Key(k) => here.as_table_mut()?.remove(&k)?,
+            Step::Index(i) => {
+                let a = here.as_array_mut()?;
+                if i >= a.len() {
+                    return None;
+                }
+                a.swap_remove(i)
+            }
+        };
+    }
+    Some(here)
+}
+
 /// What a nested key accepts, in words.
 pub(super) fn nested_allowed(key: &str) -> Option<&'static str> {
     let steps = nested_key(key)?;
@@ -580,7 +607,7 @@ impl Scenario {
             range("obstacles.lattice.x", l.x)?;
             range("obstacles.lattice.y", l.y)?;
             let count = lattice_count(l) + self.obstacle.len() as f64;
-            if !(count <= MAX_OBSTACLES as f64) {
+            if count.is_nan() || count > MAX_OBSTACLES as f64 {
                 return Err(check.invalid(
                     "obstacles.lattice.spacing",
                     fmt_f64(l.spacing),

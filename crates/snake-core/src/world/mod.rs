@@ -541,6 +541,75 @@ impl World {
     }
 }
 
+/// The world's metrics of a run (in [`crate::Metrics::world`] when the
+/// scenario has a world).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct WorldMetrics {
+    /// ∫ Σ f_n dt over the metrics window (N·s): every contact's normal
+    /// force, summed.
+    pub contact_impulse: f64,
+    /// Fraction of the metrics window with at least one contact.
+    pub contact_time_fraction: f64,
+    /// The largest penetration δ over the whole run (m), at the steps'
+    /// ends and quadrature points.
+    pub max_penetration: f64,
+    /// Work done against gravity over the metrics window (J):
+    /// −n m g sin σ (cos ψ, sin ψ)·(p(t_b) − p(t_a)), the rise in potential
+    /// energy; 0 on level ground. With it the energy balance reads
+    /// joint work = ΔKE + ground losses + contact losses + this.
+    pub work_against_gravity: f64,
+}
+
+/// Accumulates [`WorldMetrics`] from the points the metrics visit.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct WorldAccumulator {
+    impulse: f64,
+    touching: f64,
+    max_penetration: f64,
+}
+
+impl WorldAccumulator {
+    /// One point of the run (a quadrature point with `weight` (s) inside
+    /// the window, or 0 outside it): the world evaluated at `state`.
+    pub(crate) fn sample(&mut self, model: &mut crate::SnakeModel, state: &[f64], weight: f64) {
+        let Some(world) = model.world_at(state) else {
+            return;
+        };
+        self.max_penetration = self.max_penetration.max(world.max_penetration());
+        if weight > 0.0 {
+            self.impulse += weight * world.normal_force_sums().iter().sum::<f64>();
+            if world.touching() {
+                self.touching += weight;
+            }
+        }
+    }
+
+    /// The metrics over a window of `span` (s) in which the CM moved by
+    /// `moved` (m).
+    pub(crate) fn finish(
+        &self,
+        model: &crate::SnakeModel,
+        span: f64,
+        moved: (f64, f64),
+    ) -> WorldMetrics {
+        let p = model.robot().params();
+        let (gx, gy) = model
+            .world()
+            .map_or((0.0, 0.0), |w| w.gravity_force(p.mass));
+        WorldMetrics {
+            contact_impulse: self.impulse,
+            contact_time_fraction: if span > 0.0 {
+                self.touching / span
+            } else {
+                0.0
+            },
+            max_penetration: self.max_penetration,
+            // (+ 0.0: level ground gives +0, not −0.)
+            work_against_gravity: -(p.links as f64) * (gx * moved.0 + gy * moved.1) + 0.0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
