@@ -382,7 +382,7 @@ fn a_passive_snake_reaches_the_viscous_terminal_velocity_along_and_across() {
         let sim = run_to_end(&s);
         let v = (sim.state()[2 * n + 2], sim.state()[2 * n + 3]);
         let expect = g * sigma.sin() / c; // m g sin σ = c v per link
-        let d = (downhill as f64).to_radians();
+        let d = downhill.to_radians();
         let err = (v.0 - expect * d.cos()).hypot(v.1 - expect * d.sin());
         assert!(
             err < 1e-7,

@@ -171,6 +171,17 @@ pub enum KeyKind {
 
 /// The type of a scenario key, or None for an unknown key.
 pub fn key_kind(scenario: &Scenario, key: &str) -> Option<KeyKind> {
+    if snake_core::scenario::is_nested_key(key) {
+        // A world key by its path (`obstacles.lattice.spacing`,
+        // `terrain.patch.0.mu_n`): its entry must exist in the base.
+        return match snake_core::scenario::nested_value(scenario, key) {
+            Some(toml::Value::Integer(_)) => Some(KeyKind::Integer),
+            Some(toml::Value::String(_)) => Some(KeyKind::String),
+            Some(_) => Some(KeyKind::Float),
+            None if key.starts_with("terrain.patch.") => Some(KeyKind::Float),
+            None => None,
+        };
+    }
     if !snake_core::scenario::KEYS.contains(&key) {
         return None;
     }
