@@ -659,3 +659,49 @@ fn the_world_metrics_have_their_closed_forms() {
     .unwrap();
     assert!(done.report.metrics.unwrap().world.is_none());
 }
+
+/// The corridor (two walls narrower than the gait): the mean forward
+/// velocity converges as the contact stiffness grows, the differences
+/// between decades of k shrinking by more than 2× per decade (measured:
+/// 8.8e-4, 2.8e-4, 6.2e-5 m/s from k = 1e4 to 1e7, about k^−0.6).
+#[test]
+fn the_corridor_speed_converges_as_the_stiffness_grows() {
+    use snake_core::run::{run_scenario, RunOptions};
+    struct Discard;
+    impl snake_core::SampleSink for Discard {
+        type Error = std::convert::Infallible;
+        fn sample(&mut self, _: &snake_core::Observation) -> Result<(), Self::Error> {
+            Ok(())
+        }
+    }
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/configs/corridor.toml"
+    ))
+    .unwrap();
+    let base = tight(
+        Scenario::from_toml_str(&text, "corridor.toml").unwrap(),
+        1e-9,
+    );
+    let speeds: Vec<f64> = [1e4, 1e5, 1e6]
+        .iter()
+        .map(|k| {
+            let mut s = base.clone();
+            s.contact.stiffness = *k;
+            s.contact.damping = 0.0;
+            s.simulation.duration = 10.0;
+            s.simulation.output_interval = 1.0;
+            let done = run_scenario(
+                &s.to_valid("test").unwrap(),
+                &RunOptions::default(),
+                &mut Discard,
+            )
+            .unwrap();
+            let m = done.report.metrics.unwrap();
+            assert!(m.world.unwrap().contact_time_fraction > 0.5);
+            m.mean_forward_velocity
+        })
+        .collect();
+    let (d1, d2) = ((speeds[0] - speeds[1]).abs(), (speeds[1] - speeds[2]).abs());
+    assert!(d2 < 0.5 * d1 && d1 < 0.01 * speeds[0], "{speeds:?}");
+}
