@@ -207,6 +207,11 @@ pub struct Metrics {
     /// Set when the run ended before the end of its scheduled window: the
     /// scheduled window, the end and how `window` was chosen instead.
     pub early_end: Option<EarlyEnd>,
+    /// Obstacles, walls, slope: `contact_impulse`,
+    /// `contact_time_fraction` (over the same window as the other metrics),
+    /// `max_penetration` (whole run), `work_against_gravity`
+    /// ([`crate::world::WorldMetrics`]); `None` without a world.
+    pub world: Option<crate::world::WorldMetrics>,
 }
 
 /// How the metrics of a run that ended early (at an event that stops it)
@@ -310,6 +315,10 @@ struct Integrals {
     torque_sq: f64,
     peak_torque: f64,
     cross_track_sq: Option<f64>,
+    /// ∫ Σ f_n dt (N·s), with a world.
+    contact_impulse: f64,
+    /// Time with at least one contact (s), with a world.
+    contact_time: f64,
 }
 
 /// The integrands at one quadrature point.
@@ -323,6 +332,10 @@ struct Point {
     torque_sq: f64,
     peak: f64,
     cross_track: Option<f64>,
+    /// Σ f_n over every contact (N), with a world.
+    contact_force: f64,
+    /// Whether anything touches.
+    touching: bool,
 }
 
 impl Integrals {
@@ -335,6 +348,8 @@ impl Integrals {
             torque_sq: 0.0,
             peak_torque: 0.0,
             cross_track_sq: None,
+            contact_impulse: 0.0,
+            contact_time: 0.0,
         }
     }
 
@@ -346,6 +361,8 @@ impl Integrals {
         self.torque_sq = 0.0;
         self.peak_torque = 0.0;
         self.cross_track_sq = None;
+        self.contact_impulse = 0.0;
+        self.contact_time = 0.0;
     }
 
     /// Adds the point's integrands with quadrature weight `wt` (s).
@@ -361,6 +378,10 @@ impl Integrals {
         self.abs_power += wt * p.abs_power;
         self.torque_sq += wt * p.torque_sq / p.errors.len() as f64;
         self.peak_torque = self.peak_torque.max(p.peak);
+        self.contact_impulse += wt * p.contact_force;
+        if p.touching {
+            self.contact_time += wt;
+        }
     }
 
     /// Becomes a copy of `other` (of the same joints), without allocating.
@@ -372,6 +393,8 @@ impl Integrals {
         self.torque_sq = other.torque_sq;
         self.peak_torque = other.peak_torque;
         self.cross_track_sq = other.cross_track_sq;
+        self.contact_impulse = other.contact_impulse;
+        self.contact_time = other.contact_time;
     }
 
     /// Adds another stretch's integrals (a later, adjacent one).
@@ -387,6 +410,8 @@ impl Integrals {
         if let Some(c) = other.cross_track_sq {
             *self.cross_track_sq.get_or_insert(0.0) += c;
         }
+        self.contact_impulse += other.contact_impulse;
+        self.contact_time += other.contact_time;
     }
 }
 
@@ -488,6 +513,9 @@ pub struct MetricsAccumulator {
     point: Point,
     phi_ref: Vec<f64>,
     torques: Vec<f64>,
+    /// The largest penetration δ so far over the whole run (m), with a
+    /// world.
+    max_penetration: Option<f64>,
 }
 
 impl MetricsAccumulator {
@@ -537,9 +565,19 @@ impl MetricsAccumulator {
                 torque_sq: 0.0,
                 peak: 0.0,
                 cross_track: None,
+                contact_force: 0.0,
+                touching: false,
             },
             phi_ref: vec![0.0; joints],
             torques: vec![0.0; joints],
+            max_penetration: None,
+        }
+    }
+
+    /// Keeps the largest penetration of the world at `state`.
+    fn sample_penetration(&mut self, model: &mut SnakeModel, state: &[f64]) {
+        if let (Some(max), Some(world)) = (self.max_penetration.as_mut(), model.world_at(state)) {
+            *max = max.max(world.max_penetration());
         }
     }
 
@@ -561,6 +599,8 @@ impl MetricsAccumulator {
         let layout = model.layout();
         let position = (state[layout.px()], state[layout.py()]);
         let window = self.window;
+        self.max_penetration = model.world().map(|_| 0.0);
+        self.sample_penetration(model, state);
         if let Some(h) = self.history.as_mut() {
             h.t_start = t;
             h.start_position = position;
@@ -605,6 +645,15 @@ impl MetricsAccumulator {
     ) -> Result<(), SolverError> {
         let w = self.window;
         let layout = model.layout();
+        if self.max_penetration.is_some() {
+            // The largest penetration over the whole run, at the step's
+            // quadrature points and end.
+            for (node, _) in GAUSS3 {
+                dense(t0 + node * (t1 - t0), scratch)?;
+                self.sample_penetration(model, scratch);
+            }
+            self.sample_penetration(model, end_state);
+        }
         // The window's start from the continuous extension, its end from
         // the step's own end state when it falls there.
         let mut position_at = |t: f64, scratch: &mut [f64]| -> Result<(f64, f64), SolverError> {
@@ -717,6 +766,10 @@ impl MetricsAccumulator {
             let t = a + node * (b - a);
             let wt = weight * (b - a);
             dense(t, scratch)?;
+            if let Some(world) = model.world_at(scratch) {
+                self.point.contact_force = world.normal_force_sums().iter().sum::<f64>();
+                self.point.touching = world.touching();
+            }
             let p = &mut self.point;
             p.forward_velocity = model.forward_velocity(scratch);
             prepare(model, t, scratch);
@@ -886,6 +939,18 @@ impl MetricsAccumulator {
                 .and_then(|_| model.guidance_output(final_state))
                 .map(|g| g.cross_track_error),
             early_end,
+            world: model.world().map(|w| {
+                // Work against gravity: −n m g sin σ (cos ψ, sin ψ)·(p(t_b) − p(t_a)).
+                let (gx, gy) = w.gravity_force(p.mass);
+                let moved = (window_end.0 - window_start.0, window_end.1 - window_start.1);
+                crate::world::WorldMetrics {
+                    contact_impulse: i.contact_impulse,
+                    contact_time_fraction: i.contact_time / span,
+                    max_penetration: self.max_penetration.unwrap_or(0.0),
+                    // (+ 0.0: level ground gives +0, not −0.)
+                    work_against_gravity: -(p.links as f64) * (gx * moved.0 + gy * moved.1) + 0.0,
+                }
+            }),
         })
     }
 }

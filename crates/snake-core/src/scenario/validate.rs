@@ -60,6 +60,7 @@ impl Scenario {
         self.initial.validate(&check)?;
         self.guidance
             .validate(&check, &self.gait, &self.initial, self.robot_length())?;
+        self.validate_world(&check)?;
         let r = &self.robot;
         let s = &self.solver;
         if !(s.rtol.is_finite() && (MIN_RTOL..=1.0).contains(&s.rtol)) {
@@ -168,7 +169,10 @@ impl Scenario {
     /// its summary (a sweep without `--keep`) need not call it. The error
     /// names the output interval that would fit.
     pub fn check_output_size(&self, source_name: &str) -> Result<(), ScenarioError> {
-        let columns = column_count_with(self.robot.links as usize, self.guidance_columns());
+        let mut columns = column_count_with(self.robot.links as usize, self.guidance_columns());
+        if self.has_contacts() {
+            columns += self.robot.links as usize; // contact_fn_*
+        }
         self.check_output_size_with(columns, source_name)
     }
 
@@ -222,6 +226,9 @@ impl Scenario {
 
 /// What each key accepts, in words (as in the README's table).
 pub fn allowed_values(key: &str) -> Option<&'static str> {
+    if let Some(allowed) = world::allowed(key) {
+        return Some(allowed);
+    }
     let (section, field) = key.split_once('.')?;
     Some(match section {
         "robot" => RobotSection::allowed(field)?,
