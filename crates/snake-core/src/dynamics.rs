@@ -6,27 +6,74 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::actuator::{Actuator, JointStops};
 use crate::banded::{chain_link_positions, chain_link_velocities, BandedWorkspace};
 use crate::control::{clamp_torques, Controller};
 use crate::friction::Friction;
-use crate::gait::Serpenoid;
+use crate::gait::{Ramp, Serpenoid};
 use crate::guidance::{Guidance, GuidanceOutput};
 use crate::integrate::{EventAction, EventDirection, OdeSystem};
 use crate::jacobian::{JacobianWorkspace, TorqueLaw};
 use crate::robot::{Robot, RobotParams};
 
 /// Where each quantity sits in the state vector
-/// x = (θ₁…θₙ, px, py, θ̇₁…θ̇ₙ, ṗx, ṗy) of length 2n + 4.
+/// x = (θ₁…θₙ, px, py, θ̇₁…θ̇ₙ, ṗx, ṗy, auxiliary…): the 2n + 4 mechanical
+/// states, then the auxiliary states that some options integrate along
+/// with them (one mechanism for all): the actuator's lagged torques
+/// u_a (N·m, n − 1, with `actuator.time_constant`), then the ILOS integral
+/// state y_int (m, one, with `guidance.kind = "integral_path"`). Without
+/// those options the state is the mechanical one, of length 2n + 4.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StateLayout {
     /// Number of links n.
     pub links: usize,
+    /// Whether the n − 1 lagged actuator torques follow the mechanical
+    /// states.
+    pub torque_lag: bool,
+    /// Whether the ILOS integral state follows (after the torques).
+    pub integral: bool,
 }
 
 impl StateLayout {
-    /// Length of the state vector, 2n + 4.
-    pub fn dimension(&self) -> usize {
+    /// The mechanical layout of `links` links: no auxiliary state.
+    pub fn mechanical(links: usize) -> StateLayout {
+        StateLayout {
+            links,
+            torque_lag: false,
+            integral: false,
+        }
+    }
+    /// Length of the mechanical part, 2n + 4.
+    pub fn mechanical_dimension(&self) -> usize {
         2 * self.links + 4
+    }
+    /// Length of the state vector: 2n + 4 plus the auxiliary states.
+    pub fn dimension(&self) -> usize {
+        self.mechanical_dimension() + self.auxiliary_count()
+    }
+    /// Number of auxiliary states.
+    pub fn auxiliary_count(&self) -> usize {
+        let lag = if self.torque_lag {
+            self.links.saturating_sub(1)
+        } else {
+            0
+        };
+        lag + usize::from(self.integral)
+    }
+    /// Range of the auxiliary states (empty without any).
+    pub fn auxiliary(&self) -> std::ops::Range<usize> {
+        self.mechanical_dimension()..self.dimension()
+    }
+    /// Range of the lagged actuator torques u_a (N·m), n − 1, if they are
+    /// states.
+    pub fn torque_states(&self) -> Option<std::ops::Range<usize>> {
+        let start = self.mechanical_dimension();
+        self.torque_lag
+            .then(|| start..start + self.links.saturating_sub(1))
+    }
+    /// Index of the ILOS integral state y_int (m), if it is a state.
+    pub fn integral_state(&self) -> Option<usize> {
+        self.integral.then(|| self.dimension() - 1)
     }
     /// Range of the link angles θ (rad).
     pub fn theta(&self) -> std::ops::Range<usize> {
@@ -157,6 +204,15 @@ pub struct Observation {
     /// Whether the guidance is path following (its CSV row has the
     /// `cross_track_error` and `segment` columns).
     pub guidance_path: bool,
+    /// The joint stops' torques τ_s (N·m), n − 1, added to u in the
+    /// joints; zero without joint limits.
+    pub stop_torques: Vec<f64>,
+    /// Whether the model has joint limits (`[joints]`): its CSV row then
+    /// has the `tau_stop_*` columns.
+    pub joint_stops: bool,
+    /// The ILOS integral state y_int (m) with `guidance.kind =
+    /// "integral_path"`, `None` otherwise.
+    pub integral_state: Option<f64>,
 }
 
 impl Observation {
@@ -181,6 +237,9 @@ impl Observation {
             absolute_power: 0.0,
             guidance: None,
             guidance_path: false,
+            stop_torques: vec![0.0; links - 1],
+            joint_stops: false,
+            integral_state: None,
         }
     }
 }
@@ -212,6 +271,14 @@ struct Scratch {
     /// The controller's command (ū for feedback linearisation).
     command: Vec<f64>,
     torques: Vec<f64>,
+    /// The controller's torque u_c before the actuator's lag (its state
+    /// follows it), with a lag.
+    demand: Vec<f64>,
+    /// Joint-stop torques τ_s and u + τ_s, with joint limits.
+    stop_torques: Vec<f64>,
+    joint_torques: Vec<f64>,
+    /// Joints whose torque a limit changed at the last evaluation.
+    limited: usize,
     /// Feedback linearisation in the reduced form: M⁻¹Dᵀ (n × (n−1)),
     /// D M⁻¹ Dᵀ ((n−1) × (n−1)), M⁻¹b; empty unless needed.
     pfl_minv_dt: DMatrix<f64>,
@@ -261,6 +328,10 @@ impl Scratch {
             phi_ref_acceleration: vec![0.0; n - 1],
             command: vec![0.0; n - 1],
             torques: vec![0.0; n - 1],
+            demand: vec![0.0; n - 1],
+            stop_torques: vec![0.0; n - 1],
+            joint_torques: vec![0.0; n - 1],
+            limited: 0,
             pfl_minv_dt: if dense && pfl {
                 DMatrix::zeros(n, n - 1)
             } else {
@@ -300,6 +371,12 @@ pub struct SnakeModel {
     gait: Serpenoid,
     controller: Controller,
     torque_limit: Option<f64>,
+    /// The motor's limits and lag, after the controller.
+    actuator: Actuator,
+    /// Mechanical joint limits, if any.
+    stops: Option<JointStops>,
+    /// The gait's start-up ramp.
+    ramp: Ramp,
     external_torques: Vec<f64>,
     /// Heading control or path following, steering through the joint
     /// offset (joint form).
@@ -350,6 +427,9 @@ impl SnakeModel {
             gait,
             controller,
             torque_limit: None,
+            actuator: Actuator::UNLIMITED,
+            stops: None,
+            ramp: Ramp::NONE,
             external_torques: vec![0.0; n - 1],
             guidance: None,
             guidance_output: None,
@@ -440,9 +520,15 @@ impl SnakeModel {
     pub fn guidance_output(&self, state: &[f64]) -> Option<GuidanceOutput> {
         let layout = self.layout();
         // The heading (a sum over the links) only when there is guidance.
-        self.guidance
-            .as_ref()
-            .map(|g| g.evaluate(self.heading(state), state[layout.px()], state[layout.py()]))
+        let integral = layout.integral_state().map_or(0.0, |i| state[i]);
+        self.guidance.as_ref().map(|g| {
+            g.evaluate_integral(
+                self.heading(state),
+                state[layout.px()],
+                state[layout.py()],
+                integral,
+            )
+        })
     }
 
     /// The gait in force at `state`: with guidance, its offset replaced by
@@ -472,6 +558,8 @@ impl SnakeModel {
     pub fn layout(&self) -> StateLayout {
         StateLayout {
             links: self.links(),
+            torque_lag: self.actuator.has_lag(),
+            integral: self.guidance.as_ref().is_some_and(Guidance::is_integral),
         }
     }
     /// Ground friction.
@@ -512,6 +600,46 @@ impl SnakeModel {
     /// Sets the torque limit (N·m, > 0), or `None` for unlimited.
     pub fn set_torque_limit(&mut self, limit: Option<f64>) {
         self.torque_limit = limit;
+    }
+    /// The actuator (torque–speed envelope, power limit, lag) applied
+    /// after the controller and the flat torque limit.
+    pub fn actuator(&self) -> &Actuator {
+        &self.actuator
+    }
+    /// Sets the actuator. Turning its lag on or off changes the state's
+    /// length ([`StateLayout`]): do it before a simulation is built (a
+    /// running [`crate::Simulation`] refuses such a change).
+    pub fn set_actuator(&mut self, actuator: Actuator) {
+        self.actuator = actuator;
+    }
+    /// The mechanical joint limits, if any.
+    pub fn joint_stops(&self) -> Option<&JointStops> {
+        self.stops.as_ref()
+    }
+    /// Sets the joint limits (`None`: none).
+    pub fn set_joint_stops(&mut self, stops: Option<JointStops>) {
+        self.stops = stops;
+    }
+    /// The gait's start-up ramp.
+    pub fn ramp(&self) -> Ramp {
+        self.ramp
+    }
+    /// Sets the gait's start-up ramp.
+    pub fn set_ramp(&mut self, ramp: Ramp) {
+        self.ramp = ramp;
+        self.scratch.reference_key = None;
+    }
+    /// The joint-stop torques τ_s (N·m, n − 1) at (t, state): zero without
+    /// joint limits.
+    pub fn stop_torques(&mut self, t: f64, state: &[f64], out: &mut [f64]) {
+        self.compute_torques(t, state);
+        out.copy_from_slice(&self.scratch.stop_torques);
+    }
+    /// How many joints' torques a limit (`controller.max_torque` or the
+    /// actuator) changes at (t, state).
+    pub fn limited_joints(&mut self, t: f64, state: &[f64]) -> usize {
+        self.compute_torques(t, state);
+        self.scratch.limited
     }
     /// Torques applied under [`Controller::External`] (N·m), n − 1.
     pub fn external_torques(&self) -> &[f64] {
@@ -633,6 +761,7 @@ impl SnakeModel {
     /// the state: use [`joint_references_at`](Self::joint_references_at).
     pub fn joint_references(&self, t: f64, phi_ref: &mut [f64], phi_ref_rate: &mut [f64]) {
         self.gait.joint_references(t, phi_ref, phi_ref_rate);
+        self.ramp.apply(t, phi_ref, phi_ref_rate, None);
     }
 
     /// The joint references φ_ref and rates (rad, rad/s) at (t, state):
@@ -647,6 +776,7 @@ impl SnakeModel {
     ) {
         self.gait_at(state)
             .joint_references(t, phi_ref, phi_ref_rate);
+        self.ramp.apply(t, phi_ref, phi_ref_rate, None);
     }
 
     /// Joint torques u (N·m) the controller applies at (t, state).
@@ -702,6 +832,7 @@ impl SnakeModel {
             *phi_rate = rate[0] - rate[1];
         }
         let gait = self.gait_at(state);
+        let ramp = self.ramp;
         let sc = &mut self.scratch;
         let model_based = self.controller.is_model_based();
         let key = (t.to_bits(), gait, model_based);
@@ -713,6 +844,12 @@ impl SnakeModel {
             gait.references_rotated(
                 t,
                 rotation,
+                &mut sc.phi_ref,
+                &mut sc.phi_ref_rate,
+                model_based.then_some(&mut sc.phi_ref_acceleration[..]),
+            );
+            ramp.apply(
+                t,
                 &mut sc.phi_ref,
                 &mut sc.phi_ref_rate,
                 model_based.then_some(&mut sc.phi_ref_acceleration[..]),
@@ -747,7 +884,62 @@ impl SnakeModel {
                 _ => self.reduced_feedback_linearizing_torques(state),
             }
         }
-        clamp_torques(&mut self.scratch.torques, self.torque_limit);
+        self.actuate(state);
+    }
+
+    /// The actuator stage after the controller, whose torques are in
+    /// `scratch.torques`: with a lag its state u_a replaces them (the
+    /// controller's kept as the lag's demand), then the flat limit
+    /// `controller.max_torque` and the actuator's envelope and power
+    /// limit give the applied torques u; then the joint stops' torques τ_s
+    /// and u + τ_s, the joint torques the dynamics see.
+    fn actuate(&mut self, state: &[f64]) {
+        let layout = self.layout();
+        let sc = &mut self.scratch;
+        if let Some(lagged) = layout.torque_states().and_then(|r| state.get(r)) {
+            sc.demand.copy_from_slice(&sc.torques);
+            sc.torques.copy_from_slice(lagged);
+        }
+        let actuator = self.actuator;
+        if actuator.limits() || self.torque_limit.is_some() {
+            let mut limited = 0;
+            for (u, &rate) in sc.torques.iter_mut().zip(&sc.phi_rate) {
+                let demanded = *u;
+                clamp_torques(std::slice::from_mut(u), self.torque_limit);
+                if actuator.limits() {
+                    *u = actuator.limit(*u, rate);
+                }
+                limited += usize::from(*u != demanded);
+            }
+            sc.limited = limited;
+        } else {
+            sc.limited = 0;
+        }
+        if let Some(stops) = self.stops {
+            for i in 0..sc.torques.len() {
+                let tau = stops.torque(sc.phi[i], sc.phi_rate[i]);
+                sc.stop_torques[i] = tau;
+                sc.joint_torques[i] = sc.torques[i] + tau;
+            }
+        }
+    }
+
+    /// The rates of the auxiliary states ([`StateLayout`]): the lag
+    /// u_a′ = (u_c − u_a)/τ_m and ILOS's ẏ_int; torques already computed.
+    fn auxiliary_rates(&self, state: &[f64], dydt: &mut [f64]) {
+        let layout = self.layout();
+        if let (Some(range), Some(tau)) = (layout.torque_states(), self.actuator.time_constant()) {
+            for ((d, &ua), &uc) in dydt[range.clone()]
+                .iter_mut()
+                .zip(&state[range])
+                .zip(&self.scratch.demand)
+            {
+                *d = (uc - ua) / tau;
+            }
+        }
+        if let (Some(i), Some(g)) = (layout.integral_state(), self.guidance.as_ref()) {
+            dydt[i] = g.integral_rate(state[layout.px()], state[layout.py()], state[i]);
+        }
     }
 
     /// The torques u that give the joint accelerations ū (in
@@ -829,6 +1021,11 @@ impl SnakeModel {
         self.link_positions(state, &mut out.x, &mut out.y);
         out.guidance = self.guidance_output;
         out.guidance_path = self.guidance.as_ref().is_some_and(Guidance::is_path);
+        out.joint_stops = self.stops.is_some();
+        if out.joint_stops {
+            out.stop_torques.copy_from_slice(&self.scratch.stop_torques);
+        }
+        out.integral_state = layout.integral_state().map(|i| state[i]);
     }
 }
 
@@ -840,7 +1037,9 @@ impl OdeSystem for SnakeModel {
     /// y = (θ, p, θ̇, ṗ): n + 2 positions, then their rates (both
     /// formulations).
     fn kinematic_split(&self) -> Option<usize> {
-        Some(self.layout().links + 2)
+        let layout = self.layout();
+        // Auxiliary states (first-order) break the (q, v) structure.
+        (layout.auxiliary_count() == 0).then_some(layout.links + 2)
     }
 
     /// The CM position (px, py), unless guidance steers by it.
@@ -850,10 +1049,19 @@ impl OdeSystem for SnakeModel {
     }
 
     fn rhs(&mut self, t: f64, state: &[f64], dydt: &mut [f64]) {
+        if state.len() != self.layout().dimension() || dydt.len() != state.len() {
+            // A state of another layout (e.g. the lag turned on under a
+            // running integrator): reported as a non-finite derivative.
+            dydt.fill(f64::NAN);
+            return;
+        }
         self.compute_torques(t, state);
         match self.formulation {
             Formulation::Banded => self.rhs_banded(state, dydt),
             _ => self.rhs_reduced(state, dydt),
+        }
+        if self.layout().auxiliary_count() > 0 {
+            self.auxiliary_rates(state, dydt);
         }
     }
 
@@ -873,6 +1081,7 @@ impl OdeSystem for SnakeModel {
         if !self.jacobian.is_available()
             || self.controller.is_model_based()
             || y.len() != self.layout().dimension()
+            || !self.analytic_jacobian_covers(t)
         {
             return false;
         }
@@ -895,24 +1104,41 @@ impl OdeSystem for SnakeModel {
     /// One event function with path following: s − L_k on the active
     /// segment (m), rising at its end; none otherwise.
     fn event_count(&self) -> usize {
-        self.guidance.as_ref().map_or(0, Guidance::event_count)
+        self.guidance_event_count() + self.stop_event_count()
     }
 
     fn event_values(&mut self, _t: f64, y: &[f64], g: &mut [f64]) {
         let layout = self.layout();
+        let first = self.guidance_event_count();
         if let (Some(guidance), Some(g0)) = (self.guidance.as_ref(), g.first_mut()) {
             *g0 = guidance.event_value(y[layout.px()], y[layout.py()]);
         }
+        if let Some(stops) = self.stops {
+            // φ_i ∓ φ_max for each joint: onset and end of a stop contact.
+            let theta = &y[layout.theta()];
+            for (pair, w) in g[first..].chunks_exact_mut(2).zip(theta.windows(2)) {
+                pair.copy_from_slice(&stops.event_values(w[0] - w[1]));
+            }
+        }
     }
 
-    fn event_direction(&self, _index: usize) -> EventDirection {
-        EventDirection::Rising
+    fn event_direction(&self, index: usize) -> EventDirection {
+        if index < self.guidance_event_count() {
+            EventDirection::Rising
+        } else {
+            EventDirection::Both
+        }
     }
 
     /// The CM reached the end of the active segment: the next segment
     /// becomes active, or the run ends at the end of the last one with
     /// `stop_at_end`.
-    fn handle_event(&mut self, _index: usize, _t: f64, y: &mut [f64]) -> EventAction {
+    fn handle_event(&mut self, index: usize, _t: f64, y: &mut [f64]) -> EventAction {
+        if index >= self.guidance_event_count() {
+            // A joint stop's contact began or ended: the step was cut
+            // there so that no step straddles the kink; nothing changes.
+            return EventAction::Continue;
+        }
         let layout = self.layout();
         let (px, py) = (y[layout.px()], y[layout.py()]);
         let stop = self
@@ -928,6 +1154,34 @@ impl OdeSystem for SnakeModel {
 }
 
 impl SnakeModel {
+    /// The guidance's event functions (the end of the active segment).
+    fn guidance_event_count(&self) -> usize {
+        self.guidance.as_ref().map_or(0, Guidance::event_count)
+    }
+
+    /// The joint stops' event functions: two per joint, after the
+    /// guidance's.
+    fn stop_event_count(&self) -> usize {
+        if self.stops.is_some() {
+            2 * (self.links() - 1)
+        } else {
+            0
+        }
+    }
+
+    /// Whether the analytic Jacobian of [`crate::jacobian`] describes the
+    /// model at time `t`: not with the actuator's envelope, power limit or
+    /// lag, joint stops, ILOS's integral state, or while the gait ramps in
+    /// (the integrator then takes finite differences, documented in
+    /// docs/model.md).
+    fn analytic_jacobian_covers(&self, t: f64) -> bool {
+        !self.actuator.limits()
+            && !self.actuator.has_lag()
+            && self.stops.is_none()
+            && !self.layout().integral
+            && !self.ramp.is_active(t)
+    }
+
     /// The banded O(n) right-hand side; torques already in the scratch.
     fn rhs_banded(&mut self, state: &[f64], dydt: &mut [f64]) {
         let layout = self.layout();
@@ -940,6 +1194,11 @@ impl SnakeModel {
         } else {
             BandedWorkspace::accelerations
         };
+        let applied = if self.stops.is_some() {
+            &self.scratch.joint_torques
+        } else {
+            &self.scratch.torques
+        };
         let (pxdd, pydd) = accelerations_of(
             &mut self.banded,
             self.robot.params(),
@@ -947,7 +1206,7 @@ impl SnakeModel {
             &state[layout.theta()],
             &state[layout.theta_rate()],
             (pvx, pvy),
-            &self.scratch.torques,
+            applied,
             &mut accelerations[..layout.links],
         );
         rates[..layout.links].copy_from_slice(&state[layout.theta_rate()]);
@@ -1023,13 +1282,19 @@ impl SnakeModel {
         let ml2 = m * l * l;
         let rate = &state[layout.theta_rate()];
         let c_theta = self.friction.link_torque_coefficient();
+        let stops = self.stops.is_some();
         let sc = &mut self.scratch;
+        let applied = if stops {
+            &sc.joint_torques
+        } else {
+            &sc.torques
+        };
         // Right-hand side Dᵀu + τ_R + lSK f_Rx − lCK f_Ry − Wθ̇², with
         // (Wθ̇²)_i = ml²(sin θ_i (V Cθ̇²)_i − cos θ_i (V Sθ̇²)_i) and
         // τ_R = −c_θ J θ̇.
         for i in 0..n {
-            let dtu = if i < n - 1 { sc.torques[i] } else { 0.0 }
-                - if i > 0 { sc.torques[i - 1] } else { 0.0 };
+            let dtu =
+                if i < n - 1 { applied[i] } else { 0.0 } - if i > 0 { applied[i - 1] } else { 0.0 };
             let w = ml2 * (sc.sin[i] * sc.v_cos_rate_sq[i] - sc.cos[i] * sc.v_sin_rate_sq[i]);
             sc.rhs[i] = dtu - c_theta * j * rate[i]
                 + l * (sc.sin[i] * sc.k_force_x[i] - sc.cos[i] * sc.k_force_y[i])

@@ -236,3 +236,115 @@ impl Serpenoid {
         }
     }
 }
+
+/// The gait's start-up ramp (`gait.ramp_time`): the references are scaled
+/// by the raised cosine r(t) = ½(1 − cos(πt/T)) for 0 ≤ t < T and 1 from T
+/// on, C¹ (r(0) = r′(0) = r′(T) = 0, r(T) = 1), so that the amplitude and
+/// the offset grow smoothly from a straight body. The ramped references
+/// are r·φ_ref, their rates r′·φ_ref + r·φ̇_ref and accelerations
+/// r″·φ_ref + 2r′·φ̇_ref + r·φ̈_ref: exact time derivatives (r″ jumps at 0
+/// and T, where r is only C¹). T = 0 is no ramp.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ramp {
+    /// Ramp time T (s), ≥ 0; 0: no ramp.
+    pub time: f64,
+}
+
+impl Ramp {
+    /// No ramp.
+    pub const NONE: Ramp = Ramp { time: 0.0 };
+
+    /// Whether the ramp is still running at `t` (s): 0 ≤ t < T, T > 0 (the
+    /// references then differ from the unramped ones).
+    #[inline]
+    pub fn is_active(&self, t: f64) -> bool {
+        self.time > 0.0 && t < self.time
+    }
+
+    /// (r, r′, r″) at `t` (s): (1, 0, 0) from T on; for t < 0, (0, 0, 0).
+    #[inline]
+    pub fn factor(&self, t: f64) -> (f64, f64, f64) {
+        if !self.is_active(t) {
+            return (1.0, 0.0, 0.0);
+        }
+        if t <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let k = std::f64::consts::PI / self.time;
+        let (s, c) = (k * t).sin_cos();
+        (0.5 * (1.0 - c), 0.5 * k * s, 0.5 * k * k * c)
+    }
+
+    /// Ramps references computed without the ramp, in place: `phi_ref`,
+    /// `phi_ref_rate` and (if given) `acceleration` become those of r(t)
+    /// times the unramped curve. Nothing changes from T on.
+    pub fn apply(
+        &self,
+        t: f64,
+        phi_ref: &mut [f64],
+        phi_ref_rate: &mut [f64],
+        acceleration: Option<&mut [f64]>,
+    ) {
+        if !self.is_active(t) {
+            return;
+        }
+        let (r, dr, ddr) = self.factor(t);
+        if let Some(acc) = acceleration {
+            for ((a, &p), &v) in acc.iter_mut().zip(phi_ref.iter()).zip(phi_ref_rate.iter()) {
+                *a = ddr * p + 2.0 * dr * v + r * *a;
+            }
+        }
+        for (p, v) in phi_ref.iter_mut().zip(phi_ref_rate.iter_mut()) {
+            *v = dr * *p + r * *v;
+            *p *= r;
+        }
+    }
+}
+
+#[cfg(test)]
+mod ramp_tests {
+    use super::*;
+
+    /// The ramped rate and acceleration are the time derivatives of the
+    /// ramped reference (central differences of the reference itself),
+    /// r(0) = 0 and r = 1 from T on.
+    #[test]
+    fn ramped_references_have_exact_derivatives() {
+        let ramp = Ramp { time: 2.0 };
+        let gait = Serpenoid {
+            form: GaitForm::Joints,
+            offset: 0.1,
+            ..Serpenoid::PAPER
+        };
+        let refs = |t: f64| {
+            let (mut p, mut v, mut a) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]);
+            gait.joint_references_with_acceleration(t, &mut p, &mut v, &mut a);
+            ramp.apply(t, &mut p, &mut v, Some(&mut a));
+            (p, v, a)
+        };
+        let (p0, v0, _) = refs(0.0);
+        assert!(p0.iter().chain(&v0).all(|&x| x == 0.0));
+        let h = 1e-5;
+        for t in [0.3, 1.0, 1.7] {
+            let (_, v, a) = refs(t);
+            let (pm, vm, _) = refs(t - h);
+            let (pp, vp, _) = refs(t + h);
+            for i in 0..4 {
+                let dp = (pp[i] - pm[i]) / (2.0 * h);
+                let dv = (vp[i] - vm[i]) / (2.0 * h);
+                assert!((dp - v[i]).abs() < 1e-8, "t = {t}: {dp} vs {}", v[i]);
+                assert!((dv - a[i]).abs() < 1e-6, "t = {t}: {dv} vs {}", a[i]);
+            }
+        }
+        let (p, _, _) = refs(2.5);
+        let (mut q, mut w) = (vec![0.0; 4], vec![0.0; 4]);
+        gait.joint_references(2.5, &mut q, &mut w);
+        assert_eq!(p, q);
+        // r is C¹ at T: the rate just before T is the unramped rate.
+        let (_, v, _) = refs(2.0 - 1e-9);
+        gait.joint_references(2.0 - 1e-9, &mut q, &mut w);
+        for i in 0..4 {
+            assert!((v[i] - w[i]).abs() < 1e-7);
+        }
+    }
+}

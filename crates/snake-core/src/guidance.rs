@@ -26,6 +26,18 @@
 //! ([`Guidance::event_value`], [`Guidance::handle_event`]); the last segment
 //! extends beyond its end. Optionally ([`Guidance::stop_at_end`]) the run
 //! ends when the CM passes the end of the last segment, also an event.
+//!
+//! Integral LOS ([`Guidance::integral_path`], Børhaug, Pavlov and
+//! Pettersen 2008) adds an ODE state y_int that removes the steady
+//! cross-track error a constant side force (a slope) leaves:
+//!
+//! ```text
+//! θ̄_ref = ψ_k − arctan((e + σ y_int) / Δ)
+//! ẏ_int = Δ e / ((e + σ y_int)² + Δ²),   y_int(0) = 0
+//! ```
+//!
+//! with σ the integral gain; y_int keeps its value across segment
+//! switches.
 
 use thiserror::Error;
 
@@ -35,6 +47,8 @@ use crate::display::Compact;
 pub const DEFAULT_HEADING_GAIN: f64 = 1.0;
 /// Default largest offset φ0_max (degrees).
 pub const DEFAULT_MAX_OFFSET_DEG: f64 = 30.0;
+/// Default ILOS integral gain σ (dimensionless).
+pub const DEFAULT_INTEGRAL_GAIN: f64 = 0.2;
 
 /// Wraps an angle into (−π, π] (rad).
 pub fn wrap_angle(angle: f64) -> f64 {
@@ -116,6 +130,8 @@ pub enum GuidanceLaw {
         segments: Vec<Segment>,
         /// Lookahead distance Δ (m), > 0.
         lookahead: f64,
+        /// ILOS integral gain σ (> 0), or `None` for plain LOS.
+        integral_gain: Option<f64>,
     },
 }
 
@@ -210,12 +226,73 @@ impl Guidance {
             law: GuidanceLaw::Path {
                 segments,
                 lookahead,
+                integral_gain: None,
             },
             gain,
             max_offset,
             stop_at_end,
             segment: 0,
         })
+    }
+
+    /// Integral LOS path following ([`Guidance::path`]'s rules, with the
+    /// integral state y_int of the module's law) with integral gain
+    /// `integral_gain` σ (finite, > 0).
+    pub fn integral_path(
+        waypoints: &[[f64; 2]],
+        lookahead: f64,
+        gain: f64,
+        max_offset: f64,
+        stop_at_end: bool,
+        integral_gain: f64,
+    ) -> Result<Guidance, GuidanceError> {
+        if !(integral_gain.is_finite() && integral_gain > 0.0) {
+            return Err(GuidanceError::OutOfRange {
+                name: "integral_gain",
+                value: integral_gain,
+                rule: "must be a finite number > 0",
+            });
+        }
+        let mut g = Guidance::path(waypoints, lookahead, gain, max_offset, stop_at_end)?;
+        if let GuidanceLaw::Path {
+            integral_gain: slot,
+            ..
+        } = &mut g.law
+        {
+            *slot = Some(integral_gain);
+        }
+        Ok(g)
+    }
+
+    /// Whether this is integral LOS (it has the integral state y_int).
+    pub fn is_integral(&self) -> bool {
+        self.integral_gain().is_some()
+    }
+
+    /// The ILOS integral gain σ, for integral LOS.
+    pub fn integral_gain(&self) -> Option<f64> {
+        match self.law {
+            GuidanceLaw::Path { integral_gain, .. } => integral_gain,
+            GuidanceLaw::Heading { .. } => None,
+        }
+    }
+
+    /// ẏ_int = Δ e / ((e + σ y_int)² + Δ²) (m/s) on the active segment at
+    /// CM (px, py) (m) and integral state `integral` (m); 0 unless this
+    /// is integral LOS.
+    pub fn integral_rate(&self, px: f64, py: f64, integral: f64) -> f64 {
+        match &self.law {
+            GuidanceLaw::Path {
+                segments,
+                lookahead,
+                integral_gain: Some(sigma),
+            } => {
+                let (_, e) = segments[self.segment].along_and_cross(px, py);
+                let shifted = e + sigma * integral;
+                lookahead * e / (shifted * shifted + lookahead * lookahead)
+            }
+            _ => 0.0,
+        }
     }
 
     /// The law.
@@ -264,17 +341,36 @@ impl Guidance {
         }
     }
 
-    /// φ0, θ̄_ref, e and k at heading θ̄ (rad) and CM (px, py) (m).
+    /// φ0, θ̄_ref, e and k at heading θ̄ (rad) and CM (px, py) (m), with
+    /// the integral state at 0 (see [`evaluate_integral`](Self::evaluate_integral)).
     pub fn evaluate(&self, heading: f64, px: f64, py: f64) -> GuidanceOutput {
+        self.evaluate_integral(heading, px, py, 0.0)
+    }
+
+    /// φ0, θ̄_ref, e and k at heading θ̄ (rad), CM (px, py) (m) and, for
+    /// integral LOS, integral state y_int = `integral` (m; unused
+    /// otherwise).
+    pub fn evaluate_integral(
+        &self,
+        heading: f64,
+        px: f64,
+        py: f64,
+        integral: f64,
+    ) -> GuidanceOutput {
         let (heading_ref, cross_track_error) = match &self.law {
             GuidanceLaw::Heading { heading } => (*heading, 0.0),
             GuidanceLaw::Path {
                 segments,
                 lookahead,
+                integral_gain,
             } => {
                 let seg = &segments[self.segment];
                 let (_, e) = seg.along_and_cross(px, py);
-                (seg.angle - (e / lookahead).atan(), e)
+                let aim = match integral_gain {
+                    Some(sigma) => e + sigma * integral,
+                    None => e,
+                };
+                (seg.angle - (aim / lookahead).atan(), e)
             }
         };
         let offset = (self.gain * wrap_angle(heading - heading_ref))
@@ -510,6 +606,35 @@ mod tests {
         assert!(!open.handle_event(2.5, 1.0));
         let heading = Guidance::heading(0.0, 1.0, 0.5).unwrap();
         assert!(!heading.at_end(1e9, 0.0));
+    }
+
+    /// ILOS by hand on a frozen state: the x axis as the path, Δ = 2,
+    /// σ = 0.5, e = 0.3, y_int = −0.4: e + σ y_int = 0.1, so
+    /// ẏ_int = 2·0.3/(0.01 + 4) and θ̄_ref = −arctan(0.05); LOS is σ = 0.
+    #[test]
+    fn ilos_rate_and_reference_on_a_frozen_state() {
+        let pts = [[0.0, 0.0], [10.0, 0.0], [10.0, 5.0]];
+        let g = Guidance::integral_path(&pts, 2.0, 1.0, 0.5, false, 0.5).unwrap();
+        assert!(g.is_integral() && g.is_path());
+        let rate = g.integral_rate(3.0, 0.3, -0.4);
+        assert!((rate - 0.6 / 4.01).abs() < 1e-15, "{rate}");
+        let out = g.evaluate_integral(0.0, 3.0, 0.3, -0.4);
+        assert!((out.heading_ref + 0.05f64.atan()).abs() < 1e-15);
+        assert_eq!(out.cross_track_error, 0.3);
+        // With y_int = 0 it is the LOS law.
+        let los = Guidance::path(&pts, 2.0, 1.0, 0.5, false).unwrap();
+        assert_eq!(
+            g.evaluate_integral(0.1, 3.0, 0.3, 0.0),
+            los.evaluate(0.1, 3.0, 0.3)
+        );
+        assert_eq!(los.integral_rate(3.0, 0.3, 1.0), 0.0);
+        // On the second segment (north): e is −(px − 10), the rate's sign
+        // follows it.
+        let mut g2 = g.clone();
+        g2.set_segment(1);
+        assert!((g2.integral_rate(10.5, 2.0, 0.0) - 2.0 * -0.5 / 4.25).abs() < 1e-15);
+        assert!(Guidance::integral_path(&pts, 2.0, 1.0, 0.5, false, 0.0).is_err());
+        assert!(Guidance::integral_path(&pts, 2.0, 1.0, 0.5, false, f64::NAN).is_err());
     }
 
     #[test]

@@ -27,6 +27,7 @@
 //! assert!(report.metrics.unwrap().mean_forward_velocity > 0.0);
 //! ```
 
+pub mod actuator;
 pub mod banded;
 pub mod control;
 mod display;

@@ -19,6 +19,9 @@ pub enum GuidanceColumns {
     /// Path following: `phi0, heading_ref` (rad), `cross_track_error` (m),
     /// `segment` (from 0).
     Path,
+    /// Integral LOS path following: the path columns, then
+    /// `integral_state` (y_int, m).
+    IntegralPath,
 }
 
 impl GuidanceColumns {
@@ -26,6 +29,7 @@ impl GuidanceColumns {
     pub fn of(model: &SnakeModel) -> GuidanceColumns {
         match model.guidance() {
             None => GuidanceColumns::None,
+            Some(g) if g.is_integral() => GuidanceColumns::IntegralPath,
             Some(g) if g.is_path() => GuidanceColumns::Path,
             Some(_) => GuidanceColumns::Heading,
         }
@@ -37,6 +41,13 @@ impl GuidanceColumns {
             GuidanceColumns::None => &[],
             GuidanceColumns::Heading => &["phi0", "heading_ref"],
             GuidanceColumns::Path => &["phi0", "heading_ref", "cross_track_error", "segment"],
+            GuidanceColumns::IntegralPath => &[
+                "phi0",
+                "heading_ref",
+                "cross_track_error",
+                "segment",
+                "integral_state",
+            ],
         }
     }
 }
@@ -585,15 +596,20 @@ impl Observation {
     /// without guidance.
     fn guidance_values(&self) -> impl Iterator<Item = f64> {
         let (values, count) = match self.guidance {
-            None => ([0.0; 4], 0),
+            None => ([0.0; 5], 0),
             Some(g) => (
                 [
                     g.offset,
                     g.heading_ref,
                     g.cross_track_error,
                     g.segment as f64,
+                    self.integral_state.unwrap_or(0.0),
                 ],
-                if self.guidance_path { 4 } else { 2 },
+                match (self.guidance_path, self.integral_state) {
+                    (true, Some(_)) => 5,
+                    (true, None) => 4,
+                    _ => 2,
+                },
             ),
         };
         values.into_iter().take(count)

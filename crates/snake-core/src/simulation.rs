@@ -239,7 +239,7 @@ impl Simulation {
     ) -> Result<Self, SolverError> {
         if state.len() != model.layout().dimension() {
             return Err(SolverError::InvalidOptions(
-                "the state's length must be 2n + 4 for n links",
+                "the state's length must be the model's StateLayout::dimension (2n + 4 for n links without auxiliary states)",
             ));
         }
         let mut model = model;
@@ -342,12 +342,17 @@ impl Simulation {
     /// Applies a changed scenario to the running simulation without
     /// restarting it: friction, gait, controller and solver options take
     /// effect from the current time (so does `solver.dynamics`, which
-    /// changes nothing but the speed). The robot (`[robot]`) cannot change
-    /// under a running simulation: if it differs, nothing is applied and
+    /// changes nothing but the speed). The robot (`[robot]`) and the
+    /// state's layout (the actuator's lag on or off, ILOS on or off) cannot
+    /// change under a running simulation: if they differ, nothing is applied and
     /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
     /// is needed. `[simulation]` is not used here.
     pub fn apply_scenario(&mut self, scenario: &ValidScenario) -> Result<bool, SolverError> {
         if scenario.robot_params() != *self.model.robot().params() {
+            return Ok(false);
+        }
+        let built = scenario.build_model();
+        if built.layout() != self.model.layout() {
             return Ok(false);
         }
         self.stepper.set_options(scenario.solver_options())?;
@@ -356,6 +361,9 @@ impl Simulation {
         model.set_gait(scenario.serpenoid());
         model.set_controller(scenario.joint_controller());
         model.set_torque_limit(scenario.controller.max_torque);
+        model.set_actuator(*built.actuator());
+        model.set_joint_stops(built.joint_stops().copied());
+        model.set_ramp(built.ramp());
         model.set_formulation(scenario.formulation());
         // Guidance: an unchanged law keeps its active segment; a changed
         // one starts on its path from the current state.

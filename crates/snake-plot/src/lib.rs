@@ -683,7 +683,9 @@ fn read_trajectory(
     let expected = snake_core::record::column_names_with(links, guidance);
     if header != expected {
         let in_file = header.iter().filter(|h| h.starts_with("theta_")).count();
-        let file_guidance = if header.contains(&"cross_track_error") {
+        let file_guidance = if header.contains(&"integral_state") {
+            GuidanceColumns::IntegralPath
+        } else if header.contains(&"cross_track_error") {
             GuidanceColumns::Path
         } else if header.contains(&"heading_ref") {
             GuidanceColumns::Heading
@@ -694,6 +696,7 @@ fn read_trajectory(
             GuidanceColumns::None => "\"none\"",
             GuidanceColumns::Heading => "\"heading\"",
             GuidanceColumns::Path => "\"path\"",
+            GuidanceColumns::IntegralPath => "\"integral_path\"",
         };
         let why = if header.first() == Some(&"t") && in_file > 0 && in_file != links {
             format!(
@@ -782,7 +785,11 @@ fn read_trajectory(
                 cross_track_error: g.get(2).copied().unwrap_or(0.0),
                 segment: segment as usize,
             });
-            o.guidance_path = guidance == GuidanceColumns::Path;
+            o.guidance_path = matches!(
+                guidance,
+                GuidanceColumns::Path | GuidanceColumns::IntegralPath
+            );
+            o.integral_state = g.get(4).copied();
         }
         obs.push(o);
     }
@@ -1043,7 +1050,9 @@ fn fig7(d: &RunData) -> Grid {
     // With guidance, a third row: what the guidance law sees.
     let extra = match d.scenario.guidance.kind {
         GuidanceKind::None => vec![],
-        GuidanceKind::Path => vec![cross_track_panel(d, 'e'), heading_panel(d, 'f')],
+        GuidanceKind::Path | GuidanceKind::IntegralPath => {
+            vec![cross_track_panel(d, 'e'), heading_panel(d, 'f')]
+        }
         GuidanceKind::Heading => vec![heading_panel(d, 'e'), offset_panel(d, 'f')],
     };
     let rows = 2 + usize::from(!extra.is_empty());
@@ -1276,7 +1285,11 @@ const PATH_WIDTH: u32 = 7;
 
 /// The guidance path's waypoints (m), when the scenario follows a path.
 fn waypoints(s: &Scenario) -> Option<&[[f64; 2]]> {
-    (s.guidance.kind == GuidanceKind::Path).then_some(s.guidance.waypoints.as_slice())
+    matches!(
+        s.guidance.kind,
+        GuidanceKind::Path | GuidanceKind::IntegralPath
+    )
+    .then_some(s.guidance.waypoints.as_slice())
 }
 
 /// Puts the path (a wide line) under the panel's lines and its waypoints
@@ -1477,8 +1490,13 @@ fn guidance_figure(d: &RunData) -> Option<GuidanceFigure> {
             tick(g.heading_gain),
             tick(g.max_offset_deg)
         ),
-        GuidanceKind::Path => format!(
-            "LOS path following, {} waypoints, Δ = {} m, kθ = {}, φ0,max = {}°{}",
+        GuidanceKind::Path | GuidanceKind::IntegralPath => format!(
+            "{}LOS path following, {} waypoints, Δ = {} m, kθ = {}, φ0,max = {}°{}",
+            if g.kind == GuidanceKind::IntegralPath {
+                format!("integral (σ = {}) ", tick(g.integral_gain))
+            } else {
+                String::new()
+            },
             g.waypoints.len(),
             tick(g.lookahead.unwrap_or(d.scenario.robot_length())),
             tick(g.heading_gain),

@@ -64,15 +64,21 @@ fn fill_observation(row: &[f64], guidance: GuidanceColumns, obs: &mut Observatio
     let (trailing, rest) = rest.split_at(TRAILING.len());
     obs.power = trailing[0];
     // The guidance columns, when the run had guidance.
-    obs.guidance_path = guidance == GuidanceColumns::Path;
+    obs.guidance_path = matches!(
+        guidance,
+        GuidanceColumns::Path | GuidanceColumns::IntegralPath
+    );
+    obs.integral_state = (guidance == GuidanceColumns::IntegralPath).then(|| rest[4]);
     obs.guidance = match guidance {
         GuidanceColumns::None => None,
-        GuidanceColumns::Heading | GuidanceColumns::Path => Some(GuidanceOutput {
-            offset: rest[0],
-            heading_ref: rest[1],
-            cross_track_error: rest.get(2).copied().unwrap_or(0.0),
-            segment: rest.get(3).map_or(0, |&k| k as usize),
-        }),
+        GuidanceColumns::Heading | GuidanceColumns::Path | GuidanceColumns::IntegralPath => {
+            Some(GuidanceOutput {
+                offset: rest[0],
+                heading_ref: rest[1],
+                cross_track_error: rest.get(2).copied().unwrap_or(0.0),
+                segment: rest.get(3).map_or(0, |&k| k as usize),
+            })
+        }
     };
     debug_assert_eq!(rest.len(), guidance.names().len());
 }

@@ -29,6 +29,15 @@ pub struct GaitSection {
     pub phase_shift_deg: f64,
     /// Offset γ (degrees).
     pub offset_deg: f64,
+    /// Start-up ramp T (s), ≥ 0: the amplitude and the offset (γ or the
+    /// guidance's φ0) grow as ½(1 − cos(πt/T)) over the first T seconds;
+    /// 0 (default): no ramp.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub ramp_time: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Default for GaitSection {
@@ -40,6 +49,7 @@ impl Default for GaitSection {
             angular_frequency: 3.0,
             phase_shift_deg: 60.0,
             offset_deg: 0.0,
+            ramp_time: 0.0,
         }
     }
 }
@@ -50,7 +60,16 @@ impl GaitSection {
         check.finite("gait.amplitude_deg", self.amplitude_deg)?;
         check.finite("gait.angular_frequency", self.angular_frequency)?;
         check.finite("gait.phase_shift_deg", self.phase_shift_deg)?;
-        check.finite("gait.offset_deg", self.offset_deg)
+        check.finite("gait.offset_deg", self.offset_deg)?;
+        let r = self.ramp_time;
+        if !(r.is_finite() && (0.0..=MAX_TIME_SECONDS).contains(&r)) {
+            return Err(check.invalid(
+                "gait.ramp_time",
+                fmt_f64(r),
+                format!("must be a number ≥ 0 and at most {MAX_TIME_SECONDS} (s; 0: no ramp)"),
+            ));
+        }
+        Ok(())
     }
 
     /// What each key accepts, in words.
@@ -61,6 +80,7 @@ impl GaitSection {
             "amplitude_deg" | "angular_frequency" | "phase_shift_deg" | "offset_deg" => {
                 "a finite number"
             }
+            "ramp_time" => "a number ≥ 0 and at most 86400 (s; 0: no ramp)",
             _ => return None,
         })
     }

@@ -3,7 +3,9 @@
 
 use super::*;
 
-use crate::guidance::{Guidance, GuidanceError, DEFAULT_HEADING_GAIN, DEFAULT_MAX_OFFSET_DEG};
+use crate::guidance::{
+    Guidance, GuidanceError, DEFAULT_HEADING_GAIN, DEFAULT_INTEGRAL_GAIN, DEFAULT_MAX_OFFSET_DEG,
+};
 
 /// Which guidance steers the snake.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -16,13 +18,16 @@ pub enum GuidanceKind {
     Heading,
     /// Follow the polyline `guidance.waypoints` by LOS guidance.
     Path,
+    /// `"path"` with integral LOS: the integral state y_int (gain
+    /// `guidance.integral_gain`) removes a steady cross-track error.
+    IntegralPath,
 }
 
 /// `[guidance]`: heading control and LOS path following (joint form only).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GuidanceSection {
-    /// `"none"` (default), `"heading"` or `"path"`.
+    /// `"none"` (default), `"heading"`, `"path"` or `"integral_path"`.
     pub kind: GuidanceKind,
     /// Heading reference θ̄_ref for `"heading"` (degrees), finite; 0.
     pub heading_deg: f64,
@@ -40,6 +45,13 @@ pub struct GuidanceSection {
     /// End the run when the CM passes the end of the last segment
     /// (`"path"` only); false.
     pub stop_at_end: bool,
+    /// ILOS integral gain σ (`"integral_path"` only), finite > 0; 0.2.
+    #[serde(skip_serializing_if = "is_default_integral_gain")]
+    pub integral_gain: f64,
+}
+
+fn is_default_integral_gain(v: &f64) -> bool {
+    v.to_bits() == DEFAULT_INTEGRAL_GAIN.to_bits()
 }
 
 /// Reads `[[x, y], …]`, refusing a point that is not exactly two numbers
@@ -68,6 +80,7 @@ impl Default for GuidanceSection {
             heading_gain: DEFAULT_HEADING_GAIN,
             max_offset_deg: DEFAULT_MAX_OFFSET_DEG,
             stop_at_end: false,
+            integral_gain: DEFAULT_INTEGRAL_GAIN,
         }
     }
 }
@@ -87,6 +100,7 @@ impl GuidanceSection {
             check.positive("guidance.lookahead", d)?;
         }
         check.non_negative("guidance.heading_gain", self.heading_gain)?;
+        check.positive("guidance.integral_gain", self.integral_gain)?;
         let m = self.max_offset_deg;
         if !(m.is_finite() && m > 0.0 && m < 90.0) {
             return Err(check.invalid(
@@ -184,6 +198,7 @@ impl GuidanceSection {
             GuidanceKind::None => "none",
             GuidanceKind::Heading => "heading",
             GuidanceKind::Path => "path",
+            GuidanceKind::IntegralPath => "integral_path",
         }
     }
 
@@ -206,13 +221,21 @@ impl GuidanceSection {
                 max_offset,
                 self.stop_at_end,
             )?),
+            GuidanceKind::IntegralPath => Some(Guidance::integral_path(
+                &self.waypoints,
+                self.lookahead.unwrap_or(robot_length),
+                gain,
+                max_offset,
+                self.stop_at_end,
+                self.integral_gain,
+            )?),
         })
     }
 
     /// What each key accepts, in words.
     pub(super) fn allowed(field: &str) -> Option<&'static str> {
         Some(match field {
-            "kind" => "\"none\", \"heading\" or \"path\"",
+            "kind" => "\"none\", \"heading\", \"path\" or \"integral_path\"",
             "heading_deg" => "a finite number",
             "waypoints" => {
                 "at least two points [[x, y], …] of finite numbers, consecutive ones distinct"
@@ -221,6 +244,7 @@ impl GuidanceSection {
             "heading_gain" => "a finite number ≥ 0",
             "max_offset_deg" => "a number > 0 and < 90",
             "stop_at_end" => "true or false",
+            "integral_gain" => "a finite number > 0 (\"integral_path\" only; 0.2)",
             _ => return None,
         })
     }

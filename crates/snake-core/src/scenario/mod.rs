@@ -26,6 +26,7 @@
 //! in [`Scenario`], its keys in [`KEYS`] and its name in the section list
 //! (a test checks that `KEYS` matches what a scenario serialises).
 
+mod actuator;
 mod controller;
 mod file;
 mod friction;
@@ -43,6 +44,7 @@ mod valid;
 mod validate;
 mod warnings;
 
+pub use actuator::{ActuatorSection, JointsSection, MAX_TIME_SECONDS};
 pub use controller::{ControllerKind, ControllerSection};
 pub use file::{read_bounded, read_text_bounded, MAX_INPUT_BYTES};
 pub use friction::{FrictionModel, FrictionSection};
@@ -128,6 +130,10 @@ pub struct Scenario {
     pub initial: InitialSection,
     /// `[guidance]`.
     pub guidance: GuidanceSection,
+    /// `[actuator]`.
+    pub actuator: ActuatorSection,
+    /// `[joints]`.
+    pub joints: JointsSection,
 }
 
 /// Every key a scenario accepts, as `section.key`.
@@ -150,6 +156,7 @@ pub const KEYS: &[&str] = &[
     "gait.angular_frequency",
     "gait.phase_shift_deg",
     "gait.offset_deg",
+    "gait.ramp_time",
     "controller.kind",
     "controller.kp",
     "controller.kd",
@@ -174,10 +181,18 @@ pub const KEYS: &[&str] = &[
     "guidance.heading_gain",
     "guidance.max_offset_deg",
     "guidance.stop_at_end",
+    "guidance.integral_gain",
+    "actuator.stall_torque",
+    "actuator.no_load_speed",
+    "actuator.max_power",
+    "actuator.time_constant",
+    "joints.max_angle_deg",
+    "joints.stop_stiffness",
+    "joints.stop_damping",
 ];
 
 /// The section names.
-const SECTIONS: [&str; 9] = [
+const SECTIONS: [&str; 11] = [
     "robot",
     "friction",
     "gait",
@@ -187,6 +202,8 @@ const SECTIONS: [&str; 9] = [
     "metrics",
     "initial",
     "guidance",
+    "actuator",
+    "joints",
 ];
 
 impl Scenario {
@@ -298,6 +315,11 @@ impl Scenario {
             self.formulation(),
         );
         model.set_torque_limit(self.controller.max_torque);
+        model.set_actuator(self.actuator.build().unwrap_or_default());
+        model.set_joint_stops(self.joints.build().ok().flatten());
+        model.set_ramp(crate::gait::Ramp {
+            time: self.gait.ramp_time,
+        });
         model.set_guidance(self.guidance_law());
         model
     }
@@ -313,6 +335,7 @@ impl Scenario {
             GuidanceKind::None => GuidanceColumns::None,
             GuidanceKind::Heading => GuidanceColumns::Heading,
             GuidanceKind::Path => GuidanceColumns::Path,
+            GuidanceKind::IntegralPath => GuidanceColumns::IntegralPath,
         }
     }
 

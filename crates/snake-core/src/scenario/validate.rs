@@ -57,6 +57,8 @@ impl Scenario {
         self.friction.validate(&check)?;
         self.gait.validate(&check)?;
         self.controller.validate(&check)?;
+        self.actuator.validate(&check)?;
+        self.joints.validate(&check)?;
         self.initial.validate(&check)?;
         self.guidance
             .validate(&check, &self.gait, &self.initial, self.robot_length())?;
@@ -230,6 +232,8 @@ pub fn allowed_values(key: &str) -> Option<&'static str> {
         "controller" => ControllerSection::allowed(field)?,
         "initial" => InitialSection::allowed(field)?,
         "guidance" => GuidanceSection::allowed(field)?,
+        "actuator" => ActuatorSection::allowed(field)?,
+        "joints" => JointsSection::allowed(field)?,
         _ => match key {
             "solver.rtol" => "a number from 2.2e-14 to 1",
             "solver.atol" | "solver.max_step" => "a finite number > 0",

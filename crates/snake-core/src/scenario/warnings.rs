@@ -108,7 +108,7 @@ impl Scenario {
         let why = format!("with guidance.kind = \"{kind}\"");
         let none = gd.kind == GuidanceKind::None;
         let heading = gd.kind == GuidanceKind::Heading;
-        let path = gd.kind == GuidanceKind::Path;
+        let path = matches!(gd.kind, GuidanceKind::Path | GuidanceKind::IntegralPath);
         if (none || path) && gd.heading_deg != dg.heading_deg {
             unused("guidance.heading_deg", num(gd.heading_deg), &why);
         }
@@ -128,6 +128,19 @@ impl Scenario {
         }
         if (none || heading) && gd.stop_at_end != dg.stop_at_end {
             unused("guidance.stop_at_end", gd.stop_at_end.to_string(), &why);
+        }
+        if gd.kind != GuidanceKind::IntegralPath && gd.integral_gain != dg.integral_gain {
+            unused("guidance.integral_gain", num(gd.integral_gain), &why);
+        }
+        let j = &self.joints;
+        if j.max_angle_deg.is_none() {
+            let why = "without joints.max_angle_deg (the joints have no stops)";
+            if let Some(k) = j.stop_stiffness {
+                unused("joints.stop_stiffness", num(k), why);
+            }
+            if let Some(c) = j.stop_damping {
+                unused("joints.stop_damping", num(c), why);
+            }
         }
         out.sort_by_key(|w| KEYS.iter().position(|k| *k == w.key));
         out
