@@ -635,6 +635,16 @@ impl SnakeModel {
         self.compute_torques(t, state);
         out.copy_from_slice(&self.scratch.stop_torques);
     }
+    /// The joint-stop torques of the last torque evaluation (any of the
+    /// methods that compute torques at a state), n − 1 (N·m).
+    pub(crate) fn last_stop_torques(&self) -> &[f64] {
+        &self.scratch.stop_torques
+    }
+    /// How many joints' torques a limit changed at the last torque
+    /// evaluation.
+    pub(crate) fn last_limited_joints(&self) -> usize {
+        self.scratch.limited
+    }
     /// How many joints' torques a limit (`controller.max_torque` or the
     /// actuator) changes at (t, state).
     pub fn limited_joints(&mut self, t: f64, state: &[f64]) -> usize {

@@ -5,6 +5,7 @@
 //! integrator's continuous extension with three-point Gauss–Legendre
 //! quadrature, so they do not depend on the output interval.
 
+use crate::actuator::RunExtremes;
 use crate::display::Compact;
 use crate::dynamics::SnakeModel;
 use crate::integrate::SolverError;
@@ -197,6 +198,20 @@ pub struct Metrics {
     /// The cross-track error e at the end of the run (m), with path
     /// following; `None` otherwise.
     pub cross_track_error_final: Option<f64>,
+    /// Largest |u_i| over the whole run, start-up included (N·m): what
+    /// the motors must deliver (see [`RunExtremes`]).
+    pub peak_torque_run: f64,
+    /// Largest joint power |u_i φ̇_i| over the whole run (W).
+    pub peak_power_run: f64,
+    /// Largest |φ_i| over the whole run (rad).
+    pub max_joint_angle_run: f64,
+    /// Time of the whole run during which at least one torque was limited
+    /// (by `controller.max_torque` or `[actuator]`) (s).
+    pub time_at_torque_limit: f64,
+    /// Energy the joint stops took over the window, −∫ Σ τ_s,i φ̇_i dt (J):
+    /// their dissipation plus the change of their elastic energy; 0
+    /// without joint limits. Joint work = ΔKE + ground losses + this.
+    pub stop_loss: f64,
 }
 
 impl Metrics {
@@ -225,6 +240,13 @@ pub(crate) struct MetricsAccumulator {
     cross_track_sq: Option<f64>,
     phi_ref: Vec<f64>,
     torques: Vec<f64>,
+    /// Whole-run extremes (every step, not only the window's).
+    run: RunExtremes,
+    /// −∫ Σ τ_s φ̇ dt over the window, with joint stops.
+    stop_loss: f64,
+    /// φ and φ̇ of one point, for the whole-run extremes.
+    phi: Vec<f64>,
+    phi_rate: Vec<f64>,
 }
 
 impl MetricsAccumulator {
@@ -242,7 +264,39 @@ impl MetricsAccumulator {
             cross_track_sq: None,
             phi_ref: vec![0.0; joints],
             torques: vec![0.0; joints],
+            run: RunExtremes::default(),
+            stop_loss: 0.0,
+            phi: vec![0.0; joints],
+            phi_rate: vec![0.0; joints],
         }
+    }
+
+    /// Takes the point (t, state) into the whole-run extremes; returns
+    /// whether a torque limit binds there.
+    fn run_point(
+        &mut self,
+        model: &mut SnakeModel,
+        t: f64,
+        state: &[f64],
+        prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
+    ) -> bool {
+        prepare(model, t, state);
+        model.joint_torques(t, state, &mut self.torques);
+        let layout = model.layout();
+        let theta = &state[layout.theta()];
+        let rate = &state[layout.theta_rate()];
+        for (((p, w), th), r) in self
+            .phi
+            .iter_mut()
+            .zip(&mut self.phi_rate)
+            .zip(theta.windows(2))
+            .zip(rate.windows(2))
+        {
+            *p = th[0] - th[1];
+            *w = r[0] - r[1];
+        }
+        self.run.add_point(&self.torques, &self.phi, &self.phi_rate);
+        model.last_limited_joints() > 0
     }
 
     /// Called once at the run's start with the initial state.
@@ -255,6 +309,7 @@ impl MetricsAccumulator {
         state: &[f64],
         prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
     ) {
+        self.run_point(model, t, state, prepare);
         if t >= self.window.start {
             let layout = model.layout();
             self.start_position = Some((state[layout.px()], state[layout.py()]));
@@ -276,6 +331,21 @@ impl MetricsAccumulator {
     ) -> Result<(), SolverError> {
         let w = self.window;
         let layout = model.layout();
+        // The whole run: extremes at the step's quadrature points and end,
+        // and the time at a torque limit by quadrature of its indicator.
+        if t1 > t0 {
+            let mut limited = 0.0;
+            for (node, weight) in GAUSS3 {
+                let t = t0 + node * (t1 - t0);
+                dense(t, scratch)?;
+                if self.run_point(model, t, scratch, prepare) {
+                    limited += weight;
+                }
+            }
+            self.run.time_at_torque_limit += limited * (t1 - t0);
+            dense(t1, scratch)?;
+            self.run_point(model, t1, scratch, prepare);
+        }
         if self.start_position.is_none() && t0 <= w.start && w.start <= t1 {
             dense(w.start, scratch)?;
             self.start_position = Some((scratch[layout.px()], scratch[layout.py()]));
@@ -303,6 +373,15 @@ impl MetricsAccumulator {
             model.joint_torques_and_references(t, scratch, &mut self.torques, &mut self.phi_ref);
             let theta = &scratch[layout.theta()];
             let rate = &scratch[layout.theta_rate()];
+            if model.joint_stops().is_some() {
+                let stop_power: f64 = model
+                    .last_stop_torques()
+                    .iter()
+                    .zip(rate.windows(2))
+                    .map(|(tau, r)| tau * (r[0] - r[1]))
+                    .sum();
+                self.stop_loss -= wt * stop_power;
+            }
             let (mut p, mut abs_p, mut u2, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
             for ((((tracking, phi_ref), &u), theta), rate) in self
                 .tracking
@@ -397,6 +476,11 @@ impl MetricsAccumulator {
                 .guidance_segment()
                 .and_then(|_| model.guidance_output(final_state))
                 .map(|g| g.cross_track_error),
+            peak_torque_run: self.run.peak_torque,
+            peak_power_run: self.run.peak_power,
+            max_joint_angle_run: self.run.max_joint_angle,
+            time_at_torque_limit: self.run.time_at_torque_limit,
+            stop_loss: self.stop_loss,
         }
     }
 }

@@ -34,6 +34,11 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "peak_torque",
     "cross_track_error_rms",
     "cross_track_error_final",
+    "peak_torque_run",
+    "peak_power_run",
+    "max_joint_angle_run",
+    "time_at_torque_limit",
+    "stop_loss",
 ];
 
 /// Which way a metric is better, for [`Summary::best`].
@@ -146,6 +151,17 @@ pub fn row_cells(
                             .map(format_number)
                             .unwrap_or_default(),
                     );
+                    // Over the whole run (start-up included), then the
+                    // joint stops' loss over the window.
+                    for v in [
+                        m.peak_torque_run,
+                        m.peak_power_run,
+                        m.max_joint_angle_run,
+                        m.time_at_torque_limit,
+                        m.stop_loss,
+                    ] {
+                        row.push(format_number(v));
+                    }
                     row.extend(m.rms_tracking_error.iter().map(|&v| format_number(v)));
                     blank(&mut row, joints.saturating_sub(m.rms_tracking_error.len()));
                     row.push(format_number(m.window.start));
