@@ -266,3 +266,70 @@ fn a_stiff_step_does_not_allocate() {
         }
     }
 }
+
+/// The actuator, joint-limit, ramp and ILOS options (issue 31; the
+/// auxiliary states of the lag and ILOS lengthen the state) in both forms
+/// and with the stiff method (finite-difference Jacobian): no allocation
+/// in a right-hand side, a step or a run with its whole-run metrics.
+#[test]
+fn the_actuator_and_joint_options_do_not_allocate() {
+    let options: &[&[&str]] = &[
+        &[
+            "actuator.stall_torque=0.3",
+            "actuator.no_load_speed=3",
+            "actuator.max_power=0.2",
+        ],
+        &["actuator.time_constant=0.005", "controller.max_torque=0.4"],
+        &["joints.max_angle_deg=20"],
+        &["gait.ramp_time=2"],
+        &[
+            "gait.applied_to=joints",
+            "guidance.kind=integral_path",
+            "guidance.waypoints=[[0.0, 0.0], [1.0, 0.0], [1.0, 2.0]]",
+            "actuator.time_constant=0.005",
+        ],
+        &[
+            "controller.kind=feedback_linearizing",
+            "controller.kp=20",
+            "controller.kd=5",
+            "joints.max_angle_deg=15",
+            "actuator.stall_torque=0.5",
+        ],
+        &["controller.kind=external", "actuator.time_constant=0.01"],
+    ];
+    for set in options {
+        for (form, method) in [
+            ("reduced", "dopri5"),
+            ("banded", "dopri5"),
+            ("banded", "stiff"),
+        ] {
+            let s = scenario(5, form)
+                .with_overrides_str(set, "test")
+                .unwrap()
+                .with_override_str(&format!("solver.method={method}"), "test")
+                .unwrap();
+            let valid = s.to_valid("test").unwrap();
+            let mut model = valid.build_model();
+            let mut state = valid.initial_state(&model);
+            for (i, v) in state.iter_mut().enumerate() {
+                *v += 0.1 * (i as f64).sin();
+            }
+            let mut dydt = vec![0.0; state.len()];
+            let (count, _) = allocations_in(|| {
+                for k in 0..10 {
+                    model.rhs(0.1 * k as f64, &state, &mut dydt);
+                }
+            });
+            assert_eq!(count, 0, "{set:?}, {form}: RHS allocated");
+            assert!(dydt.iter().all(|v| v.is_finite()), "{set:?}");
+            let mut sim = Simulation::from_scenario(&valid).unwrap();
+            let (count, _) = allocations_in(|| {
+                for _ in 0..100 {
+                    sim.step().unwrap();
+                }
+                sim.observe().power
+            });
+            assert_eq!(count, 0, "{set:?}, {form}, {method}: a step allocated");
+        }
+    }
+}

@@ -40,6 +40,16 @@ fn every_key_is_listed_and_every_listed_key_exists() {
     s.metrics.periods = Some(3);
     s.controller.max_torque = Some(2.0);
     s.guidance.lookahead = Some(1.0);
+    // Keys written only when set (absent or default means the default).
+    s.gait.ramp_time = 2.0;
+    s.guidance.integral_gain = 0.3;
+    s.actuator.stall_torque = Some(1.0);
+    s.actuator.no_load_speed = Some(5.0);
+    s.actuator.max_power = Some(2.0);
+    s.actuator.time_constant = Some(0.01);
+    s.joints.max_angle_deg = Some(30.0);
+    s.joints.stop_stiffness = Some(1e4);
+    s.joints.stop_damping = Some(0.5);
     let table = toml::Table::try_from(s).unwrap();
     let mut serialised: Vec<String> = table
         .iter()

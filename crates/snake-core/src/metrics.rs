@@ -282,6 +282,12 @@ impl MetricsAccumulator {
     ) -> bool {
         prepare(model, t, state);
         model.joint_torques(t, state, &mut self.torques);
+        self.take_run_point(model, state)
+    }
+
+    /// Takes the torques just computed at `state` (in `self.torques`)
+    /// into the whole-run extremes; returns whether a limit binds there.
+    fn take_run_point(&mut self, model: &SnakeModel, state: &[f64]) -> bool {
         let layout = model.layout();
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
@@ -332,8 +338,10 @@ impl MetricsAccumulator {
         let w = self.window;
         let layout = model.layout();
         // The whole run: extremes at the step's quadrature points and end,
-        // and the time at a torque limit by quadrature of its indicator.
-        if t1 > t0 {
+        // and the time at a torque limit by quadrature of its indicator
+        // (for a step inside the window, from the window's own points).
+        let inside = t0 >= w.start && t1 <= w.end;
+        if t1 > t0 && !inside {
             let mut limited = 0.0;
             for (node, weight) in GAUSS3 {
                 let t = t0 + node * (t1 - t0);
@@ -371,6 +379,9 @@ impl MetricsAccumulator {
             // The torques and the references they were computed from, from
             // one evaluation of the gait.
             model.joint_torques_and_references(t, scratch, &mut self.torques, &mut self.phi_ref);
+            if inside && self.take_run_point(model, scratch) {
+                self.run.time_at_torque_limit += wt;
+            }
             let theta = &scratch[layout.theta()];
             let rate = &scratch[layout.theta_rate()];
             if model.joint_stops().is_some() {
@@ -410,6 +421,9 @@ impl MetricsAccumulator {
             dense(t1, scratch)?;
             prepare(model, t1, scratch);
             self.peak_at(model, t1, scratch);
+            if inside {
+                self.take_run_point(model, scratch);
+            }
         }
         Ok(())
     }
