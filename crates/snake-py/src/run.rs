@@ -524,6 +524,21 @@ pub struct PyMetrics {
     /// Cross-track error at the end of the run (m), path following only.
     #[pyo3(get)]
     cross_track_error_final: Option<f64>,
+    /// Largest |u_i| over the whole run, start-up included (N·m).
+    #[pyo3(get)]
+    peak_torque_run: f64,
+    /// Largest |u_i φ̇_i| over the whole run (W).
+    #[pyo3(get)]
+    peak_power_run: f64,
+    /// Largest |φ_i| over the whole run (rad).
+    #[pyo3(get)]
+    max_joint_angle_run: f64,
+    /// Time of the run during which a torque limit changed a torque (s).
+    #[pyo3(get)]
+    time_at_torque_limit: f64,
+    /// What the joint stops took over the window (J); 0 without stops.
+    #[pyo3(get)]
+    stop_loss: f64,
     rms_tracking: Vec<f64>,
 }
 
@@ -546,6 +561,11 @@ impl From<&Metrics> for PyMetrics {
             peak_torque: m.peak_torque,
             cross_track_error_rms: m.cross_track_error_rms,
             cross_track_error_final: m.cross_track_error_final,
+            peak_torque_run: m.peak_torque_run,
+            peak_power_run: m.peak_power_run,
+            max_joint_angle_run: m.max_joint_angle_run,
+            time_at_torque_limit: m.time_at_torque_limit,
+            stop_loss: m.stop_loss,
             rms_tracking: m.rms_tracking_error.clone(),
         }
     }
@@ -580,6 +600,11 @@ impl PyMetrics {
         dict.set_item("peak_torque", self.peak_torque)?;
         dict.set_item("cross_track_error_rms", self.cross_track_error_rms)?;
         dict.set_item("cross_track_error_final", self.cross_track_error_final)?;
+        dict.set_item("peak_torque_run", self.peak_torque_run)?;
+        dict.set_item("peak_power_run", self.peak_power_run)?;
+        dict.set_item("max_joint_angle_run", self.max_joint_angle_run)?;
+        dict.set_item("time_at_torque_limit", self.time_at_torque_limit)?;
+        dict.set_item("stop_loss", self.stop_loss)?;
         Ok(dict)
     }
 

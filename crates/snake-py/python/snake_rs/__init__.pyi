@@ -186,6 +186,21 @@ class Metrics:
     @property
     def cross_track_error_final(self) -> Optional[float]:
         """Cross-track error at the end of the run (m); None without path following."""
+    @property
+    def peak_torque_run(self) -> float:
+        """Largest |u_i| over the whole run, start-up included (N·m)."""
+    @property
+    def peak_power_run(self) -> float:
+        """Largest |u_i φ̇_i| over the whole run (W)."""
+    @property
+    def max_joint_angle_run(self) -> float:
+        """Largest |φ_i| over the whole run (rad)."""
+    @property
+    def time_at_torque_limit(self) -> float:
+        """Time of the run during which a torque limit changed a torque (s)."""
+    @property
+    def stop_loss(self) -> float:
+        """Energy the joint stops took over the window (J); 0 without [joints]."""
     def to_dict(self) -> dict[str, Any]:
         """The metrics as a dict."""
 
