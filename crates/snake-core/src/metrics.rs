@@ -5,6 +5,7 @@
 //! integrator's continuous extension with three-point Gauss–Legendre
 //! quadrature, so they do not depend on the output interval.
 
+use crate::actuator::RunExtremes;
 use crate::display::Compact;
 use crate::dynamics::SnakeModel;
 use crate::integrate::SolverError;
@@ -212,6 +213,20 @@ pub struct Metrics {
     /// `max_penetration` (whole run), `work_against_gravity`
     /// ([`crate::world::WorldMetrics`]); `None` without a world.
     pub world: Option<crate::world::WorldMetrics>,
+    /// Largest |u_i| over the whole run, start-up included (N·m): what
+    /// the motors must deliver (see [`RunExtremes`]).
+    pub peak_torque_run: f64,
+    /// Largest joint power |u_i φ̇_i| over the whole run (W).
+    pub peak_power_run: f64,
+    /// Largest |φ_i| over the whole run (rad).
+    pub max_joint_angle_run: f64,
+    /// Time of the whole run during which at least one torque was limited
+    /// (by `controller.max_torque` or `[actuator]`) (s).
+    pub time_at_torque_limit: f64,
+    /// Energy the joint stops took over the window, −∫ Σ τ_s,i φ̇_i dt (J):
+    /// their dissipation plus the change of their elastic energy; 0
+    /// without joint limits. Joint work = ΔKE + ground losses + this.
+    pub stop_loss: f64,
 }
 
 /// How the metrics of a run that ended early (at an event that stops it)
@@ -319,6 +334,8 @@ struct Integrals {
     contact_impulse: f64,
     /// Time with at least one contact (s), with a world.
     contact_time: f64,
+    /// −∫ Σ τ_s φ̇ dt (J), with joint stops.
+    stop_loss: f64,
 }
 
 /// The integrands at one quadrature point.
@@ -336,6 +353,8 @@ struct Point {
     contact_force: f64,
     /// Whether anything touches.
     touching: bool,
+    /// Σ τ_s,i φ̇_i (W), with joint stops.
+    stop_power: f64,
 }
 
 impl Integrals {
@@ -350,6 +369,7 @@ impl Integrals {
             cross_track_sq: None,
             contact_impulse: 0.0,
             contact_time: 0.0,
+            stop_loss: 0.0,
         }
     }
 
@@ -363,6 +383,7 @@ impl Integrals {
         self.cross_track_sq = None;
         self.contact_impulse = 0.0;
         self.contact_time = 0.0;
+        self.stop_loss = 0.0;
     }
 
     /// Adds the point's integrands with quadrature weight `wt` (s).
@@ -382,6 +403,7 @@ impl Integrals {
         if p.touching {
             self.contact_time += wt;
         }
+        self.stop_loss -= wt * p.stop_power;
     }
 
     /// Becomes a copy of `other` (of the same joints), without allocating.
@@ -395,6 +417,7 @@ impl Integrals {
         self.cross_track_sq = other.cross_track_sq;
         self.contact_impulse = other.contact_impulse;
         self.contact_time = other.contact_time;
+        self.stop_loss = other.stop_loss;
     }
 
     /// Adds another stretch's integrals (a later, adjacent one).
@@ -412,6 +435,7 @@ impl Integrals {
         }
         self.contact_impulse += other.contact_impulse;
         self.contact_time += other.contact_time;
+        self.stop_loss += other.stop_loss;
     }
 }
 
@@ -516,6 +540,11 @@ pub struct MetricsAccumulator {
     /// The largest penetration δ so far over the whole run (m), with a
     /// world.
     max_penetration: Option<f64>,
+    /// Whole-run extremes (every step, not only the window's).
+    run: RunExtremes,
+    /// φ and φ̇ of one point, for the whole-run extremes.
+    phi: Vec<f64>,
+    phi_rate: Vec<f64>,
 }
 
 impl MetricsAccumulator {
@@ -567,11 +596,43 @@ impl MetricsAccumulator {
                 cross_track: None,
                 contact_force: 0.0,
                 touching: false,
+                stop_power: 0.0,
             },
             phi_ref: vec![0.0; joints],
             torques: vec![0.0; joints],
             max_penetration: None,
+            run: RunExtremes::default(),
+            phi: vec![0.0; joints],
+            phi_rate: vec![0.0; joints],
         }
+    }
+
+    /// Takes the point (t, state) into the whole-run extremes; returns
+    /// whether a torque limit binds there.
+    fn run_point(
+        &mut self,
+        model: &mut SnakeModel,
+        t: f64,
+        state: &[f64],
+        prepare: &mut impl FnMut(&mut SnakeModel, f64, &[f64]),
+    ) -> bool {
+        prepare(model, t, state);
+        model.joint_torques(t, state, &mut self.torques);
+        let layout = model.layout();
+        let theta = &state[layout.theta()];
+        let rate = &state[layout.theta_rate()];
+        for (((p, w), th), r) in self
+            .phi
+            .iter_mut()
+            .zip(&mut self.phi_rate)
+            .zip(theta.windows(2))
+            .zip(rate.windows(2))
+        {
+            *p = th[0] - th[1];
+            *w = r[0] - r[1];
+        }
+        self.run.add_point(&self.torques, &self.phi, &self.phi_rate);
+        model.last_limited_joints() > 0
     }
 
     /// Keeps the largest penetration of the world at `state`.
@@ -601,6 +662,7 @@ impl MetricsAccumulator {
         let window = self.window;
         self.max_penetration = model.world().map(|_| 0.0);
         self.sample_penetration(model, state);
+        self.run_point(model, t, state, prepare);
         if let Some(h) = self.history.as_mut() {
             h.t_start = t;
             h.start_position = position;
@@ -653,6 +715,21 @@ impl MetricsAccumulator {
                 self.sample_penetration(model, scratch);
             }
             self.sample_penetration(model, end_state);
+        }
+        // The whole run: extremes at the step's quadrature points and end,
+        // and the time at a torque limit by quadrature of its indicator.
+        if t1 > t0 {
+            let mut limited = 0.0;
+            for (node, weight) in GAUSS3 {
+                let t = t0 + node * (t1 - t0);
+                dense(t, scratch)?;
+                if self.run_point(model, t, scratch, prepare) {
+                    limited += weight;
+                }
+            }
+            self.run.time_at_torque_limit += limited * (t1 - t0);
+            dense(t1, scratch)?;
+            self.run_point(model, t1, scratch, prepare);
         }
         // The window's start from the continuous extension, its end from
         // the step's own end state when it falls there.
@@ -783,6 +860,16 @@ impl MetricsAccumulator {
             model.joint_torques_and_references(t, scratch, &mut self.torques, &mut self.phi_ref);
             let theta = &scratch[layout.theta()];
             let rate = &scratch[layout.theta_rate()];
+            p.stop_power = if model.joint_stops().is_some() {
+                model
+                    .last_stop_torques()
+                    .iter()
+                    .zip(rate.windows(2))
+                    .map(|(tau, r)| tau * (r[0] - r[1]))
+                    .sum()
+            } else {
+                0.0
+            };
             let (mut power, mut abs_p, mut u2, mut peak) = (0.0, 0.0, 0.0, 0.0f64);
             for ((((error, phi_ref), &u), theta), rate) in p
                 .errors
@@ -951,6 +1038,11 @@ impl MetricsAccumulator {
                     work_against_gravity: -(p.links as f64) * (gx * moved.0 + gy * moved.1) + 0.0,
                 }
             }),
+            peak_torque_run: self.run.peak_torque,
+            peak_power_run: self.run.peak_power,
+            max_joint_angle_run: self.run.max_joint_angle,
+            time_at_torque_limit: self.run.time_at_torque_limit,
+            stop_loss: i.stop_loss,
         })
     }
 }

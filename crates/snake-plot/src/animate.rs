@@ -506,7 +506,9 @@ fn read_any_trajectory(csv: &Path) -> Result<Vec<Observation>, Failure> {
         })?;
     let names: Vec<&str> = header.trim_end().split(',').collect();
     let links = names.iter().filter(|h| h.starts_with("theta_")).count();
-    let guidance = if names.contains(&"cross_track_error") {
+    let guidance = if names.contains(&"integral_state") {
+        GuidanceColumns::IntegralPath
+    } else if names.contains(&"cross_track_error") {
         GuidanceColumns::Path
     } else if names.contains(&"heading_ref") {
         GuidanceColumns::Heading

@@ -13,7 +13,11 @@ pub(crate) const PATH_WIDTH: u32 = 7;
 
 /// The guidance path's waypoints (m), when the scenario follows a path.
 pub(crate) fn waypoints(s: &Scenario) -> Option<&[[f64; 2]]> {
-    (s.guidance.kind == GuidanceKind::Path).then_some(s.guidance.waypoints.as_slice())
+    matches!(
+        s.guidance.kind,
+        GuidanceKind::Path | GuidanceKind::IntegralPath
+    )
+    .then_some(s.guidance.waypoints.as_slice())
 }
 
 /// Puts the path (a wide line) under the panel's lines and its waypoints
@@ -214,8 +218,13 @@ pub(crate) fn guidance_figure(d: &RunData) -> Option<GuidanceFigure> {
             tick(g.heading_gain),
             tick(g.max_offset_deg)
         ),
-        GuidanceKind::Path => format!(
-            "LOS path following, {} waypoints, Δ = {} m, kθ = {}, φ0,max = {}°{}",
+        GuidanceKind::Path | GuidanceKind::IntegralPath => format!(
+            "{}LOS path following, {} waypoints, Δ = {} m, kθ = {}, φ0,max = {}°{}",
+            if g.kind == GuidanceKind::IntegralPath {
+                format!("integral (σ = {}) ", tick(g.integral_gain))
+            } else {
+                String::new()
+            },
             g.waypoints.len(),
             tick(g.lookahead.unwrap_or(d.scenario.robot_length())),
             tick(g.heading_gain),

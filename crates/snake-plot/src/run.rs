@@ -182,7 +182,9 @@ pub(crate) fn read_trajectory(
     let expected = snake_core::record::column_names_with(links, guidance);
     if header != expected {
         let in_file = header.iter().filter(|h| h.starts_with("theta_")).count();
-        let file_guidance = if header.contains(&"cross_track_error") {
+        let file_guidance = if header.contains(&"integral_state") {
+            GuidanceColumns::IntegralPath
+        } else if header.contains(&"cross_track_error") {
             GuidanceColumns::Path
         } else if header.contains(&"heading_ref") {
             GuidanceColumns::Heading
@@ -193,6 +195,7 @@ pub(crate) fn read_trajectory(
             GuidanceColumns::None => "\"none\"",
             GuidanceColumns::Heading => "\"heading\"",
             GuidanceColumns::Path => "\"path\"",
+            GuidanceColumns::IntegralPath => "\"integral_path\"",
         };
         let why = if header.first() == Some(&"t") && in_file > 0 && in_file != links {
             format!(
@@ -281,7 +284,11 @@ pub(crate) fn read_trajectory(
                 cross_track_error: g.get(2).copied().unwrap_or(0.0),
                 segment: segment as usize,
             });
-            o.guidance_path = guidance == GuidanceColumns::Path;
+            o.guidance_path = matches!(
+                guidance,
+                GuidanceColumns::Path | GuidanceColumns::IntegralPath
+            );
+            o.integral_state = g.get(4).copied();
         }
         obs.push(o);
     }
@@ -546,7 +553,9 @@ pub(crate) fn fig7(d: &RunData) -> Grid {
     // With guidance, a third row: what the guidance law sees.
     let extra = match d.scenario.guidance.kind {
         GuidanceKind::None => vec![],
-        GuidanceKind::Path => vec![cross_track_panel(d, 'e'), heading_panel(d, 'f')],
+        GuidanceKind::Path | GuidanceKind::IntegralPath => {
+            vec![cross_track_panel(d, 'e'), heading_panel(d, 'f')]
+        }
         GuidanceKind::Heading => vec![heading_panel(d, 'e'), offset_panel(d, 'f')],
     };
     let rows = 2 + usize::from(!extra.is_empty());

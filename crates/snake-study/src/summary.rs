@@ -38,6 +38,11 @@ pub const METRIC_COLUMNS: &[&str] = &[
     "contact_time_fraction",
     "max_penetration",
     "work_against_gravity",
+    "peak_torque_run",
+    "peak_power_run",
+    "max_joint_angle_run",
+    "time_at_torque_limit",
+    "stop_loss",
 ];
 
 /// Which way a metric is better, for [`Summary::best`].
@@ -128,11 +133,23 @@ pub fn metric_values(m: &snake_core::Metrics) -> [Option<f64>; METRIC_COUNT] {
         Some(m.peak_torque),
         m.cross_track_error_rms,
         m.cross_track_error_final,
+        // The world's, empty without one.
+        m.world.map(|w| w.contact_impulse),
+        m.world.map(|w| w.contact_time_fraction),
+        m.world.map(|w| w.max_penetration),
+        m.world.map(|w| w.work_against_gravity),
+        // Over the whole run (start-up included), then the joint stops'
+        // loss over the window.
+        Some(m.peak_torque_run),
+        Some(m.peak_power_run),
+        Some(m.max_joint_angle_run),
+        Some(m.time_at_torque_limit),
+        Some(m.stop_loss),
     ]
 }
 
 /// Number of [`METRIC_COLUMNS`].
-pub const METRIC_COUNT: usize = 14;
+pub const METRIC_COUNT: usize = 23;
 
 const _: () = assert!(METRIC_COLUMNS.len() == METRIC_COUNT);
 
@@ -160,20 +177,6 @@ pub fn row_cells(
                             .iter()
                             .map(|v| v.map(format_number).unwrap_or_default()),
                     );
-                    // The world's metrics; empty without a world.
-                    match m.world {
-                        Some(w) => {
-                            for v in [
-                                w.contact_impulse,
-                                w.contact_time_fraction,
-                                w.max_penetration,
-                                w.work_against_gravity,
-                            ] {
-                                row.push(format_number(v));
-                            }
-                        }
-                        None => blank(&mut row, 4),
-                    }
                     row.extend(m.rms_tracking_error.iter().map(|&v| format_number(v)));
                     blank(&mut row, joints.saturating_sub(m.rms_tracking_error.len()));
                     row.push(format_number(m.window.start));

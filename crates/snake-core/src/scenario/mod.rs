@@ -29,6 +29,7 @@
 //! from which the reference page, `snake-cli keys` and the JSON Schema are
 //! generated; a test fails for a key without one.
 
+mod actuator;
 mod controller;
 mod file;
 mod friction;
@@ -48,6 +49,7 @@ mod validate;
 mod warnings;
 mod world;
 
+pub use actuator::{ActuatorSection, JointsSection, MAX_TIME_SECONDS};
 pub use controller::{ControllerKind, ControllerSection};
 pub use file::{read_bounded, read_text_bounded, MAX_INPUT_BYTES};
 pub use friction::{FrictionModel, FrictionSection};
@@ -177,6 +179,10 @@ pub struct Scenario {
     /// `[[wall]]`: half-plane walls.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub wall: Vec<WallEntry>,
+    /// `[actuator]`.
+    pub actuator: ActuatorSection,
+    /// `[joints]`.
+    pub joints: JointsSection,
 }
 
 /// Every key a scenario accepts, as `section.key`.
@@ -199,6 +205,7 @@ pub const KEYS: &[&str] = &[
     "gait.angular_frequency",
     "gait.phase_shift_deg",
     "gait.offset_deg",
+    "gait.ramp_time",
     "controller.kind",
     "controller.kp",
     "controller.kd",
@@ -229,6 +236,14 @@ pub const KEYS: &[&str] = &[
     "contact.friction",
     "terrain.slope_deg",
     "terrain.downhill_deg",
+    "guidance.integral_gain",
+    "actuator.stall_torque",
+    "actuator.no_load_speed",
+    "actuator.max_power",
+    "actuator.time_constant",
+    "joints.max_angle_deg",
+    "joints.stop_stiffness",
+    "joints.stop_damping",
 ];
 
 /// The section names.
@@ -244,6 +259,8 @@ const SECTIONS: [&str; 11] = [
     "guidance",
     "contact",
     "terrain",
+    "actuator",
+    "joints",
 ];
 
 impl Scenario {
@@ -339,6 +356,11 @@ impl Scenario {
             self.formulation(),
         );
         model.set_torque_limit(self.controller.max_torque);
+        model.set_actuator(self.actuator.build().unwrap_or_default());
+        model.set_joint_stops(self.joints.build().ok().flatten());
+        model.set_ramp(crate::gait::Ramp {
+            time: self.gait.ramp_time,
+        });
         model.set_guidance(self.guidance_law());
         model.set_world(self.world_spec());
         model
@@ -355,6 +377,7 @@ impl Scenario {
             GuidanceKind::None => GuidanceColumns::None,
             GuidanceKind::Heading => GuidanceColumns::Heading,
             GuidanceKind::Path => GuidanceColumns::Path,
+            GuidanceKind::IntegralPath => GuidanceColumns::IntegralPath,
         }
     }
 
