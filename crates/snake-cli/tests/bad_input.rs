@@ -596,7 +596,7 @@ const CASES: &[Case] = &[
         "",
         &["--set", "guidance.kind=\"line\""],
         2,
-        &["guidance.kind", "\"none\", \"heading\" or \"path\""],
+        &["guidance.kind", "\"none\", \"heading\", \"path\" or \"integral_path\""],
     ),
 ];
 
