@@ -183,10 +183,12 @@ pub fn file_kind(path: &Path) -> Option<FileKind> {
     if table.contains_key("base") || table.contains_key("parameter") {
         return Some(FileKind::Sweep);
     }
-    let sections: Vec<&str> = snake_core::scenario::KEYS
+    let mut sections: Vec<&str> = snake_core::scenario::KEYS
         .iter()
         .filter_map(|k| k.split_once('.').map(|(s, _)| s))
         .collect();
+    // The world's lists and generators.
+    sections.extend(["obstacle", "obstacles", "wall"]);
     if table.keys().all(|k| sections.contains(&k.as_str())) {
         Some(FileKind::Scenario)
     } else {

@@ -123,6 +123,17 @@ pub fn command(path: &Path, overrides: &[String]) -> Result<(), Failure> {
             out.push_str(&format!("{line}{}  # {from}\n", " ".repeat(pad)));
         }
     }
+    // Lists of tables (`[[obstacle]]`, `[[wall]]`), as TOML.
+    for (section, value) in resolved.iter() {
+        if value.is_array() {
+            let mut list = toml::Table::new();
+            list.insert(section.clone(), value.clone());
+            if let Ok(text) = toml::to_string(&list) {
+                out.push('\n');
+                out.push_str(&text);
+            }
+        }
+    }
     print!("{out}");
     Ok(())
 }
