@@ -247,7 +247,7 @@ pub const KEYS: &[&str] = &[
 ];
 
 /// The section names.
-const SECTIONS: [&str; 11] = [
+const SECTIONS: [&str; 13] = [
     "robot",
     "friction",
     "gait",
