@@ -19,10 +19,31 @@ const PLOT_SPAN = 30;
 /** Simulated time between two points of the velocity plot (s): about 1,500
  * points across the plot, taken at the solver's steps. */
 const PLOT_INTERVAL = PLOT_SPAN / 1500;
+/** Real time over which the achieved speed is measured (s): long enough
+ * that frames of one slow solver step each average out. */
+const SPEED_WINDOW_S = 3;
+/** Longest gap between frames counted in full for the achieved speed (s). */
+const MAX_GAP_S = 0.5;
 /** Most points kept in the CM trail before it is thinned. */
 const TRAIL_CAP = 12000;
 /** Least real time between two changes of the live region (ms). */
 const LIVE_REGION_MS = 1000;
+
+/** Ranges the page adds for keys the browser build leaves to the core. The
+ * core takes any finite heading and wraps the heading error into
+ * (−180°, 180°] (`wrap_angle` in snake-core's guidance), so every heading
+ * has a value in [−180°, 180°]: the page bounds the field there (1e9 is
+ * refused, not wrapped), like the dial, which wraps. */
+const PAGE_RANGES = [
+  {
+    key: 'guidance.heading_deg',
+    min: -180,
+    max: 180,
+    integer: false,
+    unit: '°',
+    why: 'a heading repeats every 360° (the guidance wraps it into that interval)',
+  },
+];
 
 const $ = (id) => document.getElementById(id);
 const reducedMotion = window.matchMedia('(prefers-reduced-motion: reduce)');
@@ -44,9 +65,14 @@ const app = {
   /** The last view transform (for the tests): { s, w, h, cx, cy }. */
   view: null,
   cost: { frames: 0, last: 0, ema: 0, max: 0, maxWindow: [], steps: 0, stepsEma: 0, drawEma: 0 },
-  msPerStep: 0.02,
+  /** Real time per solver step (ms), measured; unknown after a restart. */
+  msPerStep: Infinity,
+  /** Most solver steps between two reads of the clock. */
+  chunkCap: 1,
   behind: false,
   achievedSpeed: 1,
+  /** { wall (s), sim (s) } of the frames of the last second while playing. */
+  speedWindow: [],
   restarts: 0,
   /** Ranges of the fields, by key (from `Simulation.ranges()`). */
   ranges: {},
@@ -55,6 +81,8 @@ const app = {
   guideKind: 'none',
   /** Waypoints placed on the view (m); in force once there are two. */
   path: { x: [], y: [] },
+  /** The waypoint selected by a click or tap (to delete), or -1. */
+  selectedWaypoint: -1,
 };
 // For the browser test and for the console.
 window.snakeApp = app;
@@ -147,6 +175,9 @@ function recordCrossTrack(now) {
 }
 
 function clearHistory() {
+  app.msPerStep = Infinity;
+  app.chunkCap = 1;
+  app.speedWindow = [];
   app.hist = { t: [], vt: [], mean: [] };
   app.ehist = { t: [], e: [], broken: false };
   app.trail = { x: [], y: [] };
@@ -174,6 +205,11 @@ function withUnit([value, unit]) {
   return unit ? `${value} <small>${unit}</small>` : value;
 }
 
+/** "1 switch", "2 switches", "1.42 M switches". */
+function plural(count, one, many) {
+  return `${compactCount(count)} ${count === 1 ? one : many}`;
+}
+
 /** Method names as the readout shows them. */
 const METHOD_NAMES = { dopri5: 'Dormand–Prince', rodas5p: 'Rodas5P (stiff)', auto: 'auto' };
 
@@ -186,8 +222,8 @@ function updateReadouts() {
   put(
     'rs-method',
     stats.method === 'auto'
-      ? `auto · ${compactCount(stats.methodSwitches)} switches · ${formatNumber(stats.stiffTime, 2)} s stiff`
-      : `${stats.method === 'rodas5p' ? 'stiff' : stats.method} chosen`,
+      ? `auto · ${plural(stats.methodSwitches, 'switch', 'switches')} · ${formatNumber(stats.stiffTime, 2)} s stiff`
+      : 'chosen for the whole run',
   );
   const energy = app.sim.energy();
   if (energy) {
@@ -304,18 +340,43 @@ function setFailure(failure) {
 
 // -------------------------------------------------------------- simulation
 
-/** Advances the simulation by the frame's share of simulated time. */
-function simulate(dtReal) {
-  if (!app.playing || app.failed) return;
+/** Advances the simulation by the frame's share of simulated time, in
+ * chunks of solver steps with the clock read between them, so that one
+ * frame's work stays within FRAME_BUDGET_MS (plus at most one step): no
+ * minimum number of steps, so a slow (stiff, many-link) setting slows the
+ * simulation down instead of the page. `wallDt` is the real time since the
+ * last frame (s), uncapped, for the achieved-speed readout. */
+function simulate(dtReal, wallDt) {
+  if (!app.playing || app.failed) {
+    app.speedWindow = [];
+    return;
+  }
   const sim = app.sim;
   const start = sim.time();
   const target = start + app.speed * dtReal;
-  const budget = Math.max(20, Math.floor(FRAME_BUDGET_MS / Math.max(app.msPerStep, 1e-4)));
   const before = sim.stats().acceptedSteps;
   const t0 = performance.now();
-  let reached = true;
+  let reached = dtReal === 0;
   try {
-    reached = sim.advanceToWithin(target, budget);
+    while (!reached) {
+      const left = FRAME_BUDGET_MS - (performance.now() - t0);
+      if (left <= 0) break;
+      // As many steps as the estimate says fit in what is left, at least one.
+      // The estimate is unknown after a restart (one step first) and a
+      // chunk at most doubles the last one that fitted.
+      const fits = Number.isFinite(app.msPerStep) ? Math.floor(left / Math.max(app.msPerStep, 1e-4)) : 1;
+      const chunk = Math.max(1, Math.min(app.chunkCap, fits));
+      const c0 = performance.now();
+      const s0 = sim.stats().acceptedSteps;
+      reached = sim.advanceToWithin(target, chunk);
+      const took = sim.stats().acceptedSteps - s0;
+      const ms = performance.now() - c0;
+      if (took > 0) {
+        const per = ms / took;
+        app.msPerStep = Number.isFinite(app.msPerStep) ? app.msPerStep + (per - app.msPerStep) * 0.3 : per;
+      }
+      app.chunkCap = ms < left ? Math.min(1000, app.chunkCap * 2) : Math.max(1, app.chunkCap >> 1);
+    }
   } catch (e) {
     app.playing = false;
     setFailure(sim.failure() || { kind: 'other', time: sim.time(), message: e.message });
@@ -333,19 +394,34 @@ function simulate(dtReal) {
   c.maxWindow.push(cost);
   if (c.maxWindow.length > 120) c.maxWindow.shift();
   c.max = Math.max(...c.maxWindow);
-  if (steps > 0) app.msPerStep += (cost / steps - app.msPerStep) * 0.2;
   app.behind = !reached;
-  const achieved = dtReal > 0 ? (sim.time() - start) / dtReal : app.speed;
-  app.achievedSpeed += (achieved - app.achievedSpeed) * 0.25;
+  recordSpeed(wallDt, sim.time());
   readSnake();
   record();
 }
 
+/** The speed achieved: simulated time over wall time across the frames of
+ * the last SPEED_WINDOW_S of real time while playing (a gap longer than
+ * MAX_GAP_S, a hidden tab, counts as MAX_GAP_S). */
+function recordSpeed(wallDt, simNow) {
+  const w = app.speedWindow;
+  const last = w.length ? w[w.length - 1] : null;
+  const wall = (last ? last.wall : 0) + Math.min(wallDt, MAX_GAP_S);
+  w.push({ wall, sim: simNow });
+  while (w.length > 2 && wall - w[1].wall >= SPEED_WINDOW_S) w.shift();
+  if (w.length >= 2 && wall > w[0].wall) {
+    app.achievedSpeed = (simNow - w[0].sim) / (wall - w[0].wall);
+  } else {
+    app.achievedSpeed = app.speed;
+  }
+}
+
 let lastNow = null;
 function frame(now) {
-  const dt = lastNow === null ? 0 : Math.min(MAX_FRAME_DT, (now - lastNow) / 1000);
+  const wallDt = lastNow === null ? 0 : Math.max(0, (now - lastNow) / 1000);
+  const dt = Math.min(MAX_FRAME_DT, wallDt);
   lastNow = now;
-  simulate(dt);
+  simulate(dt, wallDt);
   const t0 = performance.now();
   app.camera.smooth = !reducedMotion.matches;
   app.camera.track(app.snake.px, app.snake.py, dt);
@@ -395,17 +471,96 @@ function rangeProblem(ctl, v) {
   if (ok) return null;
   const label = ctl.dataset.label || ctl.dataset.key;
   const kind = r.integer ? 'a whole number' : 'a number';
-  const explains = !(v < r.min) || r.min === -r.max;
+  // Only a value beyond an end is explained by why the range ends there.
+  const inside = Number.isFinite(v) && v >= r.min && v <= r.max;
+  const explains = !inside && (!(v < r.min) || r.min === -r.max);
   const why = explains ? `: ${r.why}` : '';
   // "from 0° to 90°", "from 0 to 100 N·s/m".
   const from = r.unit === '°' ? withRangeUnit(r.min, r.unit) : `${r.min}`;
   return `${label} must be ${kind} from ${from} to ${withRangeUnit(r.max, r.unit)}${why}.`;
 }
 
+// ------------------------------------------------------------------ words
+
+/** What the page calls a scenario key (the core's messages name keys). */
+const KEY_WORDS = {
+  'robot.links': 'n',
+  'gait.applied_to': 'the gait form',
+  'gait.amplitude_deg': 'α',
+  'gait.angular_frequency': 'ω',
+  'gait.phase_shift_deg': 'β',
+  'gait.offset_deg': 'γ',
+  'friction.ct': 'cₜ',
+  'friction.cn': 'cₙ',
+  'friction.model': 'the friction model',
+  'controller.kind': 'the controller',
+  'controller.kp': 'kₚ',
+  'controller.kd': 'k_d',
+  'guidance.kind': 'guidance',
+  'guidance.heading_deg': 'θ̄ref',
+  'guidance.waypoints': 'the waypoints',
+  'solver.method': 'the solver method',
+};
+
+/** A select's value as its option reads ("link angles"), or null when
+ * the key has no select on the page. */
+function valueWords(key, value) {
+  const select = key === 'guidance.kind' ? $('guide-kind') : document.querySelector(`.ctl[data-key="${key}"] select`);
+  if (!select) return null;
+  const option = [...select.options].find((o) => o.value === String(value));
+  return option ? option.textContent.replace(/\s*\(.*\)\s*$/, '') : String(value);
+}
+
+/** A number with the unit of its key: "20°", "3 N·s/m". */
+function numberWords(key, text) {
+  const r = app.ranges[key];
+  return r ? withRangeUnit(text, r.unit) : text;
+}
+
+/** Rewrites a message of the core's in the page's terms: `gait.offset_deg
+ * = 20` → `γ = 20°`, `gait.applied_to = "links"` → `link angles`, any other
+ * key by its name on the page. */
+function pageWords(message) {
+  return message
+    .replace(/\b([a-z_]+\.[a-z_]+) = "([^"]*)"/g, (m, key, v) => {
+      const w = valueWords(key, v);
+      return w === null ? `${KEY_WORDS[key] || key} ${v}` : w;
+    })
+    .replace(/\b([a-z_]+\.[a-z_]+) = (-?[\d.]+(?:e[-+]?\d+)?)/g, (m, key, v) =>
+      KEY_WORDS[key] ? `${KEY_WORDS[key]} = ${numberWords(key, v)}` : m,
+    )
+    .replace(/\(guidance\.kind is not "none"\)/g, '')
+    .replace(/\b([a-z_]+\.[a-z_]+)\b/g, (m, key) => KEY_WORDS[key] || m)
+    .replace(/\s+([:,.])/g, '$1')
+    .replace(/\s{2,}/g, ' ');
+}
+
+/** Notes of the core's that the page says in its own sentence. */
+function noteWords(w) {
+  const v = app.sim.get(w.key);
+  if (w.key === 'gait.offset_deg' && /cancels in the link form/.test(w.message)) {
+    return `γ = ${numberWords(w.key, v)} does nothing with link angles: γ cancels in the link form, so the run is the same as with γ = 0°. Choose joint angles as the gait form to steer with γ`;
+  }
+  if (w.key === 'gait.offset_deg' && /guidance/.test(w.message)) {
+    return `γ = ${numberWords(w.key, v)} does nothing while guidance is on: the guidance's offset φ₀ replaces it`;
+  }
+  return pageWords(w.message);
+}
+
+/** A refusal of the core's in the page's words. */
+function refusalWords(message) {
+  if (/^guidance needs gait\.applied_to/.test(message)) {
+    return 'Guidance steers through the joint angles, so the gait form stays joint angles while guidance is on (set guidance to none first)';
+  }
+  return pageWords(message);
+}
+
 /** The value in force, as the field shows it. */
 function currentText(ctl) {
   const r = app.ranges[ctl.dataset.key];
   const v = app.sim.get(ctl.dataset.key);
+  const words = valueWords(ctl.dataset.key, v);
+  if (words !== null) return words;
   return r ? withRangeUnit(v, r.unit) : `${v}`;
 }
 
@@ -423,8 +578,11 @@ function apply(ctl, value) {
     updateWarnings();
     return true;
   } catch (e) {
-    // The core's message without its source prefix ("sim.set: ").
-    const reason = e.message.replace(/^sim\.set: /, '');
+    // The core's message without its source prefix ("sim.set: "), in the
+    // page's words; a select goes back to the value in force.
+    const reason = refusalWords(e.message.replace(/^sim\.set: /, ''));
+    const select = ctl.querySelector('select');
+    if (select) select.value = app.sim.get(key);
     fieldMessage(ctl, `${reason}. Still ${currentText(ctl)}.`);
     return false;
   }
@@ -472,8 +630,9 @@ function updateWarnings() {
     if (PAGE_KEPT.has(w.key)) continue;
     const ctl = document.querySelector(`.ctl[data-key="${w.key}"]`);
     const home = ctl && ctl.querySelector('.warn');
-    if (home) byHome.set(home, [...(byHome.get(home) || []), w.message]);
-    else general.push(w.message);
+    const words = noteWords(w);
+    if (home) byHome.set(home, [...(byHome.get(home) || []), words]);
+    else general.push(words);
   }
   for (const el of document.querySelectorAll('.warn')) {
     const messages = byHome.get(el) || [];
@@ -510,6 +669,14 @@ function prepareFields() {
     const described = [input.getAttribute('aria-describedby'), msg.id, warn.id].filter(Boolean).join(' ');
     input.setAttribute('aria-describedby', described);
     const r = app.ranges[ctl.dataset.key];
+    // The slider covers exactly the field's range, so that it never shows
+    // (or, nudged, sets) a value other than the one in force.
+    const slider = ctl.querySelector('input[type="range"]');
+    if (r && slider) {
+      slider.min = r.min;
+      slider.max = r.max;
+      if (r.integer) slider.step = 1;
+    }
     if (r && input.type === 'number') {
       input.min = r.min;
       input.max = r.max;
@@ -560,7 +727,11 @@ function bindControls() {
   const speedOut = $('speed-out');
   const setSpeed = () => {
     app.speed = Math.pow(10, Number(speed.value));
-    speedOut.textContent = `×${app.speed < 1 ? app.speed.toFixed(2) : app.speed.toFixed(1)}`;
+    const text = `×${app.speed < 1 ? app.speed.toFixed(2) : app.speed.toFixed(1)}`;
+    speedOut.textContent = text;
+    // The slider's value is the speed's logarithm: say the speed itself.
+    speed.setAttribute('aria-valuetext', `${text} real time`);
+    app.speedWindow = [];
   };
   speed.addEventListener('input', setSpeed);
   setSpeed();
@@ -632,7 +803,7 @@ function paperValues() {
 function pathToDraw() {
   if (app.guideKind !== 'path' || app.path.x.length === 0) return null;
   const g = app.path.x.length >= 2 ? app.sim.guidance() : undefined;
-  return { x: app.path.x, y: app.path.y, active: g ? g.segment : -1 };
+  return { x: app.path.x, y: app.path.y, active: g ? g.segment : -1, selected: app.selectedWaypoint };
 }
 
 /** Puts the page's guidance choice into the simulation (the core validates
@@ -658,7 +829,7 @@ function applyGuidance() {
     }
     fieldMessage(ctl, null);
   } catch (e) {
-    fieldMessage(ctl, e.message.replace(/^sim\.set: /, ''));
+    fieldMessage(ctl, refusalWords(e.message.replace(/^sim\.set: /, '')));
   }
   updateWarnings();
   $('guide-heading').hidden = kind !== 'heading';
@@ -668,7 +839,30 @@ function applyGuidance() {
   $('legend-path').hidden = kind !== 'path';
   $('view').parentElement.classList.toggle('placing', kind === 'path');
   const m = app.path.x.length;
-  $('path-count').textContent = `${m} waypoint${m === 1 ? '' : 's'}`;
+  if (app.selectedWaypoint >= m) app.selectedWaypoint = -1;
+  const sel = app.selectedWaypoint;
+  $('path-count').textContent = `${m} waypoint${m === 1 ? '' : 's'}${sel >= 0 ? ` · number ${sel + 1} selected` : ''}`;
+  $('path-undo').disabled = m === 0;
+  $('path-delete').disabled = sel < 0;
+  $('path-clear').disabled = m === 0;
+}
+
+/** Removes the last waypoint placed. */
+function undoWaypoint() {
+  if (app.path.x.length === 0) return;
+  app.path.x.pop();
+  app.path.y.pop();
+  applyGuidance();
+}
+
+/** Removes the selected waypoint. */
+function deleteSelectedWaypoint() {
+  const i = app.selectedWaypoint;
+  if (i < 0 || i >= app.path.x.length) return;
+  app.path.x.splice(i, 1);
+  app.path.y.splice(i, 1);
+  app.selectedWaypoint = -1;
+  applyGuidance();
 }
 
 function bindGuidance() {
@@ -685,8 +879,11 @@ function bindGuidance() {
   });
   $('path-clear').addEventListener('click', () => {
     app.path = { x: [], y: [] };
+    app.selectedWaypoint = -1;
     applyGuidance();
   });
+  $('path-undo').addEventListener('click', undoWaypoint);
+  $('path-delete').addEventListener('click', deleteSelectedWaypoint);
   bindDial();
   applyGuidance();
 }
@@ -778,10 +975,10 @@ function bindTabs() {
   tabs.forEach((tab, i) => {
     tab.addEventListener('click', () => select(tab, false));
     tab.addEventListener('keydown', (e) => {
-      const step = { ArrowRight: 1, ArrowLeft: -1 }[e.key];
-      if (!step) return;
+      const to = { ArrowRight: i + 1, ArrowLeft: i - 1, Home: 0, End: tabs.length - 1 }[e.key];
+      if (to === undefined) return;
       e.preventDefault();
-      select(tabs[(i + step + tabs.length) % tabs.length], true);
+      select(tabs[(to + tabs.length) % tabs.length], true);
     });
   });
   select(tabs[0], false);
@@ -828,14 +1025,20 @@ function bindView() {
       y: cam.y - (clientY - rect.top - rect.height / 2) / s,
     };
   };
-  /** The waypoint within 10 px of a screen point, or -1. */
-  const waypointAt = (clientX, clientY) => {
+  /** The waypoint nearest a screen point within `reach` px, or -1. */
+  const waypointAt = (clientX, clientY, reach = 10) => {
     const { s } = scale();
     const p = toWorld(clientX, clientY);
+    let best = -1;
+    let bestD = reach;
     for (let i = app.path.x.length - 1; i >= 0; i--) {
-      if (Math.hypot(app.path.x[i] - p.x, app.path.y[i] - p.y) * s <= 10) return i;
+      const d = Math.hypot(app.path.x[i] - p.x, app.path.y[i] - p.y) * s;
+      if (d <= bestD) {
+        best = i;
+        bestD = d;
+      }
     }
-    return -1;
+    return best;
   };
   app.toWorld = toWorld;
 
@@ -870,17 +1073,29 @@ function bindView() {
     view.classList.remove('dragging');
   };
   view.addEventListener('pointerup', (e) => {
-    if (drag && drag.placing && !drag.moved && drag.point < 0 && e.pointerType !== 'touch') {
+    if (drag && drag.placing && !drag.moved && e.pointerType !== 'touch') {
+      if (drag.point >= 0) {
+        // A click on a waypoint selects it (again: unselects).
+        app.selectedWaypoint = app.selectedWaypoint === drag.point ? -1 : drag.point;
+        applyGuidance();
+        return;
+      }
       const p = toWorld(e.clientX, e.clientY);
       app.path.x.push(p.x);
       app.path.y.push(p.y);
       applyGuidance();
     }
   });
-  // On a touch screen a tap adds a waypoint (one finger still scrolls).
+  // On a touch screen a tap adds a waypoint, or on one (within 22 px, a
+  // finger's reach) selects it; one finger still scrolls.
   view.addEventListener('click', (e) => {
     if (app.guideKind !== 'path' || e.pointerType !== 'touch') return;
-    if (waypointAt(e.clientX, e.clientY) >= 0) return;
+    const hit = waypointAt(e.clientX, e.clientY, 22);
+    if (hit >= 0) {
+      app.selectedWaypoint = app.selectedWaypoint === hit ? -1 : hit;
+      applyGuidance();
+      return;
+    }
     const p = toWorld(e.clientX, e.clientY);
     app.path.x.push(p.x);
     app.path.y.push(p.y);
@@ -964,6 +1179,10 @@ function bindView() {
         cam.follow = true;
         cam.zoom = 1;
       },
+      // Path following: Delete removes the selected waypoint, Backspace
+      // the last one.
+      Delete: () => deleteSelectedWaypoint(),
+      Backspace: () => undoWaypoint(),
     };
     const action = actions[e.key];
     if (!action) return;
@@ -991,7 +1210,7 @@ function syncPlayButton() {
 async function main() {
   const t0 = performance.now();
   await init();
-  app.ranges = Object.fromEntries(Simulation.ranges().map((r) => [r.key, r]));
+  app.ranges = Object.fromEntries([...PAGE_RANGES, ...Simulation.ranges()].map((r) => [r.key, r]));
   app.sim = newSimulation();
   const loadMs = performance.now() - t0;
   $('build-info').textContent = `snake-wasm ${Simulation.version()}, loaded in ${loadMs.toFixed(0)} ms.`;

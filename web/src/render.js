@@ -101,7 +101,8 @@ const JOINT_MARKER_MIN_PX = 14;
  * metre, CSS size, camera centre in m).
  * snake: { n, l, x: [], y: [], theta: [], px, py, vx, vy }
  * trail: { x: [], y: [] } CM positions (m)
- * path: { x: [], y: [], active } waypoints (m) and the active segment (or
+ * path: { x: [], y: [], active, selected } waypoints (m), the active segment
+ * and the selected waypoint (-1 for none) (or
  *   -1), drawn under the trail; optional.
  */
 export function drawView(canvas, camera, snake, trail, path) {
@@ -180,9 +181,11 @@ export function drawView(canvas, camera, snake, trail, path) {
     ctx.setLineDash([]);
     ctx.lineWidth = 2;
     for (let i = 0; i < path.x.length; i++) {
+      const selected = i === path.selected;
       ctx.beginPath();
-      ctx.arc(sx(path.x[i]), sy(path.y[i]), 6, 0, 2 * Math.PI);
-      ctx.fillStyle = COLORS.ground;
+      ctx.arc(sx(path.x[i]), sy(path.y[i]), selected ? 9 : 6, 0, 2 * Math.PI);
+      // The selected waypoint (to delete or move) is filled.
+      ctx.fillStyle = selected ? COLORS.path : COLORS.ground;
       ctx.fill();
       ctx.stroke();
     }

@@ -716,7 +716,10 @@ test('the link-form γ note comes from the core, beside γ, and follows the sett
   const core = await page.evaluate(() => window.snakeApp.sim.warnings());
   assert.deepEqual(core.map((w) => w.key), ['gait.offset_deg']);
   assert.equal(n.hidden, false);
-  assert.ok(n.text.includes(core[0].message), `the core's words on the page: ${n.text}`);
+  // The core's note, said in the page's terms (γ, link angles; no keys).
+  assert.match(core[0].message, /cancels in the link form/);
+  assert.match(n.text, /^Note: γ = 10° does nothing with link angles: γ cancels in the link form/, n.text);
+  assert.doesNotMatch(n.text, /gait\.|"links"/, n.text);
   assert.ok(await page.isVisible('#warn-gamma-n'));
   assert.equal(await page.isVisible('#warnings'), false, 'nothing in the general box');
   // The joint form: γ steers, no note.
@@ -742,7 +745,7 @@ test('the method selector changes the method readout; energy readouts after a pe
   assert.match(await page.textContent('#ro-method'), /Rodas5P/);
   assert.ok((await simTime()) < 1, 'changing the method restarts');
   await page.selectOption('#method', 'auto');
-  await page.waitForFunction(() => /auto · \d+ switches · [\d.]+ s stiff/.test(document.getElementById('rs-method').textContent), null, { timeout: 5000 });
+  await page.waitForFunction(() => /auto · (1 switch|\d+ switches) · [\d.]+ s stiff/.test(document.getElementById('rs-method').textContent), null, { timeout: 5000 });
   await page.selectOption('#method', 'dopri5');
   await page.waitForFunction(() => document.getElementById('ro-method').dataset.method === 'dopri5', null, { timeout: 5000 });
   assert.equal(await page.textContent('#ro-power'), '—');
