@@ -193,23 +193,31 @@ test('stiff method at 500 links: Pause is handled within 100 ms and the speed re
   t.diagnostic(`measured ×${measured.toFixed(3)}, readout "${b.readout}"; simulation ${b.cost.ema.toFixed(1)} ms/frame (max ${b.cost.max.toFixed(1)}), ${b.cost.stepsEma.toFixed(2)} steps/frame`);
   assert.ok(measured > 0, 'time advances');
   assert.ok(Math.abs(shown - measured) <= 0.1 * measured, `readout ×${shown} vs measured ×${measured.toFixed(3)}`);
-  // The click: from the pointer going down (its event time) to the Pause
-  // handler having run, measured in the page.
+  // The click: from the input that completes it (the pointer going up, its
+  // event time: when the browser received it) to the Pause handler having
+  // run, measured in the page: the input delay of the Event Timing API.
+  // (From the pointer going down it also includes the frame that may run
+  // between the two halves of the click: a diagnostic.)
   await page.evaluate(() => {
     window.clickLatency = null;
     const play = document.getElementById('play');
     let down = null;
+    let up = null;
     play.addEventListener('pointerdown', (e) => (down = e.timeStamp), { once: true });
-    play.addEventListener('click', () => (window.clickLatency = performance.now() - down), { once: true });
+    play.addEventListener('pointerup', (e) => (up = e.timeStamp), { once: true });
+    play.addEventListener('click', () => {
+      const now = performance.now();
+      window.clickLatency = { up: now - up, down: now - down };
+    }, { once: true });
   });
   const w0 = Date.now();
   await page.click('#play');
   const wall = Date.now() - w0;
   await page.waitForFunction(() => window.clickLatency !== null, null, { timeout: 30000 });
   const latency = await page.evaluate(() => window.clickLatency);
-  t.diagnostic(`Pause: ${latency.toFixed(1)} ms in the page, ${wall} ms for the whole click`);
+  t.diagnostic(`Pause: handled ${latency.up.toFixed(1)} ms after the pointer went up (${latency.down.toFixed(1)} ms after it went down), ${wall} ms for Playwright's whole click`);
   assert.equal(await page.evaluate(() => window.snakeApp.playing), false, 'paused');
-  assert.ok(latency < 100, `Pause handled ${latency.toFixed(1)} ms after the pointer went down`);
+  assert.ok(latency.up < 100, `Pause handled ${latency.up.toFixed(1)} ms after the pointer went up`);
   assert.match(await page.textContent('#rs-time'), /paused/);
 });
 
