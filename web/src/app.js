@@ -23,7 +23,7 @@ const PLOT_INTERVAL = PLOT_SPAN / 1500;
  * that frames of one slow solver step each average out. */
 const SPEED_WINDOW_S = 3;
 /** Longest gap between frames counted in full for the achieved speed (s). */
-const MAX_GAP_S = 0.5;
+const MAX_GAP_S = 1;
 /** Most points kept in the CM trail before it is thinned. */
 const TRAIL_CAP = 12000;
 /** Least real time between two changes of the live region (ms). */
