@@ -19,6 +19,9 @@ const PLOT_SPAN = 30;
 /** Simulated time between two points of the velocity plot (s): about 1,500
  * points across the plot, taken at the solver's steps. */
 const PLOT_INTERVAL = PLOT_SPAN / 1500;
+/** Slowest and fastest time speed (simulated seconds per real second). */
+const SPEED_MIN = 0.1;
+const SPEED_MAX = 20;
 /** Real time over which the achieved speed is measured (s): long enough
  * that frames of one slow solver step each average out. */
 const SPEED_WINDOW_S = 3;
@@ -723,18 +726,48 @@ function bindControls() {
     }
   }
 
+  // The time speed: a slider over its logarithm and an exact field, from
+  // SPEED_MIN to SPEED_MAX times real time.
   const speed = $('speed');
-  const speedOut = $('speed-out');
-  const setSpeed = () => {
-    app.speed = Math.pow(10, Number(speed.value));
-    const text = `×${app.speed < 1 ? app.speed.toFixed(2) : app.speed.toFixed(1)}`;
-    speedOut.textContent = text;
-    // The slider's value is the speed's logarithm: say the speed itself.
-    speed.setAttribute('aria-valuetext', `${text} real time`);
-    app.speedWindow = [];
+  const speedN = $('speed-n');
+  const speedCtl = document.querySelector('[data-ctl="speed"]');
+  const speedMsg = $('msg-speed-n');
+  const speedWords = (v) => `×${Number(v.toPrecision(4))}`;
+  const showSpeed = (message) => {
+    speedMsg.textContent = message || '';
+    speedMsg.hidden = !message;
+    if (message) speedN.setAttribute('aria-invalid', 'true');
+    else speedN.removeAttribute('aria-invalid');
   };
-  speed.addEventListener('input', setSpeed);
-  setSpeed();
+  const useSpeed = (v) => {
+    app.speed = v;
+    // The slider's value is the speed's logarithm: say the speed itself.
+    speed.setAttribute('aria-valuetext', `${speedWords(v)} real time`);
+    app.speedWindow = [];
+    showSpeed(null);
+  };
+  speed.addEventListener('input', () => {
+    const v = Math.min(SPEED_MAX, Math.max(SPEED_MIN, Math.pow(10, Number(speed.value))));
+    useSpeed(Number(v.toPrecision(3)));
+    speedN.value = String(app.speed);
+  });
+  speedN.addEventListener('change', () => {
+    const text = speedN.value.trim();
+    if (text === '' && !speedN.validity.badInput) {
+      speedN.value = String(app.speed);
+      showSpeed(null);
+      return;
+    }
+    const v = Number(text);
+    if (speedN.validity.badInput || !Number.isFinite(v) || v < SPEED_MIN || v > SPEED_MAX) {
+      showSpeed(`The time speed must be a number from ${SPEED_MIN} to ${SPEED_MAX} (times real time). Still ${speedWords(app.speed)}.`);
+      return;
+    }
+    useSpeed(v);
+    speed.value = String(Math.log10(v));
+  });
+  speedCtl.dataset.min = String(SPEED_MIN);
+  useSpeed(1);
 
   $('play').addEventListener('click', togglePlay);
   $('reset').addEventListener('click', reset);

@@ -249,7 +249,7 @@ test('phone (390×844): 44 px touch targets, Home/End on the tabs, waypoints tap
   assert.equal(await page.$eval('#tab-gait', (el) => el.getAttribute('aria-selected')), 'true', 'Home: the first tab');
 
   // The time-speed slider says the speed; the friction sliders their unit.
-  assert.match(await page.$eval('#speed', (el) => el.getAttribute('aria-valuetext')), /^×1\.0+ real time$/);
+  assert.match(await page.$eval('#speed', (el) => el.getAttribute('aria-valuetext')), /^×1(\.0+)? real time$/);
   for (const id of ['#ct', '#cn']) assert.match(await page.$eval(id, (el) => el.getAttribute('aria-label') || ''), /N·s\/m/);
 
   // Waypoints by tap: three placed, a tap on the second selects it, Delete
@@ -295,6 +295,35 @@ test('phone (390×844): 44 px touch targets, Home/End on the tabs, waypoints tap
   await page.screenshot({ path: join(out, 'honest-phone.png') });
   await page.screenshot({ path: join(out, 'honest-phone-full.png'), fullPage: true });
   t.diagnostic('screenshots honest-phone.png, honest-phone-full.png, honest-phone-waypoint.png');
+});
+
+test('the time speed has an exact entry, bounded like its slider', async () => {
+  const page = await open(1440, 900);
+  const state = () =>
+    page.evaluate(() => ({
+      speed: window.snakeApp.speed,
+      field: document.getElementById('speed-n').value,
+      slider: Number(document.getElementById('speed').value),
+      text: document.getElementById('speed').getAttribute('aria-valuetext'),
+    }));
+  await type(page, '#speed-n', 2.5);
+  let s = await state();
+  assert.equal(s.speed, 2.5);
+  assert.ok(Math.abs(s.slider - Math.log10(2.5)) < 0.006, `slider at ${s.slider}`);
+  assert.equal(s.text, '×2.5 real time');
+  for (const bad of ['50', '0', '-1', '0.05']) {
+    await type(page, '#speed-n', bad);
+    assert.equal((await state()).speed, 2.5, `${bad} refused`);
+    assert.match(await page.textContent('#msg-speed-n'), /from 0\.1 to 20 .*Still ×2\.5\./);
+  }
+  // The slider's ends are the field's: 0.1 and 20.
+  await page.focus('#speed');
+  await page.keyboard.press('End');
+  s = await state();
+  assert.deepEqual([s.speed, s.field], [20, '20']);
+  assert.equal(await page.isVisible('#msg-speed-n'), false, 'a valid value clears the message');
+  await page.keyboard.press('Home');
+  assert.deepEqual([(await state()).speed, (await state()).field], [0.1, '0.1']);
 });
 
 test('desktop screenshot, and no console errors', async () => {
