@@ -215,9 +215,13 @@ test('stiff method at 500 links: Pause is handled within 100 ms and the speed re
   const wall = Date.now() - w0;
   await page.waitForFunction(() => window.clickLatency !== null, null, { timeout: 30000 });
   const latency = await page.evaluate(() => window.clickLatency);
+  // One solver step cannot be interrupted: on a machine where one step
+  // alone takes ~100 ms (heavily loaded) this fails, and says so.
+  const msPerStep = await page.evaluate(() => window.snakeApp.msPerStep);
+  t.diagnostic(`one solver step: ${msPerStep.toFixed(1)} ms (the page's estimate)`);
   t.diagnostic(`Pause: handled ${latency.up.toFixed(1)} ms after the pointer went up (${latency.down.toFixed(1)} ms after it went down), ${wall} ms for Playwright's whole click`);
   assert.equal(await page.evaluate(() => window.snakeApp.playing), false, 'paused');
-  assert.ok(latency.up < 100, `Pause handled ${latency.up.toFixed(1)} ms after the pointer went up`);
+  assert.ok(latency.up < 100, `Pause handled ${latency.up.toFixed(1)} ms after the pointer went up; one solver step takes ${msPerStep.toFixed(1)} ms here`);
   assert.match(await page.textContent('#rs-time'), /paused/);
 });
 
