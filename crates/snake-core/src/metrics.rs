@@ -605,23 +605,25 @@ impl MetricsAccumulator {
     ) -> Result<(), SolverError> {
         let w = self.window;
         let layout = model.layout();
-        // The window's start from the continuous extension, its end from
-        // the step's own end state when it falls there.
-        let mut position_at = |t: f64, scratch: &mut [f64]| -> Result<(f64, f64), SolverError> {
-            if t == t1 && t != w.start {
-                Ok((end_state[layout.px()], end_state[layout.py()]))
-            } else {
-                dense(t, scratch)?;
-                Ok((scratch[layout.px()], scratch[layout.py()]))
+        {
+            // The window's start from the continuous extension, its end from
+            // the step's own end state when it falls there.
+            let mut position_at =
+                |t: f64, scratch: &mut [f64]| -> Result<(f64, f64), SolverError> {
+                    if t == t1 && t != w.start {
+                        Ok((end_state[layout.px()], end_state[layout.py()]))
+                    } else {
+                        dense(t, scratch)?;
+                        Ok((scratch[layout.px()], scratch[layout.py()]))
+                    }
+                };
+            if self.start_position.is_none() && t0 <= w.start && w.start <= t1 {
+                self.start_position = Some(position_at(w.start, scratch)?);
             }
-        };
-        if self.start_position.is_none() && t0 <= w.start && w.start <= t1 {
-            self.start_position = Some(position_at(w.start, scratch)?);
+            if self.end_position.is_none() && t0 <= w.end && w.end <= t1 {
+                self.end_position = Some(position_at(w.end, scratch)?);
+            }
         }
-        if self.end_position.is_none() && t0 <= w.end && w.end <= t1 {
-            self.end_position = Some(position_at(w.end, scratch)?);
-        }
-        drop(position_at);
         if self.history.is_none() {
             // The window alone: one piece per step.
             let a = t0.max(w.start);
@@ -857,7 +859,7 @@ impl MetricsAccumulator {
         }
         let (window, integrals, window_start, window_end) = chosen;
         let span = window.end - window.start;
-        if !(span > 0.0) {
+        if span.is_nan() || span <= 0.0 {
             return None;
         }
         let (dx, dy) = (end.0 - start.0, end.1 - start.1);

@@ -523,7 +523,7 @@ impl Simulation {
     /// may be 10⁻¹⁰ s and grow fast, so only absurd times are refused).
     fn check_reachable(&self, t: f64) -> Result<(), SolverError> {
         let h = self.stepper.next_step_size();
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return Ok(());
         }
         let s = self.stats();
@@ -553,7 +553,7 @@ impl Simulation {
     /// same sequence.
     pub fn advance_to_within(&mut self, t: f64, max_steps: u64) -> Result<bool, SolverError> {
         self.check_running()?;
-        if !(t >= self.time()) {
+        if t.is_nan() || t < self.time() {
             return Err(SolverError::TimeInPast {
                 time: self.time(),
                 requested: t,
@@ -639,7 +639,7 @@ impl Simulation {
         drive: &mut D,
     ) -> Result<bool, SolverError> {
         self.check_running()?;
-        if !(t >= self.time()) {
+        if t.is_nan() || t < self.time() {
             return Err(SolverError::TimeInPast {
                 time: self.time(),
                 requested: t,
