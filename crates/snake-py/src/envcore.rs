@@ -520,6 +520,7 @@ impl EnvCore {
     }
 
     /// The simulation driving the episode (model, stepper, events).
+    #[cfg(test)]
     pub fn simulation(&self) -> &Simulation {
         &self.sim
     }
