@@ -67,9 +67,10 @@ pub fn scenario_keys_page() -> String {
          from, and `snake-cli schema` a JSON Schema of the file for an editor \
          ([editor integration](editors.md)).\n\n",
     );
+    // One table per section, the sections in the order they first appear.
     let mut section = "";
-    for k in KEY_DOCS {
-        let (sec, _) = k.key.split_once('.').unwrap_or((k.key, ""));
+    for k in keys_by_section() {
+        let sec = section_of(k);
         if sec != section {
             section = sec;
             if !s.ends_with("\n\n") {
@@ -88,13 +89,52 @@ pub fn scenario_keys_page() -> String {
             cell(&allowed_text(k))
         ));
     }
+    s.push_str(WORLD_TABLES);
     s
 }
 
+/// The section of a key (`robot` of `robot.links`).
+fn section_of(k: &KeyDoc) -> &'static str {
+    k.key.split_once('.').map_or(k.key, |(sec, _)| sec)
+}
+
+/// The registry's keys grouped by section, the sections in the order they
+/// first appear (keys added later to a section join its table).
+fn keys_by_section() -> Vec<&'static KeyDoc> {
+    let mut sections: Vec<&str> = Vec::new();
+    for k in KEY_DOCS {
+        if !sections.contains(&section_of(k)) {
+            sections.push(section_of(k));
+        }
+    }
+    sections
+        .iter()
+        .flat_map(|sec| KEY_DOCS.iter().filter(move |k| section_of(k) == *sec))
+        .collect()
+}
+
+/// The world's tables and arrays of tables (nested, so not in the key
+/// registry): their fields as the world's validators read them.
+const WORLD_TABLES: &str = "
+## The world's tables
+
+Obstacles, walls and friction patches are tables (arrays of tables) rather than single keys
+([the model](model.md), \"The world\"). In `--set` and sweep files their fields are addressed
+by path, entries counted from 0: `obstacles.lattice.spacing`, `obstacle.0.radius`,
+`wall.1.normal`, `terrain.patch.0.mu_n` (a missing entry is refused).
+
+| table | fields | allowed |
+| --- | --- | --- |
+| `[[obstacle]]` | `center = [x, y]` (m), `radius` R (m) | R finite > 0; at most 1,000,000 obstacles with the lattice's |
+| `[obstacles.lattice]` | `spacing` (m), `radius` (m), `x = [x_min, x_max]`, `y = [y_min, y_max]` (m), `stagger` | spacing, radius finite > 0; min ≤ max; `stagger` `true`, `false` (default `false`) |
+| `[[wall]]` | `point = [x, y]` (m), `normal = [nx, ny]` | finite; the normal not zero (normalised; free space where it points); at most 1,000 walls |
+| `[[terrain.patch]]` | `shape` and its region: `\"rectangle\"` (`x`, `y` ranges), `\"circle\"` (`center`, `radius`), `\"half_plane\"` (`point`, `normal`: inside where it points); any of `model`, `ct`, `cn`, `mu_t`, `mu_n`, `smoothing_velocity` | as the `[friction]` keys; the last listed patch containing a link's CM wins; at most 1,000 patches |
+";
+
 /// The scenario keys as a plain-text table (`snake-cli keys [PREFIX]`).
 pub fn keys_text(prefix: Option<&str>) -> Result<String, Failure> {
-    let rows: Vec<&KeyDoc> = KEY_DOCS
-        .iter()
+    let rows: Vec<&KeyDoc> = keys_by_section()
+        .into_iter()
         .filter(|k| {
             prefix.is_none_or(|p| {
                 k.key == p || k.key.starts_with(&format!("{}.", p.trim_end_matches('.')))
@@ -104,7 +144,7 @@ pub fn keys_text(prefix: Option<&str>) -> Result<String, Failure> {
     if rows.is_empty() {
         let p = prefix.unwrap_or("");
         return Err(Failure::input(format!(
-            "keys {p}: no scenario key or section of that name (sections: robot, friction, gait, controller, solver, simulation, metrics, initial, guidance)"
+            "keys {p}: no scenario key or section of that name (sections: robot, friction, gait, controller, solver, simulation, metrics, initial, guidance, contact, terrain, actuator, joints)"
         )));
     }
     let strip = |s: String| s.replace('`', "");
@@ -361,6 +401,15 @@ const METRICS: &[Metric] = &[
     Metric { name: "peak_torque", definition: "max over the window's step ends and quadrature points of max_i |u_i|", unit: "N·m" },
     Metric { name: "cross_track_error_rms", definition: "with path following: √((1/(t_b − t_a)) ∫ e² dt)", unit: "m" },
     Metric { name: "cross_track_error_final", definition: "with path following: e at the end of the run", unit: "m" },
+    Metric { name: "contact_impulse", definition: "with obstacles or walls: ∫ Σ f_n dt over the window, every contact's normal force", unit: "N·s" },
+    Metric { name: "contact_time_fraction", definition: "with obstacles or walls: fraction of the window with at least one contact", unit: "—" },
+    Metric { name: "max_penetration", definition: "with obstacles or walls: the largest penetration δ over the whole run", unit: "m" },
+    Metric { name: "work_against_gravity", definition: "with a world: −n m g sin σ (cos ψ, sin ψ)·(p(t_b) − p(t_a)), the rise in potential energy over the window; 0 on level ground", unit: "J" },
+    Metric { name: "peak_torque_run", definition: "max |u_i| over the whole run (step ends and quadrature points), start-up included", unit: "N·m" },
+    Metric { name: "peak_power_run", definition: "max |u_i φ̇_i| over the whole run", unit: "W" },
+    Metric { name: "max_joint_angle_run", definition: "max |φ_i| over the whole run", unit: "rad" },
+    Metric { name: "time_at_torque_limit", definition: "time of the whole run in which a limit (`controller.max_torque`, `[actuator]`) changed a torque", unit: "s" },
+    Metric { name: "stop_loss", definition: "−∫ Σ τ_stop,i φ̇_i dt over the window: what the joint stops took (0 without `[joints]`)", unit: "J" },
 ];
 
 /// The other columns of a sweep summary, in order around the metrics.

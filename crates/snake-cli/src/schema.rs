@@ -133,6 +133,86 @@ fn scenario_object() -> Value {
         }
         entry["properties"][field] = Value::Object(schema);
     }
+    // The world's tables and arrays of tables (obstacles, walls, friction
+    // patches): nested, so not in the key registry; their fields as the
+    // world's validators read them (docs/model.md, "The world").
+    let point = json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2});
+    let positive = json!({"type": "number", "exclusiveMinimum": 0});
+    let non_negative = json!({"type": "number", "minimum": 0});
+    sections.insert(
+        "obstacle".into(),
+        json!({
+            "type": "array",
+            "description": "[[obstacle]]: circular obstacles (pegs): center [x, y] (m), radius R (m, > 0)",
+            "items": {
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["center", "radius"],
+                "properties": {"center": point, "radius": positive}
+            }
+        }),
+    );
+    sections.insert(
+        "obstacles".into(),
+        json!({
+            "type": "object",
+            "description": "[obstacles]: obstacle generators",
+            "additionalProperties": false,
+            "properties": {
+                "lattice": {
+                    "type": "object",
+                    "description": "[obstacles.lattice]: pegs at x_min + a·spacing, y_min + b·spacing inside the box (m); stagger shifts every other row by half a spacing",
+                    "additionalProperties": false,
+                    "properties": {
+                        "spacing": positive,
+                        "radius": positive,
+                        "x": point,
+                        "y": point,
+                        "stagger": {"type": "boolean"}
+                    }
+                }
+            }
+        }),
+    );
+    sections.insert(
+        "wall".into(),
+        json!({
+            "type": "array",
+            "description": "[[wall]]: half-plane walls: point [x, y] (m), normal [nx, ny] (not zero; free space where it points)",
+            "items": {
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["point", "normal"],
+                "properties": {"point": point, "normal": point}
+            }
+        }),
+    );
+    if let Some(terrain) = sections.get_mut("terrain") {
+        terrain["properties"]["patch"] = json!({
+            "type": "array",
+            "description": "[[terrain.patch]]: a region (rectangle x, y; circle center, radius; half_plane point, normal) and the friction keys that hold inside it",
+            "items": {
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["shape"],
+                "properties": {
+                    "shape": {"enum": ["rectangle", "circle", "half_plane"]},
+                    "x": point,
+                    "y": point,
+                    "center": point,
+                    "radius": positive,
+                    "point": point,
+                    "normal": point,
+                    "model": {"enum": ["viscous", "coulomb", "viscous_coulomb"]},
+                    "ct": non_negative,
+                    "cn": non_negative,
+                    "mu_t": non_negative,
+                    "mu_n": non_negative,
+                    "smoothing_velocity": positive
+                }
+            }
+        });
+    }
     json!({
         "type": "object",
         "additionalProperties": false,

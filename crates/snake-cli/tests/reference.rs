@@ -75,6 +75,8 @@ fn keys_prints_the_keys_of_the_page() {
         .lines()
         .filter_map(|l| l.strip_prefix("| `"))
         .filter_map(|l| l.split('`').next())
+        // The world's tables ([[obstacle]], …) are not single keys.
+        .filter(|k| !k.starts_with('['))
         .collect();
     assert_eq!(listed, on_page);
     assert!(listed.contains(&"robot.links") && listed.len() > 30);

@@ -1222,7 +1222,10 @@ impl OdeSystem for SnakeModel {
         if let Some(stops) = self.stops {
             // φ_i ∓ φ_max for each joint: onset and end of a stop contact.
             let theta = &y[layout.theta()];
-            for (pair, w) in g[first..stops_end].chunks_exact_mut(2).zip(theta.windows(2)) {
+            for (pair, w) in g[first..stops_end]
+                .chunks_exact_mut(2)
+                .zip(theta.windows(2))
+            {
                 pair.copy_from_slice(&stops.event_values(w[0] - w[1]));
             }
         }

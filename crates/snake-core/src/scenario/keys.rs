@@ -178,7 +178,8 @@ pub const KEY_DOCS: &[KeyDoc] = &[
     KeyDoc::new("robot.links", "number of links n", "", Allowed::Integer { min: 2, max: Some(MAX_LINKS) }),
     KeyDoc::new("robot.half_length", "half link length l", "m", POSITIVE),
     KeyDoc::new("robot.mass", "link mass m", "kg", POSITIVE),
-    KeyDoc::new("robot.inertia", "link inertia J about its CM", "kg·m²", POSITIVE),
+    KeyDoc::new("robot.inertia", "link inertia J about its CM", "kg·m²", POSITIVE)
+        .rule("≥ 1e-6·mass·half_length² (m·l²/J ≤ 1e6)"),
     KeyDoc::new(
         "friction.model",
         "ground friction: anisotropic viscous (the paper), Coulomb with a smoothed sign (the book), or both",
@@ -220,7 +221,15 @@ pub const KEY_DOCS: &[KeyDoc] = &[
         Allowed::Choice(&["links", "joints"]),
     ),
     KeyDoc::new("gait.amplitude_deg", "amplitude α", "°", FINITE),
-    KeyDoc::new("gait.angular_frequency", "angular frequency ω", "rad/s", FINITE),
+    KeyDoc::new(
+        "gait.angular_frequency",
+        "angular frequency ω",
+        "rad/s",
+        Allowed::Number {
+            min: Some((-MAX_ANGULAR_FREQUENCY, true)),
+            max: Some((MAX_ANGULAR_FREQUENCY, true)),
+        },
+    ),
     KeyDoc::new("gait.phase_shift_deg", "phase shift β", "°", FINITE),
     KeyDoc::new(
         "gait.offset_deg",
@@ -228,6 +237,16 @@ pub const KEY_DOCS: &[KeyDoc] = &[
         "°",
         FINITE,
     ),
+    KeyDoc::new(
+        "gait.ramp_time",
+        "the reference (amplitude and offset) ramps in as ½(1 − cos(πt/T)) over T, C¹, with exact derivatives in φ̇ref and φ̈ref; 0: no ramp",
+        "s",
+        Allowed::Number {
+            min: Some((0.0, true)),
+            max: Some((MAX_TIME_SECONDS, true)),
+        },
+    )
+    .absent("0 (no ramp)"),
     KeyDoc::new(
         "controller.kind",
         "`\"pd\"`: u = kp(φref − φ) − kd φ̇ (paper eq. 22); `\"pd_reference_rate\"`: u = kp(φref − φ) + kd(φ̇ref − φ̇); `\"feedback_linearizing\"`: the book's partial feedback linearisation, u chosen so that φ̈ = φ̈ref + kd(φ̇ref − φ̇) + kp(φref − φ) exactly (with the active friction model; O(n) in the banded form); `\"external\"`: torques set by the caller (zero in the CLI)",
@@ -312,9 +331,9 @@ pub const KEY_DOCS: &[KeyDoc] = &[
     ),
     KeyDoc::new(
         "guidance.kind",
-        "`\"none\"`, `\"heading\"` (hold `heading_deg`) or `\"path\"` (line-of-sight along `waypoints`); steers through the joint offset, so it needs `gait.applied_to = \"joints\"`",
+        "`\"none\"`, `\"heading\"` (hold `heading_deg`), `\"path\"` (line-of-sight along `waypoints`) or `\"integral_path\"` (integral LOS: `\"path\"` with the integral state y_int that removes a steady cross-track error); steers through the joint offset, so it needs `gait.applied_to = \"joints\"`",
         "",
-        Allowed::Choice(&["none", "heading", "path"]),
+        Allowed::Choice(&["none", "heading", "path", "integral_path"]),
     )
     .rule("not `\"none\"` only with `gait.applied_to = \"joints\"` (γ cancels in the link form)"),
     KeyDoc::new("guidance.heading_deg", "heading reference θ̄_ref for `\"heading\"`", "°", FINITE),
@@ -343,6 +362,108 @@ pub const KEY_DOCS: &[KeyDoc] = &[
         Allowed::Bool,
     )
     .rule("`true` is refused for a start at or past the end of the path"),
+    KeyDoc::new(
+        "robot.radius",
+        "radius r of each link's capsule for contact with obstacles and walls",
+        "m",
+        POSITIVE,
+    )
+    .rule("below robot.half_length"),
+    KeyDoc::new(
+        "contact.stiffness",
+        "contact stiffness k in the Hunt–Crossley law f_n = max(0, kδ(1 + cδ̇))",
+        "N/m",
+        Allowed::Number {
+            min: Some((0.0, false)),
+            max: Some((MAX_STIFFNESS, true)),
+        },
+    ),
+    KeyDoc::new("contact.damping", "contact damping c in f_n = max(0, kδ(1 + cδ̇))", "s/m", NON_NEGATIVE),
+    KeyDoc::new(
+        "contact.friction",
+        "obstacle friction μ_o: f_t = −μ_o f_n tanh(v_s/ε); 0: frictionless obstacles",
+        "",
+        NON_NEGATIVE,
+    ),
+    KeyDoc::new(
+        "terrain.slope_deg",
+        "slope σ of the ground plane: m g sin σ in-plane on each link, Coulomb load m g cos σ",
+        "°",
+        Allowed::Number {
+            min: Some((0.0, true)),
+            max: Some((90.0, false)),
+        },
+    ),
+    KeyDoc::new(
+        "terrain.downhill_deg",
+        "direction ψ of steepest descent in the plane's x–y coordinates",
+        "°",
+        FINITE,
+    ),
+    KeyDoc::new(
+        "guidance.integral_gain",
+        "ILOS gain σ in θ̄_ref = ψ − arctan((e + σ y_int)/Δ) (`\"integral_path\"`)",
+        "",
+        POSITIVE,
+    )
+    .absent("0.2"),
+    KeyDoc::new(
+        "actuator.stall_torque",
+        "DC-motor stall torque τ_stall: |u| ≤ τ_stall after the controller, any kind",
+        "N·m",
+        POSITIVE,
+    )
+    .absent("none (unlimited)"),
+    KeyDoc::new(
+        "actuator.no_load_speed",
+        "no-load speed ω_0: a driving torque (u and φ̇ of one sign) is bounded by τ_stall·(1 − |φ̇|/ω_0)",
+        "rad/s",
+        POSITIVE,
+    )
+    .absent("none (flat limit at τ_stall)")
+    .rule("needs actuator.stall_torque"),
+    KeyDoc::new("actuator.max_power", "power limit |u φ̇| ≤ P_max per joint", "W", POSITIVE)
+        .absent("none (unlimited)"),
+    KeyDoc::new(
+        "actuator.time_constant",
+        "first-order torque lag τ_m (n − 1 extra ODE states); a PD loop needs τ_m < kd/kp",
+        "s",
+        Allowed::Number {
+            min: Some((0.0, false)),
+            max: Some((MAX_TIME_SECONDS, true)),
+        },
+    )
+    .absent("none (no lag)"),
+    KeyDoc::new(
+        "joints.max_angle_deg",
+        "mechanical joint limit |φ| ≤ φ_max, a stiff one-sided Hunt–Crossley stop located as events",
+        "°",
+        Allowed::Number {
+            min: Some((0.0, false)),
+            max: Some((180.0, false)),
+        },
+    )
+    .absent("none (free joints)"),
+    KeyDoc::new(
+        "joints.stop_stiffness",
+        "stop stiffness k in τ = −kδ(1 + cδ̇)",
+        "N·m/rad",
+        Allowed::Number {
+            min: Some((0.0, false)),
+            max: Some((1e9, true)),
+        },
+    )
+    .absent("1e4"),
+    KeyDoc::new(
+        "joints.stop_damping",
+        "stop damping c in τ = −kδ(1 + cδ̇)",
+        "s/rad",
+        Allowed::Number {
+            min: Some((0.0, true)),
+            max: Some((1000.0, true)),
+        },
+    )
+    .absent("0.5"),
 ];
 
 #[cfg(test)]
@@ -407,6 +528,8 @@ mod tests {
                     "gait.applied_to=\"joints\"",
                     "guidance.kind=\"path\"",
                     "guidance.waypoints=[[0.0, 0.0], [10.0, 0.0]]",
+                    // actuator.no_load_speed needs a stall torque.
+                    "actuator.stall_torque=100.0",
                 ],
                 "probe",
             )
