@@ -29,7 +29,7 @@ pub fn _render_frame<'py>(
     span: f64,
     center: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if state.len() < 8 || state.len() % 2 != 0 {
+    if state.len() < 8 || !state.len().is_multiple_of(2) {
         return Err(PyValueError::new_err(format!(
             "state has {} values; a snake of n ≥ 2 links has 2n + 4",
             state.len()

@@ -656,6 +656,21 @@ pub struct PyMetrics {
     /// What the joint stops took over the window (J); 0 without stops.
     #[pyo3(get)]
     stop_loss: f64,
+    /// ∫ Σ f_n dt over the window (N·s), with obstacles or walls; None
+    /// without a world.
+    #[pyo3(get)]
+    contact_impulse: Option<f64>,
+    /// Fraction of the window with at least one contact; None without a
+    /// world.
+    #[pyo3(get)]
+    contact_time_fraction: Option<f64>,
+    /// Largest penetration over the whole run (m); None without a world.
+    #[pyo3(get)]
+    max_penetration: Option<f64>,
+    /// Work against gravity over the window (J): the rise in potential
+    /// energy on a slope; None without a world.
+    #[pyo3(get)]
+    work_against_gravity: Option<f64>,
     rms_tracking: Vec<f64>,
 }
 
@@ -683,6 +698,10 @@ impl From<&Metrics> for PyMetrics {
             max_joint_angle_run: m.max_joint_angle_run,
             time_at_torque_limit: m.time_at_torque_limit,
             stop_loss: m.stop_loss,
+            contact_impulse: m.world.map(|w| w.contact_impulse),
+            contact_time_fraction: m.world.map(|w| w.contact_time_fraction),
+            max_penetration: m.world.map(|w| w.max_penetration),
+            work_against_gravity: m.world.map(|w| w.work_against_gravity),
             rms_tracking: m.rms_tracking_error.clone(),
         }
     }
@@ -722,6 +741,10 @@ impl PyMetrics {
         dict.set_item("max_joint_angle_run", self.max_joint_angle_run)?;
         dict.set_item("time_at_torque_limit", self.time_at_torque_limit)?;
         dict.set_item("stop_loss", self.stop_loss)?;
+        dict.set_item("contact_impulse", self.contact_impulse)?;
+        dict.set_item("contact_time_fraction", self.contact_time_fraction)?;
+        dict.set_item("max_penetration", self.max_penetration)?;
+        dict.set_item("work_against_gravity", self.work_against_gravity)?;
         Ok(dict)
     }
 
@@ -757,6 +780,15 @@ impl PyMetrics {
             peak_torque: values.finite("peak_torque")?,
             cross_track_error_rms: values.finite_or_none("cross_track_error_rms")?,
             cross_track_error_final: values.finite_or_none("cross_track_error_final")?,
+            peak_torque_run: values.finite("peak_torque_run")?,
+            peak_power_run: values.finite("peak_power_run")?,
+            max_joint_angle_run: values.finite("max_joint_angle_run")?,
+            time_at_torque_limit: values.finite("time_at_torque_limit")?,
+            stop_loss: values.finite("stop_loss")?,
+            contact_impulse: values.finite_or_none("contact_impulse")?,
+            contact_time_fraction: values.finite_or_none("contact_time_fraction")?,
+            max_penetration: values.finite_or_none("max_penetration")?,
+            work_against_gravity: values.finite_or_none("work_against_gravity")?,
             rms_tracking,
         })
     }
@@ -873,7 +905,7 @@ impl PySolverStats {
 }
 
 /// The keys of `Metrics.to_dict`.
-const METRICS_KEYS: [&str; 17] = [
+const METRICS_KEYS: [&str; 26] = [
     "window_start",
     "window_end",
     "window_periods",
@@ -891,6 +923,15 @@ const METRICS_KEYS: [&str; 17] = [
     "peak_torque",
     "cross_track_error_rms",
     "cross_track_error_final",
+    "peak_torque_run",
+    "peak_power_run",
+    "max_joint_angle_run",
+    "time_at_torque_limit",
+    "stop_loss",
+    "contact_impulse",
+    "contact_time_fraction",
+    "max_penetration",
+    "work_against_gravity",
 ];
 
 /// The keys of `SolverStats.to_dict`.

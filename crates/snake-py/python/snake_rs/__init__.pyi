@@ -204,6 +204,18 @@ class Metrics:
     @property
     def stop_loss(self) -> float:
         """Energy the joint stops took over the window (J); 0 without [joints]."""
+    @property
+    def contact_impulse(self) -> Optional[float]:
+        """∫ Σ f_n dt over the window (N·s); None without obstacles, walls or slope."""
+    @property
+    def contact_time_fraction(self) -> Optional[float]:
+        """Fraction of the window with at least one contact; None without a world."""
+    @property
+    def max_penetration(self) -> Optional[float]:
+        """Largest contact penetration over the whole run (m); None without a world."""
+    @property
+    def work_against_gravity(self) -> Optional[float]:
+        """Work done against gravity over the window (J); None without a world."""
     def to_dict(self) -> dict[str, Any]:
         """The metrics as a dict."""
     def __eq__(self, other: object, /) -> bool:
