@@ -89,7 +89,9 @@ fn key_schema(allowed: &Allowed) -> Map<String, Value> {
         }
         Allowed::Points { min } => {
             m.insert("type".into(), json!("array"));
-            m.insert("minItems".into(), json!(min));
+            // Empty (no path, as a written scenario without guidance has
+            // it) or at least `min` points.
+            m.insert("anyOf".into(), json!([{"maxItems": 0}, {"minItems": min}]));
             m.insert(
                 "items".into(),
                 json!({"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}),
@@ -238,7 +240,15 @@ fn file_key_schema(k: &FileKey) -> Value {
         "value" => json!({"type": ["number", "integer", "string", "boolean"]}),
         "number" => json!({"type": "number"}),
         "table" => json!({"type": "object"}),
-        "scenario-key" => json!({"type": "string", "enum": KEYS}),
+        // A registry key, or a field of the world's tables by path
+        // (`obstacles.lattice.spacing`, `obstacle.0.radius`,
+        // `terrain.patch.0.mu_n`).
+        "scenario-key" => json!({
+            "anyOf": [
+                {"type": "string", "enum": KEYS},
+                {"type": "string", "pattern": "^(obstacles\\.lattice\\.(spacing|radius|x|y|stagger)|obstacle\\.[0-9]+\\.(center|radius)|wall\\.[0-9]+\\.(point|normal)|terrain\\.patch\\.[0-9]+\\.(shape|x|y|center|radius|point|normal|model|ct|cn|mu_t|mu_n|smoothing_velocity))$"}
+            ]
+        }),
         "objective" => json!({
             "anyOf": [
                 metric_name(),
