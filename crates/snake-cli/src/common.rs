@@ -250,3 +250,131 @@ impl Destination {
         }
     }
 }
+
+/// The outputs of a study that writes a table and, with `--best`, a
+/// scenario file (`snake-cli optimize`, `snake-cli fit`): both opened
+/// before any simulating, so that a bad path fails first, and put in
+/// place together or not at all.
+pub struct StudyOutputs {
+    /// Where the table goes (`-`: standard output).
+    pub table: std::path::PathBuf,
+    destination: Destination,
+    out: Box<dyn Write + Send>,
+    best: Option<(std::path::PathBuf, Destination, Box<dyn Write + Send>)>,
+}
+
+impl StudyOutputs {
+    /// Opens the table (`output`, else the study file's stem with `.csv`,
+    /// `default_stem` when it has none) and the `best` scenario file.
+    pub fn open(
+        study_file: &Path,
+        output: Option<&Path>,
+        default_stem: &str,
+        best: Option<&Path>,
+    ) -> Result<StudyOutputs, Failure> {
+        let table = match output {
+            Some(p) => p.to_path_buf(),
+            None => {
+                let stem = study_file
+                    .file_stem()
+                    .unwrap_or_else(|| default_stem.as_ref());
+                std::path::PathBuf::from(stem).with_extension("csv")
+            }
+        };
+        if best == Some(Path::new("-")) && table == Path::new("-") {
+            return Err(Failure::input(
+                "--best - and -o - would both write to standard output; give one of them a file",
+            ));
+        }
+        let (destination, out) = Destination::open(&table)?;
+        let best = match best {
+            Some(p) => match Destination::open(p) {
+                Ok((d, w)) => Some((p.to_path_buf(), d, w)),
+                Err(f) => {
+                    destination.discard();
+                    return Err(f);
+                }
+            },
+            None => None,
+        };
+        Ok(StudyOutputs {
+            table,
+            destination,
+            out,
+            best,
+        })
+    }
+
+    /// Whether a best (fitted) scenario file is wanted.
+    pub fn wants_best(&self) -> bool {
+        self.best.is_some()
+    }
+
+    /// Gives both outputs up, leaving existing files as they were.
+    pub fn discard(self) {
+        self.destination.discard();
+        if let Some((_, d, _)) = self.best {
+            d.discard();
+        }
+    }
+
+    /// Writes the table with `write_table` (`table_what` names it in an
+    /// error: "history", "the estimates") and the scenario text `best_text`
+    /// (`best_what`: "best scenario", "fitted scenario"), then puts both in
+    /// place; on a failure neither is.
+    pub fn finish(
+        mut self,
+        write_table: impl FnOnce(&mut dyn Write) -> Result<(), String>,
+        table_what: &str,
+        best_text: Option<String>,
+        best_what: &str,
+    ) -> Result<(), Failure> {
+        let written =
+            write_table(&mut self.out).and_then(|_| self.out.flush().map_err(|e| e.to_string()));
+        drop(self.out);
+        if let Err(e) = written {
+            self.destination.discard();
+            if let Some((_, d, _)) = self.best {
+                d.discard();
+            }
+            return Err(Failure::runtime(format!(
+                "{}: writing {table_what}: {e}",
+                self.table.display()
+            )));
+        }
+        if let (Some((path, best_destination, mut best_out)), Some(text)) = (self.best, best_text) {
+            let written = best_out
+                .write_all(text.as_bytes())
+                .and_then(|_| best_out.flush());
+            drop(best_out);
+            if let Err(e) = written {
+                best_destination.discard();
+                self.destination.discard();
+                return Err(Failure::runtime(format!("writing the {best_what}: {e}")));
+            }
+            self.destination.commit()?;
+            best_destination.commit()?;
+            eprintln!("snake-cli: {best_what} -> {}", path.display());
+        } else {
+            self.destination.commit()?;
+        }
+        Ok(())
+    }
+}
+
+/// The parameters' ranges for a study's opening line:
+/// `friction.cn in [1, 10] (log)`.
+pub fn parameter_ranges(parameters: &[snake_study::OptParameter]) -> Vec<String> {
+    parameters
+        .iter()
+        .map(|p| {
+            format!(
+                "{} in [{}, {}]{}",
+                p.key,
+                snake_study::format_number(p.min),
+                snake_study::format_number(p.max),
+                if p.log { " (log)" } else { "" }
+            )
+        })
+        .collect()
+}

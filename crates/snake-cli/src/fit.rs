@@ -7,13 +7,12 @@
 //! runs; the estimates and the fitted scenario appear only when the fit
 //! completed (exit 0); Ctrl-C stops it with exit 130 and writes nothing.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use snake_study::{fitted_scenario_toml, format_number, FitProgress, FitSpec};
 
-use crate::common::{Destination, Failure};
+use crate::common::{parameter_ranges, Failure, StudyOutputs};
 
 /// Arguments of `snake-cli fit`.
 #[derive(Debug, clap::Args)]
@@ -41,57 +40,22 @@ pub struct FitArgs {
 pub fn main(args: &FitArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let spec = FitSpec::from_file(&args.file).map_err(|e| wrong_file(e, &args.file))?;
-    let target = match &args.output {
-        Some(p) => p.clone(),
-        None => {
-            let stem = args.file.file_stem().unwrap_or_else(|| "fit".as_ref());
-            PathBuf::from(stem).with_extension("csv")
-        }
-    };
-    if args.best.as_deref() == Some(Path::new("-")) && target == Path::new("-") {
-        return Err(Failure::input(
-            "--best - and -o - would both write to standard output; give one of them a file",
-        ));
-    }
-    let (destination, mut out) = Destination::open(&target)?;
-    let best_output = match &args.best {
-        Some(p) => match Destination::open(p) {
-            Ok(d) => Some(d),
-            Err(f) => {
-                destination.discard();
-                return Err(f);
-            }
-        },
-        None => None,
-    };
-    let discard_all = |destination: Destination,
-                       best: Option<(Destination, Box<dyn Write + Send>)>| {
-        destination.discard();
-        if let Some((d, _)) = best {
-            d.discard();
-        }
-    };
+    // Open both outputs now: a bad path fails before any simulating.
+    let outputs = StudyOutputs::open(
+        &args.file,
+        args.output.as_deref(),
+        "fit",
+        args.best.as_deref(),
+    )?;
     let pool = match snake_study::thread_pool(args.threads.map(|n| n as usize)) {
         Ok(pool) => pool,
         Err(e) => {
-            discard_all(destination, best_output);
+            outputs.discard();
             return Err(e.into());
         }
     };
     let names = spec.names();
-    let over: Vec<String> = spec
-        .parameters
-        .iter()
-        .map(|p| {
-            format!(
-                "{} in [{}, {}]{}",
-                p.key,
-                format_number(p.min),
-                format_number(p.max),
-                if p.log { " (log)" } else { "" }
-            )
-        })
-        .collect();
+    let over = parameter_ranges(&spec.parameters);
     let columns: Vec<&str> = spec.columns.iter().map(|c| c.name.as_str()).collect();
     eprintln!(
         "snake-cli: fit {} (base {}, data {}: {} rows, {} used, {} values): {} over {}{}",
@@ -131,7 +95,7 @@ pub fn main(args: &FitArgs) -> Result<(), Failure> {
     let result = match snake_study::run_fit(&pool, &spec, &mut progress, crate::interrupt::flag()) {
         Ok(r) => r,
         Err(e) => {
-            discard_all(destination, best_output);
+            outputs.discard();
             let mut f = Failure::from(e);
             if f.code == crate::interrupt::EXIT_INTERRUPTED {
                 f.message = "interrupted; no estimates written".to_string();
@@ -139,47 +103,25 @@ pub fn main(args: &FitArgs) -> Result<(), Failure> {
             return Err(f);
         }
     };
-    let best_text = match &best_output {
-        Some(_) => match fitted_scenario_toml(&spec, &result) {
+    let best_text = if outputs.wants_best() {
+        match fitted_scenario_toml(&spec, &result) {
             Ok(t) => Some(t),
             Err(e) => {
-                discard_all(destination, best_output);
+                outputs.discard();
                 return Err(e.into());
             }
-        },
-        None => None,
-    };
-    let written = out
-        .write_all(&result.to_csv_bytes())
-        .and_then(|_| out.flush());
-    drop(out);
-    if let Err(e) = written {
-        discard_all(destination, best_output);
-        return Err(Failure::runtime(format!(
-            "{}: writing the estimates: {e}",
-            target.display()
-        )));
-    }
-    if let (Some((best_destination, mut best_out)), Some(text)) = (best_output, best_text) {
-        let written = best_out
-            .write_all(text.as_bytes())
-            .and_then(|_| best_out.flush());
-        drop(best_out);
-        if let Err(e) = written {
-            best_destination.discard();
-            destination.discard();
-            return Err(Failure::runtime(format!(
-                "writing the fitted scenario: {e}"
-            )));
-        }
-        destination.commit()?;
-        best_destination.commit()?;
-        if let Some(p) = &args.best {
-            eprintln!("snake-cli: fitted scenario -> {}", p.display());
         }
     } else {
-        destination.commit()?;
-    }
+        None
+    };
+    let target = outputs.table.clone();
+    let estimates = result.to_csv_bytes();
+    outputs.finish(
+        |out| out.write_all(&estimates).map_err(|e| e.to_string()),
+        "the estimates",
+        best_text,
+        "fitted scenario",
+    )?;
     for line in result.summary_lines() {
         eprintln!("snake-cli: {line}");
     }

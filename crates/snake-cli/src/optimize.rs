@@ -6,13 +6,12 @@
 //! the history and the best scenario appear only when the optimisation
 //! completed (exit 0); Ctrl-C stops it with exit 130 and writes nothing.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use snake_study::{best_scenario_toml, format_number, Generation, OptimizeSpec};
 
-use crate::common::{Destination, Failure};
+use crate::common::{parameter_ranges, Failure, StudyOutputs};
 
 /// Arguments of `snake-cli optimize`.
 #[derive(Debug, clap::Args)]
@@ -127,59 +126,23 @@ fn wrong_file(e: snake_study::Error, path: &Path) -> Failure {
 pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let spec = OptimizeSpec::from_file(&args.file).map_err(|e| wrong_file(e, &args.file))?;
-    let target = match &args.output {
-        Some(p) => p.clone(),
-        None => {
-            let stem = args.file.file_stem().unwrap_or_else(|| "history".as_ref());
-            PathBuf::from(stem).with_extension("csv")
-        }
-    };
-    if args.best.as_deref() == Some(Path::new("-")) && target == Path::new("-") {
-        return Err(Failure::input(
-            "--best - and -o - would both write to standard output; give one of them a file",
-        ));
-    }
     // Open both outputs now: a bad path fails before any simulating.
-    let (destination, out) = Destination::open(&target)?;
-    let best_output = match &args.best {
-        Some(p) => match Destination::open(p) {
-            Ok(d) => Some(d),
-            Err(f) => {
-                destination.discard();
-                return Err(f);
-            }
-        },
-        None => None,
-    };
-    let discard_all = |destination: Destination,
-                       best: Option<(Destination, Box<dyn Write + Send>)>| {
-        destination.discard();
-        if let Some((d, _)) = best {
-            d.discard();
-        }
-    };
+    let outputs = StudyOutputs::open(
+        &args.file,
+        args.output.as_deref(),
+        "history",
+        args.best.as_deref(),
+    )?;
     let pool = match snake_study::thread_pool(args.threads.map(|n| n as usize)) {
         Ok(pool) => pool,
         Err(e) => {
-            discard_all(destination, best_output);
+            outputs.discard();
             return Err(e.into());
         }
     };
     let threads = pool.current_num_threads();
     let keys = spec.keys();
-    let over: Vec<String> = spec
-        .parameters
-        .iter()
-        .map(|p| {
-            format!(
-                "{} in [{}, {}]{}",
-                p.key,
-                format_number(p.min),
-                format_number(p.max),
-                if p.log { " (log)" } else { "" }
-            )
-        })
-        .collect();
+    let over = parameter_ranges(&spec.parameters);
     let constraints = if spec.constraints.is_empty() {
         String::new()
     } else {
@@ -205,7 +168,7 @@ pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
     ) {
         Ok(h) => h,
         Err(e) => {
-            discard_all(destination, best_output);
+            outputs.discard();
             let mut f = Failure::from(e);
             if f.code == crate::interrupt::EXIT_INTERRUPTED {
                 f.message = "interrupted; no history written".to_string();
@@ -213,41 +176,24 @@ pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
             return Err(f);
         }
     };
-    let best_text = match &best_output {
-        Some(_) => match best_scenario_toml(&spec, &history) {
+    let best_text = if outputs.wants_best() {
+        match best_scenario_toml(&spec, &history) {
             Ok(t) => Some(t),
             Err(e) => {
-                discard_all(destination, best_output);
+                outputs.discard();
                 return Err(e.into());
             }
-        },
-        None => None,
-    };
-    if let Err(e) = history.write_csv(out) {
-        discard_all(destination, best_output);
-        return Err(Failure::runtime(format!(
-            "{}: writing history: {e}",
-            target.display()
-        )));
-    }
-    if let (Some((best_destination, mut best_out)), Some(text)) = (best_output, best_text) {
-        let written = best_out
-            .write_all(text.as_bytes())
-            .and_then(|_| best_out.flush());
-        drop(best_out);
-        if let Err(e) = written {
-            best_destination.discard();
-            destination.discard();
-            return Err(Failure::runtime(format!("writing the best scenario: {e}")));
-        }
-        destination.commit()?;
-        best_destination.commit()?;
-        if let Some(p) = &args.best {
-            eprintln!("snake-cli: best scenario -> {}", p.display());
         }
     } else {
-        destination.commit()?;
-    }
+        None
+    };
+    let target = outputs.table.clone();
+    outputs.finish(
+        |out| history.write_csv(out).map_err(|e| e.to_string()),
+        "history",
+        best_text,
+        "best scenario",
+    )?;
     let wall = started.elapsed().as_secs_f64();
     eprintln!(
         "snake-cli: {} evaluations in {wall:.2} s wall time (stopped: {}) -> {}",
