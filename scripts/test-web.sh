@@ -6,6 +6,7 @@
 #   - honest:  web/test/honest.test.mjs  (controls in force, frame budget, phone)
 #   - export:  web/test/export.test.mjs  (CSV = CLI bytes, link, TOML load, WebM)
 #   - features: web/test/features.test.mjs (every scenario feature's control)
+#   - worker:  web/test/worker.test.mjs  (the solver's Web Worker, wall drags)
 #
 #   scripts/test-web.sh
 #
@@ -108,6 +109,7 @@ run_suite browser test/browser.test.mjs
 run_suite honest test/honest.test.mjs
 run_suite export test/export.test.mjs
 run_suite features test/features.test.mjs
+run_suite worker test/worker.test.mjs
 
 log "screenshots: $out/page.png (1440×900), $out/page-phone.png (390×844)"
 echo "web tests: $pass passed, $fail failed"

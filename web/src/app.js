@@ -1,20 +1,29 @@
-// The live page: one snake-rs simulation (WebAssembly), advanced to each
-// animation frame's time, drawn, and steered by the controls.
+// The live page: one snake-rs simulation (WebAssembly) stepping in a Web
+// Worker (worker.js), drawn at each animation frame from the state it
+// posts, and steered by the controls; this thread only draws and handles
+// input, so a slow solver step never delays a click.
 //
 // The page never computes physics: positions, velocities, the mean forward
 // velocity and the v_t samples come from the wasm `Simulation`; parameter
-// changes go through `sim.set`, which validates them with the same code as
-// `snake-cli run --set`, within the ranges of `Simulation.ranges()`.
+// changes go through `sim.set` (remote.js: checked at once on a copy of the
+// scenario here, then made in the worker), which validates them with the
+// same code as `snake-cli run --set`, within the ranges of
+// `Simulation.ranges()`.
 
 import init, { Simulation } from './pkg/snake_wasm.js';
+import { RemoteSimulation } from './remote.js';
 import { COLORS, Camera, drawView, drawVelocityPlot, drawPathPlot, drawErrorPlot, patchColor } from './render.js';
 import { compactCount, formatDuration, formatLength, formatNumber, formatVelocity, wrapDeg } from './format.js';
 import { initResults } from './export.js';
 
-/** Real time the simulation may take per frame before it falls behind (ms). */
-const FRAME_BUDGET_MS = 8;
+/** Real time the worker may work per frame before it falls behind (ms):
+ * most of a 60 Hz frame, the rest for posting the state. */
+const FRAME_BUDGET_MS = 12;
 /** Largest real time step per frame (s); longer gaps (hidden tab) are skipped. */
 const MAX_FRAME_DT = 0.1;
+/** A Pause while the worker is still in its step for longer than this (ms)
+ * says that it is finishing that step. */
+const FINISHING_MS = 150;
 /** Seconds of simulated time the velocity plot shows. */
 const PLOT_SPAN = 30;
 /** Simulated time between two points of the velocity plot (s): about 1,500
@@ -23,11 +32,6 @@ const PLOT_INTERVAL = PLOT_SPAN / 1500;
 /** Slowest and fastest time speed (simulated seconds per real second). */
 const SPEED_MIN = 0.1;
 const SPEED_MAX = 20;
-/** Real time over which the achieved speed is measured (s): long enough
- * that frames of one slow solver step each average out. */
-const SPEED_WINDOW_S = 3;
-/** Longest gap between frames counted in full for the achieved speed (s). */
-const MAX_GAP_S = 1;
 /** Most points kept in the CM trail before it is thinned. */
 const TRAIL_CAP = 12000;
 /** Least real time between two changes of the live region (ms). */
@@ -69,14 +73,13 @@ const app = {
   /** The last view transform (for the tests): { s, w, h, cx, cy }. */
   view: null,
   cost: { frames: 0, last: 0, ema: 0, max: 0, maxWindow: [], steps: 0, stepsEma: 0, drawEma: 0 },
-  /** Real time per solver step (ms), measured; unknown after a restart. */
+  /** Real time per solver step (ms), measured in the worker; unknown
+   * after a restart. */
   msPerStep: Infinity,
-  /** Most solver steps between two reads of the clock. */
-  chunkCap: 1,
   behind: false,
+  /** Simulated over wall time of the last 3 s of playing, measured in the
+   * worker, where the steps are taken. */
   achievedSpeed: 1,
-  /** { wall (s), sim (s) } of the frames of the last second while playing. */
-  speedWindow: [],
   restarts: 0,
   /** Ranges of the fields, by key (from `Simulation.ranges()`). */
   ranges: {},
@@ -97,6 +100,8 @@ const app = {
   wallTool: false,
   /** The wall tool's first click (its boundary point, m), or null. */
   wallStart: null,
+  /** The wall being dragged (its point, normal, whether allowed), or null. */
+  wallPreview: null,
   /** Radius of the pegs the tool adds (m). */
   pegRadius: 0.05,
 };
@@ -196,8 +201,7 @@ function recordCrossTrack(now) {
 
 function clearHistory() {
   app.msPerStep = Infinity;
-  app.chunkCap = 1;
-  app.speedWindow = [];
+  app.achievedSpeed = app.speed;
   app.hist = { t: [], vt: [], mean: [] };
   app.ehist = { t: [], e: [], broken: false };
   app.trail = { x: [], y: [] };
@@ -228,6 +232,13 @@ function withUnit([value, unit]) {
 /** "1 switch", "2 switches", "1.42 M switches". */
 function plural(count, one, many) {
   return `${compactCount(count)} ${count === 1 ? one : many}`;
+}
+
+/** The achieved speed: two decimals from ×1, three significant digits
+ * below (×0.0312: a slow setting still reads as its speed, not ×0.00). */
+function speedText(v) {
+  if (!Number.isFinite(v)) return '—';
+  return v >= 0.995 || v <= 0 ? formatNumber(v, 2) : `${Number(v.toPrecision(3))}`;
 }
 
 /** Method names as the readout shows them. */
@@ -277,7 +288,13 @@ function updateReadouts() {
   put('ro-time', formatDuration(s.t));
   put(
     'rs-time',
-    app.failed ? 'stopped' : app.playing ? `×${formatNumber(app.achievedSpeed, 2)} real time` : 'paused',
+    app.failed
+      ? 'stopped'
+      : app.playing
+        ? `×${speedText(app.achievedSpeed)} real time`
+        : app.sim.busyFor() > FINISHING_MS
+          ? 'paused · finishing a solver step…'
+          : 'paused',
   );
   put('ro-vt', withUnit(formatVelocity(s.vt)), true);
   const dir = Math.round((Math.atan2(s.vy, s.vx) * 180) / Math.PI) || 0;
@@ -361,88 +378,49 @@ function setFailure(failure) {
 
 // -------------------------------------------------------------- simulation
 
-/** Advances the simulation by the frame's share of simulated time, in
- * chunks of solver steps with the clock read between them, so that one
- * frame's work stays within FRAME_BUDGET_MS (plus at most one step): no
- * minimum number of steps, so a slow (stiff, many-link) setting slows the
- * simulation down instead of the page. `wallDt` is the real time since the
- * last frame (s), uncapped, for the achieved-speed readout. */
-function simulate(dtReal, wallDt) {
-  if (!app.playing || app.failed) {
-    app.speedWindow = [];
-    return;
+/** Asks the worker for the next frame (unless it is still working on
+ * the last one): when playing, it advances by the real time since its
+ * last frame times the time speed, in chunks of solver steps with the
+ * clock read between them, within FRAME_BUDGET_MS of work (plus at most
+ * one step: no minimum number of steps, so a slow (stiff, many-link)
+ * setting slows the simulation down, never the page); it posts its state
+ * back (`receiveState`). Then draws from the last state received. */
+function simulate() {
+  app.sim.frame(app.playing && !app.failed, app.speed, FRAME_BUDGET_MS);
+  readSnake();
+  record();
+}
+
+/** A state from the worker: its cost, a failure, the end of the path. */
+function receiveState(m) {
+  const w = m.work;
+  app.msPerStep = w.msPerStep;
+  if (w.ms > 0 || w.steps > 0) {
+    const c = app.cost;
+    c.frames++;
+    c.last = w.ms;
+    c.steps = w.steps;
+    const a = c.frames < 10 ? 0.5 : 0.05;
+    c.ema += (w.ms - c.ema) * a;
+    c.stepsEma += (w.steps - c.stepsEma) * a;
+    c.maxWindow.push(w.ms);
+    if (c.maxWindow.length > 120) c.maxWindow.shift();
+    c.max = Math.max(...c.maxWindow);
+    app.behind = !w.reached;
+    app.achievedSpeed = w.achievedSpeed;
   }
-  const sim = app.sim;
-  const start = sim.time();
-  const target = start + app.speed * dtReal;
-  const before = sim.stats().acceptedSteps;
-  const t0 = performance.now();
-  let reached = dtReal === 0;
-  try {
-    while (!reached) {
-      const left = FRAME_BUDGET_MS - (performance.now() - t0);
-      if (left <= 0) break;
-      // As many steps as the estimate says fit in what is left, at least one.
-      // The estimate is unknown after a restart (one step first) and a
-      // chunk at most doubles the last one that fitted.
-      const fits = Number.isFinite(app.msPerStep) ? Math.floor(left / Math.max(app.msPerStep, 1e-4)) : 1;
-      const chunk = Math.max(1, Math.min(app.chunkCap, fits));
-      const c0 = performance.now();
-      const s0 = sim.stats().acceptedSteps;
-      reached = sim.advanceToWithin(target, chunk);
-      const took = sim.stats().acceptedSteps - s0;
-      const ms = performance.now() - c0;
-      if (took > 0) {
-        const per = ms / took;
-        app.msPerStep = Number.isFinite(app.msPerStep) ? app.msPerStep + (per - app.msPerStep) * 0.3 : per;
-      }
-      app.chunkCap = ms < left ? Math.min(1000, app.chunkCap * 2) : Math.max(1, app.chunkCap >> 1);
-    }
-  } catch (e) {
+  if (m.failure && !app.failed) {
     app.playing = false;
-    setFailure(sim.failure() || { kind: 'other', time: sim.time(), message: e.message });
+    setFailure(m.failure);
     syncPlayButton();
   }
-  const cost = performance.now() - t0;
-  const steps = sim.stats().acceptedSteps - before;
-  const c = app.cost;
-  c.frames++;
-  c.last = cost;
-  c.steps = steps;
-  const a = c.frames < 10 ? 0.5 : 0.05;
-  c.ema += (cost - c.ema) * a;
-  c.stepsEma += (steps - c.stepsEma) * a;
-  c.maxWindow.push(cost);
-  if (c.maxWindow.length > 120) c.maxWindow.shift();
-  c.max = Math.max(...c.maxWindow);
-  app.behind = !reached;
-  const stopped = sim.stoppedAt();
-  if (stopped !== undefined) {
+  if (m.stoppedAt !== undefined && app.playing) {
     // The run ended at the end of its path (stop at the end): paused, said
     // in the message box, Reset starts again.
     app.playing = false;
     app.behind = false;
     syncPlayButton();
-    showError(`The snake reached the end of the path at t = ${formatNumber(stopped, 2)} s and stopped (stop at the end is on). Reset starts again.`);
-  }
-  recordSpeed(wallDt, sim.time());
-  readSnake();
-  record();
-}
-
-/** The speed achieved: simulated time over wall time across the frames of
- * the last SPEED_WINDOW_S of real time while playing (a gap longer than
- * MAX_GAP_S, a hidden tab, counts as MAX_GAP_S). */
-function recordSpeed(wallDt, simNow) {
-  const w = app.speedWindow;
-  const last = w.length ? w[w.length - 1] : null;
-  const wall = (last ? last.wall : 0) + Math.min(wallDt, MAX_GAP_S);
-  w.push({ wall, sim: simNow });
-  while (w.length > 2 && wall - w[1].wall >= SPEED_WINDOW_S) w.shift();
-  if (w.length >= 2 && wall > w[0].wall) {
-    app.achievedSpeed = (simNow - w[0].sim) / (wall - w[0].wall);
-  } else {
-    app.achievedSpeed = app.speed;
+    showError(`The snake reached the end of the path at t = ${formatNumber(m.stoppedAt, 2)} s and stopped (stop at the end is on). Reset starts again.`);
   }
 }
 
@@ -451,10 +429,29 @@ function frame(now) {
   const wallDt = lastNow === null ? 0 : Math.max(0, (now - lastNow) / 1000);
   const dt = Math.min(MAX_FRAME_DT, wallDt);
   lastNow = now;
-  simulate(dt, wallDt);
+  simulate();
   const t0 = performance.now();
-  app.camera.smooth = !reducedMotion.matches;
-  app.camera.track(app.snake.px, app.snake.py, dt);
+  const cam = app.camera;
+  cam.smooth = !reducedMotion.matches;
+  cam.track(app.snake.px, app.snake.py, dt);
+  // Drawn again only when something drawn changed (a new state, the
+  // camera, the view's size, an input), so that a slow solver leaves the
+  // machine's cores to the worker.
+  const canvas = $('view');
+  const look = `${app.sim.version} ${cam.x} ${cam.y} ${cam.zoom} ${canvas.clientWidth}×${canvas.clientHeight} ${app.inputs}`;
+  const fresh = look !== app.drawnLook;
+  app.drawnLook = look;
+  if (fresh) draw();
+  app.cost.drawEma += (performance.now() - t0 - app.cost.drawEma) * 0.05;
+  if (app.results) app.results.frame(fresh); // Results (export.js): joint plots, recording
+  updateReadouts();
+  updateStatus(now);
+  $('follow').hidden = app.camera.follow;
+  requestAnimationFrame(frame);
+}
+
+/** Draws the view and the plots from the state received last. */
+function draw() {
   const path = pathToDraw();
   app.view = drawView($('view'), app.camera, app.snake, app.trail, path, worldToDraw());
   drawVelocityPlot($('plot-v'), app.hist, app.snake.t, PLOT_SPAN);
@@ -463,12 +460,6 @@ function frame(now) {
   $('fig-e').hidden = !following;
   if (following) app.errorRange = drawErrorPlot($('plot-e'), app.ehist, app.snake.t, PLOT_SPAN);
   if (app.guideKind === 'heading') updateDial();
-  app.cost.drawEma += (performance.now() - t0 - app.cost.drawEma) * 0.05;
-  if (app.results) app.results.frame(); // Results (export.js): joint plots, recording
-  updateReadouts();
-  updateStatus(now);
-  $('follow').hidden = app.camera.follow;
-  requestAnimationFrame(frame);
 }
 
 // ---------------------------------------------------------------- controls
@@ -566,6 +557,10 @@ const KEY_WORDS = {
   'solver.rtol': 'the relative tolerance',
   'solver.atol': 'the absolute tolerance',
   'solver.max_steps': 'the step budget',
+  'solver.max_step': 'the largest step',
+  'solver.step_controller': 'the step controller',
+  'solver.dynamics': 'the dynamics',
+  'friction.gravity': 'g',
 };
 
 /** A select's value as its option reads ("link angles"), or null when
@@ -854,7 +849,10 @@ function bindControls() {
     if (box && ctl.classList.contains('opt')) {
       // A tick turns the limit on at the slider's value, no tick off.
       box.addEventListener('change', () => {
-        if (box.checked) apply(ctl, Number(range.value));
+        // A field-only limit turns on at its field's value, or its
+        // `data-on` value when the field is empty.
+        const on = range ? Number(range.value) : Number(number.value.trim() || ctl.dataset.on);
+        if (box.checked) apply(ctl, on);
         else unsetKey(ctl);
       });
     }
@@ -906,7 +904,6 @@ function bindControls() {
     app.speed = v;
     // The slider's value is the speed's logarithm: say the speed itself.
     speed.setAttribute('aria-valuetext', `${speedWords(v)} real time`);
-    app.speedWindow = [];
     showSpeed(null);
   };
   speed.addEventListener('input', () => {
@@ -967,6 +964,9 @@ function togglePlay() {
     return;
   }
   app.playing = !app.playing;
+  // The worker stops after the step in progress; the next frame after Play
+  // starts its clock again.
+  if (!app.playing) app.sim.pause();
   syncPlayButton();
 }
 
@@ -980,8 +980,7 @@ function reset() {
 }
 
 function paperValues() {
-  app.sim.free();
-  app.sim = newSimulation();
+  app.sim.adopt(newSimulation());
   syncControls();
   app.guideKind = 'none';
   app.path = { x: [], y: [] };
@@ -1268,7 +1267,28 @@ function bindView() {
   // A drag pans; with path guidance, a click (no motion) adds a waypoint
   // and a drag that starts on a waypoint moves it.
   let drag = null;
+  // The wall tool: a press at the wall's point and a drag towards its
+  // free side places it (a preview follows the pointer), by mouse or one
+  // finger (the view does not scroll while the wall tool is on); a second
+  // finger (a pinch) cancels it.
+  let wallDrag = null;
+  const wallDragTo = (e) => {
+    const { s } = scale();
+    const p = toWorld(e.clientX, e.clientY);
+    const reach = e.pointerType === 'touch' ? 10 : 4;
+    if (!wallDrag.moved && Math.hypot(e.clientX - wallDrag.x0, e.clientY - wallDrag.y0) > reach) wallDrag.moved = true;
+    app.wallPreview = wallDrag.moved ? wallFrom(wallDrag.start, p, s) : null;
+    return { p, s };
+  };
   view.addEventListener('pointerdown', (e) => {
+    if (app.wallTool) {
+      if (!e.isPrimary) {
+        wallDrag = null;
+        app.wallPreview = null;
+      } else {
+        wallDrag = { id: e.pointerId, x0: e.clientX, y0: e.clientY, start: toWorld(e.clientX, e.clientY), moved: false };
+      }
+    }
     if (e.pointerType === 'touch') return;
     const placing = followsPath() && !app.pegTool && !app.wallTool;
     const point = placing ? waypointAt(e.clientX, e.clientY) : -1;
@@ -1277,6 +1297,10 @@ function bindView() {
     view.classList.add('dragging');
   });
   view.addEventListener('pointermove', (e) => {
+    if (wallDrag && e.pointerId === wallDrag.id) {
+      wallDragTo(e);
+      return;
+    }
     if (!drag || e.pointerType === 'touch') return;
     if (!drag.moved && Math.hypot(e.clientX - drag.x0, e.clientY - drag.y0) > 4) drag.moved = true;
     if (!drag.moved) return;
@@ -1296,6 +1320,22 @@ function bindView() {
     view.classList.remove('dragging');
   };
   view.addEventListener('pointerup', (e) => {
+    if (wallDrag && e.pointerId === wallDrag.id) {
+      const { p, s } = wallDragTo(e);
+      const moved = wallDrag.moved;
+      const start = wallDrag.start;
+      wallDrag = null;
+      app.wallPreview = null;
+      if (moved) {
+        // A drag: the wall from its press to its release (a first click
+        // waiting for its side is forgotten).
+        app.wallStart = null;
+        $('wall-hint').textContent = WALL_HINT;
+        app.wallDragged = performance.now();
+        placeWall(start, p, s);
+        return;
+      }
+    }
     if (drag && app.pegTool && !drag.moved && e.pointerType !== 'touch') {
       pegAt(e.clientX, e.clientY);
       return;
@@ -1321,6 +1361,8 @@ function bindView() {
   // finger's reach) selects it; one finger still scrolls.
   view.addEventListener('click', (e) => {
     if (e.pointerType !== 'touch') return;
+    // The click that may end a finger's wall drag is not a tap.
+    if (app.wallDragged && performance.now() - app.wallDragged < 400) return;
     if (app.pegTool) {
       pegAt(e.clientX, e.clientY);
       return;
@@ -1342,7 +1384,13 @@ function bindView() {
     applyGuidance();
   });
   view.addEventListener('pointerup', endDrag);
-  view.addEventListener('pointercancel', endDrag);
+  view.addEventListener('pointercancel', (e) => {
+    if (wallDrag && e.pointerId === wallDrag.id) {
+      wallDrag = null;
+      app.wallPreview = null;
+    }
+    endDrag();
+  });
   view.addEventListener('dblclick', () => {
     cam.follow = true;
   });
@@ -1533,6 +1581,7 @@ function worldToDraw() {
     pegs: w.pegs,
     walls: w.walls,
     wallStart: app.wallTool ? app.wallStart : null,
+    wallPreview: app.wallTool ? app.wallPreview : null,
     patches: w.patches,
     contacts: w.pegs.length || w.walls.length ? sim.contacts() : null,
     limits: w.hasLimits ? sim.jointLimits() : null,
@@ -1669,23 +1718,38 @@ function wallAt(p, s) {
     return;
   }
   const a = app.wallStart;
-  const len = Math.hypot(p.x - a.x, p.y - a.y);
   app.wallStart = null;
   $('wall-hint').textContent = WALL_HINT;
-  if (len * s < 4) return; // the same spot twice: start again
-  const nx = (p.x - a.x) / len;
-  const ny = (p.y - a.y) / len;
-  if (!(app.sim.wallClearance(a.x, a.y, nx, ny) >= 0)) {
-    worldMessage('A wall there would cut through the snake\'s body: place it clear of the body, with the snake on its free side.');
-    return;
-  }
-  walls.push(a.x, a.y, nx, ny);
-  updateWorld(wallList(walls));
+  placeWall(a, p, s);
 }
 app.wallAt = wallAt;
 
+/** The wall through `a` (m) whose free side is towards `p` (m), `s` px
+ * per m: its unit normal and whether the body now is on its free side,
+ * or null when the two points are within 4 px (no direction). */
+function wallFrom(a, p, s) {
+  const len = Math.hypot(p.x - a.x, p.y - a.y);
+  if (!(len * s >= 4)) return null;
+  const nx = (p.x - a.x) / len;
+  const ny = (p.y - a.y) / len;
+  return { x: a.x, y: a.y, nx, ny, ok: app.sim.wallClearance(a.x, a.y, nx, ny) >= 0 };
+}
+
+/** Places the wall through `a` with its free side towards `p` (a second
+ * click, or the end of a drag); one that would cut the body now is
+ * refused, in words. */
+function placeWall(a, p, s) {
+  const w = wallFrom(a, p, s);
+  if (!w) return; // the same spot twice: start again
+  if (!w.ok) {
+    worldMessage('A wall there would cut through the snake\'s body: place it clear of the body, with the snake on its free side.');
+    return;
+  }
+  updateWorld(wallList([...app.world.walls, w.x, w.y, w.nx, w.ny]));
+}
+
 /** What the wall tool's hint says between walls. */
-const WALL_HINT = 'Click where the wall goes, then on the side the snake stays on; click on a wall to remove it.';
+const WALL_HINT = 'Press where the wall goes and drag towards the side the snake stays on (or click there, then on that side); click on a wall to remove it.';
 
 /** Presets of the World tab (partial scenarios applied over the one in
  * force, from rest). */
@@ -1768,6 +1832,8 @@ function bindWorld() {
     wallTool.setAttribute('aria-pressed', String(app.wallTool));
     wallTool.classList.toggle('on', app.wallTool);
     if (app.wallTool && app.pegTool) tool.click();
+    app.wallPreview = null;
+    $('view').parentElement.classList.toggle('walling', app.wallTool);
     $('view').parentElement.classList.toggle('placing', followsPath() || app.pegTool || app.wallTool);
     worldMessage(null);
   });
@@ -1806,7 +1872,8 @@ function bindWorld() {
 
 /** The paper's scenario for a page that may run for hours: the core's step
  * budget (`solver.max_steps`, 5e6 by default) counts every step since the
- * start, so it is lifted here; the page bounds each frame's work itself. */
+ * start, so it is lifted here; the page bounds each frame's work itself.
+ * (The copy of the scenario: `RemoteSimulation` runs it in the worker.) */
 function newSimulation() {
   const sim = Simulation.paper();
   sim.set('solver.max_steps', Number.MAX_SAFE_INTEGER);
@@ -1822,9 +1889,21 @@ function syncPlayButton() {
 
 async function main() {
   const t0 = performance.now();
-  await init();
+  // One compilation of the module, for this thread and the worker's.
+  const wasmUrl = new URL('./pkg/snake_wasm_bg.wasm', import.meta.url);
+  const module = await WebAssembly.compileStreaming(fetch(wasmUrl)).catch(async () =>
+    WebAssembly.compile(await (await fetch(wasmUrl)).arrayBuffer()),
+  );
+  await init({ module_or_path: module });
   app.ranges = Object.fromEntries([...PAGE_RANGES, ...Simulation.ranges()].map((r) => [r.key, r]));
-  app.sim = newSimulation();
+  const worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  worker.postMessage({ op: 'module', module });
+  app.sim = new RemoteSimulation(newSimulation(), worker, PLOT_INTERVAL);
+  app.sim.onState = receiveState;
+  app.sim.onError = (message) => {
+    console.error(message);
+    showError(`The solver reported a problem: ${message}`);
+  };
   const loadMs = performance.now() - t0;
   $('build-info').textContent = `snake-wasm ${Simulation.version()}, loaded in ${loadMs.toFixed(0)} ms.`;
   prepareFields();
@@ -1848,6 +1927,12 @@ async function main() {
     syncPlayButton,
     showError,
   });
+  // Any input may change what is drawn (a tool's preview, a selection).
+  app.inputs = 0;
+  for (const type of ['pointerdown', 'pointermove', 'pointerup', 'wheel', 'keydown', 'input', 'change', 'click', 'touchmove']) {
+    document.addEventListener(type, () => app.inputs++, { capture: true, passive: true });
+  }
+  await app.sim.ready;
   app.ready = true;
   requestAnimationFrame(frame);
 }

@@ -195,19 +195,18 @@ export function initResults(hooks) {
     const d = app.sim.get('simulation.duration');
     const dt = app.sim.get('simulation.output_interval');
     say(`Running the scenario from t = 0 to ${d} s …`);
-    // Let the message paint before the run blocks the page.
-    setTimeout(() => {
-      try {
-        const t0 = performance.now();
-        const bytes = app.sim.runCsv();
+    // The run is made in the worker (after the frame it is working on),
+    // so the page stays responsive meanwhile.
+    const t0 = performance.now();
+    app.sim.runCsvAsync().then(
+      (bytes) => {
         const ms = performance.now() - t0;
         download('snake-run.csv', bytes, 'text/csv');
         app.lastCsv = bytes;
         say(`snake-run.csv: the run from 0 to ${d} s every ${dt} s (${(bytes.length / 1e6).toFixed(2)} MB, ${ms.toFixed(0)} ms), the CSV of snake-cli run of the scenario TOML.`);
-      } catch (e) {
-        say(`No CSV: ${e.message.replace(/^scenario: /, '')}`, true);
-      }
-    }, 30);
+      },
+      (e) => say(`No CSV: ${e.message.replace(/^scenario: /, '')}`, true),
+    );
   });
   $('dl-toml').addEventListener('click', () => {
     download('scenario.toml', app.sim.scenarioToml(), 'application/toml');
@@ -229,9 +228,8 @@ export function initResults(hooks) {
    * control then shows its value, the guidance its kind and path. */
   const adopt = (sim) => {
     hooks.prepare(sim);
-    const old = app.sim;
-    app.sim = sim;
-    old.free();
+    // The new scenario's copy; the worker starts it from rest.
+    app.sim.adopt(sim);
     const kind = sim.get('guidance.kind') || 'none';
     const wp = Array.from(sim.waypoints());
     app.path = { x: wp.filter((_, i) => i % 2 === 0), y: wp.filter((_, i) => i % 2 === 1) };
@@ -418,9 +416,12 @@ export function initResults(hooks) {
   // ---------------------------------------------------------- per frame
   const periodOut = $('results-period');
   let periodText = '';
-  const frame = () => {
-    plots.sample(app.sim);
-    plots.draw(app.sim.time());
+  /** Per animation frame; `fresh`: the state or the view changed. */
+  const frame = (fresh = true) => {
+    if (fresh) {
+      plots.sample(app.sim);
+      plots.draw(app.sim.time());
+    }
     if (rec.recorder) recButton.textContent = `Stop recording ${elapsed()}`;
     const m = app.sim.periodMetrics();
     const rms = m && m.crossTrackErrorRms !== null ? ` RMS cross-track error over it: ${(m.crossTrackErrorRms * 100).toFixed(1)} cm.` : '';

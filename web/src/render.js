@@ -473,14 +473,13 @@ function drawGround(ctx, world, v) {
       ctx.fillText(p.label, X, Y);
     }
   });
-  // Walls: the boundary line, the solid side hatched.
-  const walls = world.walls || [];
-  for (let k = 0; k + 3 < walls.length; k += 4) {
-    const [px, py, nx, ny] = [walls[k], walls[k + 1], walls[k + 2], walls[k + 3]];
+  // One wall: its solid side shaded in `fill`, its boundary in `line`
+  // (dashed for a preview); the boundary's ends far outside the view.
+  const wall = (px, py, nx, ny, fill, line, dash) => {
     const far = 2 * Math.hypot(x1 - x0, y1 - y0) + Math.hypot(px - (x0 + x1) / 2, py - (y0 + y1) / 2);
     const a = [px - ny * far, py + nx * far];
     const b = [px + ny * far, py - nx * far];
-    ctx.fillStyle = 'rgba(107,119,133,0.35)';
+    ctx.fillStyle = fill;
     ctx.beginPath();
     ctx.moveTo(sx(a[0]), sy(a[1]));
     ctx.lineTo(sx(b[0]), sy(b[1]));
@@ -488,12 +487,19 @@ function drawGround(ctx, world, v) {
     ctx.lineTo(sx(a[0] - nx * far), sy(a[1] - ny * far));
     ctx.closePath();
     ctx.fill();
-    ctx.strokeStyle = COLORS.pegEdge;
+    ctx.strokeStyle = line;
     ctx.lineWidth = 2;
+    ctx.setLineDash(dash);
     ctx.beginPath();
     ctx.moveTo(sx(a[0]), sy(a[1]));
     ctx.lineTo(sx(b[0]), sy(b[1]));
     ctx.stroke();
+    ctx.setLineDash([]);
+  };
+  // Walls: the boundary line, the solid side hatched.
+  const walls = world.walls || [];
+  for (let k = 0; k + 3 < walls.length; k += 4) {
+    wall(walls[k], walls[k + 1], walls[k + 2], walls[k + 3], 'rgba(107,119,133,0.35)', COLORS.pegEdge, []);
   }
   // The wall tool's first click: the boundary point, waiting for the side.
   if (world.wallStart) {
@@ -504,6 +510,30 @@ function drawGround(ctx, world, v) {
     ctx.arc(sx(world.wallStart.x), sy(world.wallStart.y), 8, 0, 2 * Math.PI);
     ctx.stroke();
     ctx.setLineDash([]);
+  }
+  // A wall being dragged: its boundary dashed, the solid side lightly
+  // shaded, an arrow from the point towards the free side (in the limit
+  // colour when the wall would cut the body and will be refused).
+  if (world.wallPreview) {
+    const { x: px, y: py, nx, ny, ok } = world.wallPreview;
+    const line = ok ? COLORS.pegEdge : COLORS.limit;
+    wall(px, py, nx, ny, ok ? 'rgba(107,119,133,0.22)' : 'rgba(255,107,94,0.18)', line, [6, 4]);
+    // The arrow: 40 px along the normal (screen y points down).
+    const X = sx(px);
+    const Y = sy(py);
+    const ux = nx;
+    const uy = -ny;
+    const L = 40;
+    ctx.strokeStyle = line;
+    ctx.lineWidth = 2;
+    ctx.beginPath();
+    ctx.moveTo(X, Y);
+    ctx.lineTo(X + ux * L, Y + uy * L);
+    ctx.moveTo(X + ux * L, Y + uy * L);
+    ctx.lineTo(X + ux * (L - 9) - uy * 6, Y + uy * (L - 9) + ux * 6);
+    ctx.moveTo(X + ux * L, Y + uy * L);
+    ctx.lineTo(X + ux * (L - 9) + uy * 6, Y + uy * (L - 9) - ux * 6);
+    ctx.stroke();
   }
   // Pegs to scale (at least 2 px), only those in view.
   const pegs = world.pegs || [];

@@ -16,7 +16,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import { join } from 'node:path';
-import { out, pageHarness, type } from './harness.mjs';
+import { out, pageHarness, screenOf, type } from './harness.mjs';
 
 const { open, errors } = pageHarness('features');
 
@@ -277,14 +277,6 @@ test('pegs: a click adds one (in the scenario), a click on it removes it, none o
   assert.equal(await page.evaluate(() => window.snakeApp.sim.obstacles().length), 0);
   t.diagnostic(`peg at (${world.x.toFixed(3)}, ${world.y.toFixed(3)}) m added and removed`);
 });
-
-/** The screen point of the world point (x, y) m on the view now. */
-const screenOf = (page, x, y) =>
-  page.evaluate(([x, y]) => {
-    const a = window.snakeApp;
-    const r = document.getElementById('view').getBoundingClientRect();
-    return { X: r.left + r.width / 2 + (x - a.view.cx) * a.view.s, Y: r.top + r.height / 2 - (y - a.view.cy) * a.view.s };
-  }, [x, y]);
 
 test('walls: two clicks place one (point, then the free side), none through the body, a click on it removes it', async (t) => {
   const page = await open(1440, 900);

@@ -69,3 +69,12 @@ export async function type(page, selector, value) {
   await page.fill(selector, String(value));
   await page.press(selector, 'Enter');
 }
+
+/** The screen point (CSS px) of the world point (x, y) m on the view as
+ * last drawn. */
+export const screenOf = (page, x, y) =>
+  page.evaluate(([x, y]) => {
+    const a = window.snakeApp;
+    const r = document.getElementById('view').getBoundingClientRect();
+    return { X: r.left + r.width / 2 + (x - a.view.cx) * a.view.s, Y: r.top + r.height / 2 - (y - a.view.cy) * a.view.s };
+  }, [x, y]);

@@ -165,6 +165,53 @@ fn path_error(obs: &Observation) -> Option<f64> {
         .filter(|e| e.is_finite())
 }
 
+/// The least distance (m) from (px, py) to the surface of a body whose
+/// links (centres `x`, `y` in m, angles `theta` in rad) are capsules of
+/// half length `l` and radius `r` (m); negative inside the body.
+fn body_clearance_of(x: &[f64], y: &[f64], theta: &[f64], l: f64, r: f64, px: f64, py: f64) -> f64 {
+    x.iter()
+        .zip(y)
+        .zip(theta)
+        .map(|((&cx, &cy), &th)| {
+            // Distance to the link's axis segment, of half length l.
+            let (s, c) = th.sin_cos();
+            let (dx, dy) = (px - cx, py - cy);
+            let along = (dx * c + dy * s).clamp(-l, l);
+            (dx - along * c).hypot(dy - along * s) - r
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// How far a body of capsules (as in [`body_clearance_of`]) stays on the
+/// free side of the wall through `point` whose free side `normal` points
+/// to (m; negative: the wall cuts the body); NaN for a zero or non-finite
+/// normal.
+fn wall_clearance_of(
+    x: &[f64],
+    y: &[f64],
+    theta: &[f64],
+    l: f64,
+    r: f64,
+    point: [f64; 2],
+    normal: [f64; 2],
+) -> f64 {
+    let norm = normal[0].hypot(normal[1]);
+    if !(norm.is_finite() && norm > 0.0) {
+        return f64::NAN;
+    }
+    let (nx, ny) = (normal[0] / norm, normal[1] / norm);
+    x.iter()
+        .zip(y)
+        .zip(theta)
+        .map(|((&cx, &cy), &th)| {
+            // The centre's height over the boundary less the capsule's
+            // reach towards it.
+            let (s, c) = th.sin_cos();
+            nx * (cx - point[0]) + ny * (cy - point[1]) - l * (nx * c + ny * s).abs() - r
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 impl LiveSimulation {
     /// A simulation of `scenario` from rest at t = 0. The scenario must lie
     /// in the browser's [`ranges`].
@@ -646,21 +693,9 @@ impl LiveSimulation {
     /// inside the body. For a page placing a peg: one that overlaps the
     /// body would start in deep contact.
     pub fn body_clearance(&mut self, x: f64, y: f64) -> f64 {
-        let l = self.scenario.robot.half_length;
-        let r = self.scenario.robot.radius;
+        let (l, r) = (self.scenario.robot.half_length, self.scenario.robot.radius);
         let obs = self.observation();
-        obs.x
-            .iter()
-            .zip(&obs.y)
-            .zip(&obs.theta)
-            .map(|((&cx, &cy), &th)| {
-                // Distance to the link's axis segment, of half length l.
-                let (s, c) = th.sin_cos();
-                let (dx, dy) = (x - cx, y - cy);
-                let along = (dx * c + dy * s).clamp(-l, l);
-                (dx - along * c).hypot(dy - along * s) - r
-            })
-            .fold(f64::INFINITY, f64::min)
+        body_clearance_of(&obs.x, &obs.y, &obs.theta, l, r, x, y)
     }
 
     /// How far the snake's body now (its links as capsules of
@@ -669,25 +704,9 @@ impl LiveSimulation {
     /// would cut the body). For a page placing a wall. A zero or non-finite
     /// normal gives NaN.
     pub fn wall_clearance(&mut self, px: f64, py: f64, nx: f64, ny: f64) -> f64 {
-        let norm = nx.hypot(ny);
-        if !(norm.is_finite() && norm > 0.0) {
-            return f64::NAN;
-        }
-        let (nx, ny) = (nx / norm, ny / norm);
-        let l = self.scenario.robot.half_length;
-        let r = self.scenario.robot.radius;
+        let (l, r) = (self.scenario.robot.half_length, self.scenario.robot.radius);
         let obs = self.observation();
-        obs.x
-            .iter()
-            .zip(&obs.y)
-            .zip(&obs.theta)
-            .map(|((&cx, &cy), &th)| {
-                // The centre's height over the boundary less the capsule's
-                // reach towards it.
-                let (s, c) = th.sin_cos();
-                nx * (cx - px) + ny * (cy - py) - l * (nx * c + ny * s).abs() - r
-            })
-            .fold(f64::INFINITY, f64::min)
+        wall_clearance_of(&obs.x, &obs.y, &obs.theta, l, r, [px, py], [nx, ny])
     }
 
     /// Exactly what `snake-cli run` does: from t = 0, natural adaptive
@@ -1141,6 +1160,56 @@ impl Simulation {
     #[wasm_bindgen(js_name = wallClearance)]
     pub fn wall_clearance(&mut self, px: f64, py: f64, nx: f64, ny: f64) -> f64 {
         self.inner.wall_clearance(px, py, nx, ny)
+    }
+
+    /// `bodyClearance(x, y)` for the body at another state of this robot:
+    /// `positions` as `linkPositions()` gives them (`[x_1..x_n, y_1..y_n]`,
+    /// m), `angles` as `linkAngles()` (rad). For a page whose simulation
+    /// steps elsewhere (a worker) and that holds the state it draws. NaN
+    /// when the lengths are not this robot's (2n and n).
+    #[wasm_bindgen(js_name = bodyClearanceAt)]
+    pub fn body_clearance_at(&self, positions: &[f64], angles: &[f64], x: f64, y: f64) -> f64 {
+        match self.body_at(positions, angles) {
+            Some((xs, ys, l, r)) => body_clearance_of(xs, ys, angles, l, r, x, y),
+            None => f64::NAN,
+        }
+    }
+
+    /// `wallClearance(px, py, nx, ny)` for the body at another state (as
+    /// in `bodyClearanceAt`). NaN for lengths not this robot's.
+    #[wasm_bindgen(js_name = wallClearanceAt)]
+    pub fn wall_clearance_at(
+        &self,
+        positions: &[f64],
+        angles: &[f64],
+        px: f64,
+        py: f64,
+        nx: f64,
+        ny: f64,
+    ) -> f64 {
+        match self.body_at(positions, angles) {
+            Some((xs, ys, l, r)) => wall_clearance_of(xs, ys, angles, l, r, [px, py], [nx, ny]),
+            None => f64::NAN,
+        }
+    }
+
+    /// The link centres of `positions` and the robot's half length and
+    /// radius, when the lengths are this robot's.
+    fn body_at<'a>(
+        &self,
+        positions: &'a [f64],
+        angles: &[f64],
+    ) -> Option<(&'a [f64], &'a [f64], f64, f64)> {
+        let robot = &self.inner.scenario().robot;
+        let n = robot.links as usize;
+        (positions.len() == 2 * n && angles.len() == n).then(|| {
+            (
+                &positions[..n],
+                &positions[n..],
+                robot.half_length,
+                robot.radius,
+            )
+        })
     }
 
     /// The value of a scenario key (number or string), `undefined` for an
@@ -1825,6 +1894,39 @@ mod tests {
         let c = live.body_clearance(n * l + 0.2, 0.0);
         assert!((c - (0.2 - r)).abs() < 1e-12, "{c}");
         assert!(live.body_clearance(0.0, 0.0) < 0.0);
+    }
+
+    #[test]
+    fn clearances_at_a_given_state_are_those_of_the_simulation_there() {
+        // A page stepping in a worker asks a simulation at rest about the
+        // state it draws: the answers equal the stepped simulation's own.
+        let mut moved = Simulation {
+            inner: short_paper(),
+        };
+        moved.inner.advance_to(2.0).unwrap();
+        let rest = Simulation {
+            inner: short_paper(),
+        };
+        let (pos, th) = (moved.link_positions(), moved.link_angles());
+        for (x, y) in [(0.1, 0.5), (0.3, -0.02), (-0.2, 0.1)] {
+            let want = moved.body_clearance(x, y);
+            assert!((rest.body_clearance_at(&pos, &th, x, y) - want).abs() < 1e-15);
+        }
+        let want = moved.wall_clearance(0.0, -0.3, 0.2, 1.0);
+        let got = rest.wall_clearance_at(&pos, &th, 0.0, -0.3, 0.2, 1.0);
+        assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        // The state moved: the answer at rest differs.
+        let mut at_rest = Simulation {
+            inner: short_paper(),
+        };
+        assert!(
+            (at_rest.body_clearance(0.3, -0.02) - moved.body_clearance(0.3, -0.02)).abs() > 1e-6
+        );
+        // Another robot's arrays: NaN, not an answer.
+        assert!(rest.body_clearance_at(&pos[1..], &th, 0.0, 1.0).is_nan());
+        assert!(rest
+            .wall_clearance_at(&pos, &th[1..], 0.0, -1.0, 0.0, 1.0)
+            .is_nan());
     }
 
     #[test]

@@ -364,6 +364,24 @@ pub const RANGES: &[Range] = &[
         unit: "",
         why: "that is the most a JavaScript number holds exactly, and the page's own budget",
     },
+    Range {
+        key: "solver.max_step",
+        // Optional (none: no limit). Below 1e-4 s a live run crawls (and
+        // the paper's 60 s would need more than its 5e6 steps' budget).
+        min: 1e-4,
+        max: 10.0,
+        integer: false,
+        unit: "s",
+        why: "a smaller largest step makes a live run crawl, and one longer than 10 s limits nothing",
+    },
+    Range {
+        key: "friction.gravity",
+        min: 0.1,
+        max: 100.0,
+        integer: false,
+        unit: "m/s²",
+        why: "that spans from a small moon's gravity to ten times the Earth's",
+    },
 ];
 
 /// The range of `key`, if the browser build limits it.
@@ -571,6 +589,6 @@ mod tests {
         );
         // Strings and unranged keys are the core's business.
         check_value("friction.cn", &toml::Value::String("x".into()), "s").unwrap();
-        check_value("solver.max_step", &toml::Value::Float(5.0), "s").unwrap();
+        check_value("simulation.duration", &toml::Value::Float(1e6), "s").unwrap();
     }
 }
