@@ -78,8 +78,8 @@ const app = {
   msPerStep: Infinity,
   behind: false,
   /** Simulated over wall time of the last 3 s of playing, measured in the
-   * worker, where the steps are taken. */
-  achievedSpeed: 1,
+   * worker, where the steps are taken; NaN until measured. */
+  achievedSpeed: NaN,
   restarts: 0,
   /** Ranges of the fields, by key (from `Simulation.ranges()`). */
   ranges: {},
@@ -201,7 +201,7 @@ function recordCrossTrack(now) {
 
 function clearHistory() {
   app.msPerStep = Infinity;
-  app.achievedSpeed = app.speed;
+  app.achievedSpeed = NaN;
   app.hist = { t: [], vt: [], mean: [] };
   app.ehist = { t: [], e: [], broken: false };
   app.trail = { x: [], y: [] };
@@ -291,7 +291,9 @@ function updateReadouts() {
     app.failed
       ? 'stopped'
       : app.playing
-        ? `×${speedText(app.achievedSpeed)} real time`
+        ? Number.isFinite(app.achievedSpeed)
+          ? `×${speedText(app.achievedSpeed)} real time`
+          : 'measuring the speed…'
         : app.sim.busyFor() > FINISHING_MS
           ? 'paused · finishing a solver step…'
           : 'paused',

@@ -31,6 +31,7 @@ const STATE = {
   linkAngles: 'angles',
   jointAngles: 'phi',
   jointTorques: 'torques',
+  jointReferences: 'references',
   contacts: 'contacts',
   jointLimits: 'limits',
   stats: 'stats',
@@ -56,6 +57,9 @@ const SCENARIO = [
   'halfLength',
   'period',
   'columnNames',
+  // A fresh run from t = 0 (the live run untouched), on this thread; the
+  // page's download uses runCsvAsync (in the worker).
+  'runCsv',
 ];
 
 export class RemoteSimulation {

@@ -38,7 +38,7 @@ let lastWall = null;
 let speedNow = 1;
 /** { wall (s), sim (s) } of the frames of the last SPEED_WINDOW_S. */
 let window_ = [];
-let achievedSpeed = 1;
+let achievedSpeed = NaN;
 /** The world has pegs or walls (contacts worth computing). */
 let hasWorld = false;
 
@@ -163,7 +163,9 @@ function recordSpeed(endMs, simNow) {
   const wall = last ? last.wall + Math.min((endMs - last.endMs) / 1000, MAX_GAP_S) : 0;
   w.push({ wall, endMs, sim: simNow });
   while (w.length > 2 && wall - w[1].wall >= SPEED_WINDOW_S) w.shift();
-  achievedSpeed = w.length >= 2 && wall > w[0].wall ? (simNow - w[0].sim) / (wall - w[0].wall) : speedNow;
+  // Not measured yet (one frame since a start, a restart or Play): NaN,
+  // never the speed asked for.
+  achievedSpeed = w.length >= 2 && wall > w[0].wall ? (simNow - w[0].sim) / (wall - w[0].wall) : NaN;
 }
 
 /** Posts everything the page draws and reads of the state now. */
@@ -172,6 +174,7 @@ function postState(work) {
   const angles = sim.linkAngles();
   const phi = sim.jointAngles();
   const torques = sim.jointTorques();
+  const references = sim.jointReferences();
   const velocity = sim.takeVelocitySamples();
   const crossTrack = sim.takeCrossTrackSamples();
   const contacts = hasWorld ? sim.contacts() : new Float64Array(0);
@@ -189,6 +192,7 @@ function postState(work) {
     angles,
     phi,
     torques,
+    references,
     velocity,
     crossTrack,
     contacts,
@@ -202,7 +206,7 @@ function postState(work) {
     stoppedAt: sim.stoppedAt(),
     work: { ...work, msPerStep, achievedSpeed },
   };
-  self.postMessage(state, [positions.buffer, angles.buffer, phi.buffer, torques.buffer, velocity.buffer, crossTrack.buffer, contacts.buffer, limits.buffer]);
+  self.postMessage(state, [positions.buffer, angles.buffer, phi.buffer, torques.buffer, references.buffer, velocity.buffer, crossTrack.buffer, contacts.buffer, limits.buffer]);
 }
 
 /** Handles one message; a refusal here (the page checked the same call
