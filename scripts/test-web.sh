@@ -2,6 +2,7 @@
 # Builds the page (scripts/build-web.sh) and runs the web tests:
 #   - format:  web/test/format.test.mjs  (the page's number formatting)
 #   - node:    web/test/node.test.mjs    (nodejs build vs the native CLI's CSV)
+#   - remote:  web/test/remote.test.mjs  (the page's handle on the worker, in Node)
 #   - browser: web/test/browser.test.mjs (headless Chromium via playwright-core)
 #   - honest:  web/test/honest.test.mjs  (controls in force, frame budget, phone)
 #   - export:  web/test/export.test.mjs  (CSV = CLI bytes, link, TOML load, WebM)
@@ -105,6 +106,7 @@ run_suite() {
 }
 run_suite format test/format.test.mjs
 run_suite node test/node.test.mjs
+run_suite remote test/remote.test.mjs
 run_suite browser test/browser.test.mjs
 run_suite honest test/honest.test.mjs
 run_suite export test/export.test.mjs
