@@ -14,11 +14,14 @@ use std::hint::black_box;
 
 use common::thread_cpu_seconds;
 
-use snake_core::batch::{lane_width, run_batch_with_width, BatchCase};
+use snake_core::batch::{lane_width, BatchCase};
 use snake_core::integrate::OdeSystem;
-use snake_core::{Scenario, Simulation, ValidScenario};
+use snake_core::Simulation;
+use snake_scenario::{Scenario, ValidScenario};
+use snake_study::lanes::run_batch_with_width;
 
 use snake_core::DiscardSamples as Discard;
+use snake_scenario::{BatchFromScenario, FromScenario};
 
 fn gaits(count: usize) -> Vec<ValidScenario> {
     let side = (count as f64).sqrt().ceil() as usize;
@@ -43,7 +46,7 @@ fn gaits(count: usize) -> Vec<ValidScenario> {
 }
 
 fn window(s: &ValidScenario) -> snake_core::MetricsWindow {
-    snake_core::run::metrics_window(s, 0.0, None).unwrap()
+    snake_scenario::run::metrics_window(s, 0.0, None).unwrap()
 }
 
 /// Scalar runs; returns (CPU s, accepted+rejected steps, distance checksum).

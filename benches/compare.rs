@@ -23,7 +23,9 @@ use std::hint::black_box;
 
 use common::moving_state;
 use snake_core::integrate::OdeSystem;
-use snake_core::{Observation, SampleSink, Scenario, Simulation, SnakeModel};
+use snake_core::{Observation, SampleSink, Simulation, SnakeModel};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// Time on `clock` (s).
 fn clock_seconds(clock: libc::clockid_t) -> f64 {

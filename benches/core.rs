@@ -16,7 +16,9 @@ use common::moving_state;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use rayon::prelude::*;
 use snake_core::integrate::OdeSystem;
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// The paper's scenario with `links` links and the given formulation.
 fn scenario(links: usize, form: &str) -> Scenario {

@@ -19,7 +19,7 @@ use snake_core::integrate::{
     SolverOptions, SolverStats, StepController, Stepper, Stiffness, StiffnessDetector,
     AUTO_H_LAMBDA, STIFF_H_LAMBDA,
 };
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 /// How a run is integrated.
 #[derive(Clone, Copy, Debug)]

@@ -21,9 +21,10 @@
 mod common;
 
 use common::thread_cpu_seconds;
-use snake_core::run::{run_scenario, RunOptions};
-use snake_core::scenario::{LatticeSection, MethodName, ObstacleEntry};
-use snake_core::{Observation, SampleSink, Scenario};
+use snake_core::{Observation, SampleSink};
+use snake_scenario::run::{run_scenario, RunOptions};
+use snake_scenario::Scenario;
+use snake_scenario::{LatticeSection, MethodName, ObstacleEntry};
 
 /// Drops the samples (the CLI's `--summary-only` does the same).
 struct Discard(usize);

@@ -11,7 +11,9 @@
 //!   which the core integrates separately (Gauss–Legendre on the continuous
 //!   extension).
 
-use snake_core::{Observation, Scenario, Simulation};
+use snake_core::{Observation, Simulation};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// Σ |u_i (θ̇_i − θ̇_{i+1})| from an observation's torques and link rates.
 fn recomputed(obs: &Observation) -> f64 {

@@ -25,8 +25,10 @@ mod common;
 use common::energy::{friction_power, kinetic_energy};
 use common::samples_of;
 use snake_core::integrate::{OdeSystem, Stepper};
-use snake_core::run::{run_scenario, RunOptions};
-use snake_core::{Metrics, Observation, Scenario, Simulation};
+use snake_core::{Metrics, Observation, Simulation};
+use snake_scenario::run::{run_scenario, RunOptions};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 fn paper(sets: &[&str]) -> Scenario {
     Scenario::paper().with_overrides_str(sets, "test").unwrap()
@@ -532,7 +534,7 @@ fn the_stiff_method_agrees_with_dopri5_for_every_actuator_option() {
 /// integrates over the window to −`stop_loss`.
 #[test]
 fn the_stop_torque_columns_integrate_to_the_stop_loss() {
-    use snake_core::record::{ColumnSelection, CsvWriter, GuidanceColumns};
+    use snake_io::record::{ColumnSelection, CsvWriter, GuidanceColumns};
     let (max, k, c) = (20.0f64.to_radians(), 1e4, 0.5);
     let s = paper(&[
         "joints.max_angle_deg=20",

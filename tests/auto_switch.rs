@@ -12,7 +12,9 @@ use common::ForcedOscillator;
 use snake_core::integrate::{
     stiff_step_cost, AutoSwitch, DormandPrince, SolverOptions, Stepper, AUTO_TRIAL_INTERVAL,
 };
-use snake_core::{Scenario, Simulation, SolverStats};
+use snake_core::{Simulation, SolverStats};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 fn run(sets: &[&str]) -> (snake_core::SolverStats, Vec<f64>) {
     let mut all = vec!["simulation.duration=20"];

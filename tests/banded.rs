@@ -6,7 +6,9 @@ mod common;
 
 use common::{random_state, Rng};
 use snake_core::integrate::OdeSystem;
-use snake_core::{Formulation, GaitForm, Robot, Scenario, Simulation, SnakeModel};
+use snake_core::{Formulation, GaitForm, Robot, Simulation, SnakeModel};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// A random robot, ground, gait and controller for `n` links, in both forms.
 fn random_models(rng: &mut Rng, n: usize) -> (SnakeModel, SnakeModel) {

@@ -10,11 +10,14 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
-use snake_core::batch::{run_batch_with_width, BatchCase, LaneResult, NotBatched};
+use snake_core::batch::{BatchCase, LaneResult, NotBatched};
 use snake_core::integrate::SolverError;
-use snake_core::{Controller, RunError, RunReport, Scenario, Simulation};
+use snake_core::{Controller, RunError, RunReport, Simulation};
+use snake_scenario::Scenario;
+use snake_study::lanes::run_batch_with_width;
 
 use snake_core::DiscardSamples as Discard;
+use snake_scenario::{BatchFromScenario, FromScenario};
 
 /// A small deterministic generator (SplitMix64).
 struct Rng(u64);
@@ -100,8 +103,8 @@ fn scalar(scenario: &Scenario) -> Scalar {
 }
 
 /// The scalar run of `sim` over the output grid and window of `valid`.
-fn scalar_run(mut sim: Simulation, valid: &snake_core::ValidScenario) -> Scalar {
-    let window = snake_core::run::metrics_window(valid, 0.0, None).unwrap();
+fn scalar_run(mut sim: Simulation, valid: &snake_scenario::ValidScenario) -> Scalar {
+    let window = snake_scenario::run::metrics_window(valid, 0.0, None).unwrap();
     let outcome = sim
         .run(&valid.output_times(), Some(window), &mut Discard)
         .map_err(|e| match e {
@@ -118,7 +121,7 @@ fn scalar_run(mut sim: Simulation, valid: &snake_core::ValidScenario) -> Scalar 
 
 fn batch_case(scenario: &Scenario) -> BatchCase {
     let valid = scenario.to_valid("batch").unwrap();
-    let window = snake_core::run::metrics_window(&valid, 0.0, None).unwrap();
+    let window = snake_scenario::run::metrics_window(&valid, 0.0, None).unwrap();
     BatchCase::from_scenario(&valid, Some(window)).unwrap()
 }
 
@@ -238,7 +241,7 @@ fn failing_lanes_leave_the_others_alone() {
     };
     let case_of = |torque: f64| {
         let (s, model) = overflow(torque);
-        let window = snake_core::run::metrics_window(&s, 0.0, None).unwrap();
+        let window = snake_scenario::run::metrics_window(&s, 0.0, None).unwrap();
         let state = s.initial_state(&model);
         BatchCase::new(
             model,

@@ -8,7 +8,9 @@ mod common;
 
 use common::scenarios::{paper_with as scenario, run_report};
 use snake_core::integrate::SolverError;
-use snake_core::{MetricsWindow, Observation, Scenario, Simulation};
+use snake_core::{MetricsWindow, Observation, Simulation};
+use snake_scenario::Scenario;
+use snake_scenario::{ApplyScenario, FromScenario};
 
 /// Runs `s` over its output grid with `window`, keeping every sample.
 fn run(s: &Scenario, window: MetricsWindow) -> (snake_core::RunReport, Vec<Observation>) {
@@ -110,7 +112,7 @@ fn a_course_that_stops_at_its_end_has_metrics_over_whole_periods_before_the_end(
     s.simulation.output_interval = 0.001;
     let valid = s.to_valid("los").unwrap();
     let period = valid.serpenoid().period();
-    let scheduled = snake_core::run::metrics_window(&s, 0.0, None).unwrap();
+    let scheduled = snake_scenario::run::metrics_window(&s, 0.0, None).unwrap();
     let mut sim = Simulation::from_scenario(&valid).unwrap();
     let mut samples = Vec::new();
     let report = sim
@@ -191,7 +193,7 @@ fn a_run_shorter_than_one_period_says_so_in_its_metrics() {
         "simulation.duration=20",
     ]);
     let valid = s.to_valid("test").unwrap();
-    let window = snake_core::run::metrics_window(&s, 0.0, None).unwrap();
+    let window = snake_scenario::run::metrics_window(&s, 0.0, None).unwrap();
     let mut sim = Simulation::from_scenario(&valid).unwrap();
     let mut samples = Vec::new();
     let report = sim
@@ -288,4 +290,62 @@ fn advance_to_a_huge_time_is_refused_without_spending_the_budget() {
     assert!(t > 0.0 && sim.stats().accepted_steps <= 2);
     sim.advance_to(2.0).unwrap();
     assert_eq!(sim.time(), 2.0);
+}
+
+/// Ignores every sample, and says so.
+struct Discarding;
+
+impl snake_core::SampleSink for Discarding {
+    type Error = std::convert::Infallible;
+    fn sample(&mut self, _: &Observation) -> Result<(), Self::Error> {
+        unreachable!("a discarding sink gets no samples")
+    }
+    fn sample_state(
+        &mut self,
+        _: &mut snake_core::SnakeModel,
+        _: f64,
+        _: &[f64],
+        _: &mut Observation,
+    ) -> Result<(), Self::Error> {
+        unreachable!("a discarding sink gets no samples")
+    }
+    fn discards_samples(&self) -> bool {
+        true
+    }
+}
+
+/// A sink that discards its samples gets none, and the run's report
+/// (metrics, statistics, samples counted) and final state are those of
+/// a run whose samples are built and kept, bit for bit: for the paper
+/// scenario and for path following (events, segment switches).
+#[test]
+fn discarding_the_samples_changes_no_result() {
+    let mut los = Scenario::paper()
+        .with_overrides_str(
+            &[
+                "gait.applied_to=joints",
+                "guidance.kind=path",
+                "guidance.waypoints=[[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]]",
+                "simulation.duration=12",
+            ],
+            "test",
+        )
+        .unwrap();
+    los.simulation.output_interval = 0.05;
+    let mut paper = Scenario::paper();
+    paper.simulation.duration = 12.0;
+    for scenario in [paper, los] {
+        let valid = scenario.into_valid("test").unwrap();
+        let window = MetricsWindow::last_periods(0.0, 12.0, valid.serpenoid().period(), None);
+        let times = valid.output_times();
+        let mut kept = Vec::new();
+        let mut a = Simulation::from_scenario(&valid).unwrap();
+        let report_a = a.run(&times, Some(window), &mut kept).unwrap();
+        let mut b = Simulation::from_scenario(&valid).unwrap();
+        let report_b = b.run(&times, Some(window), &mut Discarding).unwrap();
+        assert_eq!(report_a.samples, kept.len() as u64);
+        assert_eq!(format!("{report_a:?}"), format!("{report_b:?}"));
+        let bits = |s: &Simulation| s.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+    }
 }

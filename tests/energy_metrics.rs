@@ -16,8 +16,10 @@ mod common;
 use common::energy::{friction_power, kinetic_energy};
 use common::scenarios::{metrics_of, Discard};
 use snake_core::integrate::Stepper;
-use snake_core::run::{metrics_window, run_scenario, RunOptions};
-use snake_core::{MetricsWindow, MetricsWindowError, RunError, Scenario, Simulation};
+use snake_core::{MetricsWindow, MetricsWindowError, RunError, Simulation};
+use snake_scenario::run::{metrics_window, run_scenario, RunOptions};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 fn tight(mut s: Scenario) -> Scenario {
     s.solver.rtol = 1e-10;

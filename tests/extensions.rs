@@ -6,7 +6,9 @@ mod common;
 
 use common::scenarios::{observations as run, paper_with as scenario};
 use common::Rng;
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// The mean forward velocity over the metrics window (m/s).
 fn mean_speed(scenario: &Scenario) -> f64 {

@@ -6,7 +6,9 @@
 //! (the weaker "goes faster afterwards" check cannot see it).
 
 use snake_core::integrate::Stepper;
-use snake_core::{Scenario, Simulation, SolverOptions};
+use snake_core::{Simulation, SolverOptions};
+use snake_scenario::Scenario;
+use snake_scenario::{ApplyScenario, FromScenario};
 
 fn fresh_from(sim: &Simulation, changed: &Scenario) -> Simulation {
     let model = changed.to_valid("test").unwrap().build_model();

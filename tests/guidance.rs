@@ -9,7 +9,9 @@ use common::scenarios::{along_cross, observations as run, try_joint_paper_with};
 
 use std::f64::consts::PI;
 
-use snake_core::{Method, MetricsWindow, Observation, Scenario, Simulation};
+use snake_core::{Method, MetricsWindow, Observation, Simulation};
+use snake_scenario::Scenario;
+use snake_scenario::{ApplyScenario, FromScenario};
 
 /// The paper robot in the joint form with `section.key=value` overrides.
 fn scenario(overrides: &[&str]) -> Scenario {
@@ -364,6 +366,7 @@ mod no_alloc {
 
     use snake_core::integrate::OdeSystem;
     use snake_core::Simulation;
+    use snake_scenario::FromScenario;
 
     #[global_allocator]
     static GLOBAL: super::common::alloc::Counting = super::common::alloc::Counting;
@@ -438,7 +441,7 @@ fn a_running_simulation_takes_up_guidance_from_a_changed_scenario() {
 
 #[test]
 fn guided_rows_have_their_columns_and_unguided_tables_are_unchanged() {
-    use snake_core::record::{column_names, column_names_with, CsvWriter, GuidanceColumns};
+    use snake_io::record::{column_names, column_names_with, CsvWriter, GuidanceColumns};
     assert_eq!(column_names_with(5, GuidanceColumns::None), column_names(5));
     for (kind, extra) in [
         ("heading", &["phi0", "heading_ref"][..]),

@@ -8,7 +8,8 @@ mod common;
 
 use common::scenarios::{along_cross, run_report, try_joint_paper_with};
 use snake_core::guidance::Guidance;
-use snake_core::{Observation, Scenario, ScenarioError, Simulation};
+use snake_core::{Observation, Simulation};
+use snake_scenario::{Scenario, ScenarioError};
 
 /// The paper robot in the joint form with `section.key=value` overrides
 /// (not validated: the caller validates).

@@ -14,7 +14,8 @@
 mod common;
 
 use common::samples_of as samples;
-use snake_core::{Observation, Scenario};
+use snake_core::Observation;
+use snake_scenario::Scenario;
 
 fn hill() -> Scenario {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/configs/hill_traverse.toml");

@@ -7,7 +7,7 @@ use common::ExpSin;
 use snake_core::integrate::{
     DormandPrince, Integrator, Method, OdeSystem, SolverError, SolverOptions, StepOutcome, Stepper,
 };
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 fn stepper_after(steps: usize, options: SolverOptions) -> DormandPrince {
     let mut s = DormandPrince::new(&ExpSin, 0.0, &[1.0], options).unwrap();

@@ -5,8 +5,10 @@ mod common;
 
 use common::{chain_positions, chain_velocities, max_distance, Rng};
 use snake_core::integrate::SolverOptions;
-use snake_core::scenario::{AppliedTo, ControllerKind};
-use snake_core::{Scenario, Simulation, SnakeModel};
+use snake_core::{Simulation, SnakeModel};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
+use snake_scenario::{AppliedTo, ControllerKind};
 
 fn tight() -> SolverOptions {
     SolverOptions {

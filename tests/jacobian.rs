@@ -11,7 +11,8 @@ mod common;
 use common::Rng;
 
 use snake_core::integrate::{OdeSystem, Rosenbrock, SolverOptions, Stepper};
-use snake_core::{Controller, CoulombFriction, Friction, Scenario, SnakeModel, ViscousFriction};
+use snake_core::{Controller, CoulombFriction, Friction, SnakeModel, ViscousFriction};
+use snake_scenario::Scenario;
 
 /// The model seen without its Jacobian: Rodas5P then takes finite
 /// differences (the structure, q' = v and the CM columns, still declared).

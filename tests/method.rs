@@ -11,7 +11,9 @@ use snake_core::integrate::{
     AutoSwitch, DormandPrince, Integrator, Method, OdeSystem, SolverError, SolverOptions,
     SolverStats, Stepper,
 };
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 // ---------------------------------------------------------------------------
 // The scenario key.

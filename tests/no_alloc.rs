@@ -7,12 +7,14 @@
 mod common;
 
 use snake_core::integrate::OdeSystem;
-use snake_core::{Formulation, Scenario, Simulation, SnakeModel};
+use snake_core::{Formulation, Simulation, SnakeModel};
+use snake_scenario::Scenario;
 
 #[global_allocator]
 static GLOBAL: common::alloc::Counting = common::alloc::Counting;
 
 use common::alloc::allocations_in;
+use snake_scenario::{BatchFromScenario, FromScenario};
 
 #[test]
 fn the_counter_sees_an_allocation() {
@@ -297,7 +299,7 @@ fn a_run_with_metrics_allocates_only_at_its_start() {
                 .unwrap()
                 .to_valid("test")
                 .unwrap();
-            let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
+            let window = snake_scenario::run::metrics_window(&s, 0.0, Some(1)).unwrap();
             let times = s.output_times();
             let mut sim = Simulation::from_scenario(&s).unwrap();
             let (count, report) =
@@ -467,7 +469,8 @@ fn the_actuator_and_joint_options_do_not_allocate() {
 /// allocates as often as one of 30-s runs.
 #[test]
 fn a_batch_step_does_not_allocate() {
-    use snake_core::batch::{run_batch_with_width, BatchCase};
+    use snake_core::batch::BatchCase;
+    use snake_study::lanes::run_batch_with_width;
     let count = |duration: f64| {
         let cases: Vec<BatchCase> = ["reduced", "banded"]
             .iter()
@@ -485,7 +488,7 @@ fn a_batch_step_does_not_allocate() {
                         .unwrap()
                         .to_valid("test")
                         .unwrap();
-                    let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
+                    let window = snake_scenario::run::metrics_window(&s, 0.0, Some(1)).unwrap();
                     BatchCase::from_scenario(&s, Some(window)).unwrap()
                 })
             })

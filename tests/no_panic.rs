@@ -10,8 +10,10 @@ mod common;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use common::Rng;
-use snake_core::scenario::KEYS;
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
+use snake_scenario::KEYS;
 
 /// Values of every type a key can hold, chosen to break things.
 fn adversarial(rng: &mut Rng) -> toml::Value {
@@ -199,7 +201,7 @@ fn link_counts_out_of_range_are_refused_by_name() {
     for links in [2, 10_000] {
         let mut s = Scenario::paper();
         s.robot.links = links;
-        s.solver.dynamics = snake_core::scenario::DynamicsName::Banded;
+        s.solver.dynamics = snake_scenario::DynamicsName::Banded;
         s.simulation.output_interval = 1.0; // within the output limit
         let valid = s.into_valid("test").unwrap();
         assert_eq!(valid.links(), links as usize);

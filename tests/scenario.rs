@@ -1,8 +1,8 @@
 //! Scenario files: the paper's file states the paper's values, defaults
 //! are the paper's, every key is reachable by --set, bad input is named.
 
-use snake_core::scenario::{parse_override, KEYS};
-use snake_core::{Scenario, ScenarioError};
+use snake_scenario::{parse_override, KEYS};
+use snake_scenario::{Scenario, ScenarioError};
 use std::path::Path;
 
 fn paper_file() -> Scenario {
@@ -83,10 +83,10 @@ fn overrides_set_values_of_each_type() {
         .unwrap();
     assert_eq!(s.friction.cn, 5.0);
     assert_eq!(s.robot.links, 9);
-    assert_eq!(s.gait.applied_to, snake_core::scenario::AppliedTo::Joints);
+    assert_eq!(s.gait.applied_to, snake_scenario::AppliedTo::Joints);
     assert_eq!(
         s.controller.kind,
-        snake_core::scenario::ControllerKind::PdReferenceRate
+        snake_scenario::ControllerKind::PdReferenceRate
     );
     assert_eq!(s.solver.rtol, 1e-10);
     assert_eq!(s.solver.max_step, Some(0.002));
@@ -181,7 +181,7 @@ fn output_times_cover_zero_to_duration_exactly() {
 fn every_key_documents_what_it_accepts() {
     for key in KEYS {
         assert!(
-            snake_core::scenario::allowed_values(key).is_some(),
+            snake_scenario::allowed_values(key).is_some(),
             "{key} has no allowed-values text"
         );
     }
@@ -220,7 +220,7 @@ fn overrides_apply_together_whatever_their_order() {
 /// is named as such with its offset.
 #[test]
 fn input_reads_are_bounded() {
-    use snake_core::scenario::{read_bounded, read_text_bounded};
+    use snake_scenario::{read_bounded, read_text_bounded};
     let dir = std::env::temp_dir().join(format!("snake-read-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("f.toml");
@@ -241,7 +241,7 @@ fn input_reads_are_bounded() {
 /// bad grid is now an error, and a good one starts at 0 and ends at T.
 #[test]
 fn output_times_refuse_a_bad_grid() {
-    use snake_core::scenario::{OutputTimes, OutputTimesError};
+    use snake_scenario::{OutputTimes, OutputTimesError};
     assert!(matches!(
         OutputTimes::new(1.0, 0.0),
         Err(OutputTimesError::Interval { .. })

@@ -3,8 +3,8 @@
 //! metrics periods, and trajectory-size limits that name an output
 //! interval that fits (checked by trying it).
 
-use snake_core::scenario::{check_periods, MAX_OUTPUT_VALUES, MAX_SAMPLES};
-use snake_core::{Scenario, ScenarioError};
+use snake_scenario::{check_periods, MAX_OUTPUT_VALUES, MAX_SAMPLES};
+use snake_scenario::{Scenario, ScenarioError};
 
 /// Words of the deserializer that must never reach a user.
 const JARGON: &[&str] = &[

@@ -2,8 +2,8 @@
 //! whatever they are fed, and whatever they accept is valid.
 
 use proptest::prelude::*;
-use snake_core::scenario::KEYS;
-use snake_core::Scenario;
+use snake_scenario::Scenario;
+use snake_scenario::KEYS;
 
 /// Fragments that make plausible-looking and broken scenario text.
 fn fragment() -> impl Strategy<Value = String> {

@@ -5,7 +5,9 @@
 mod common;
 
 use common::scenarios::short_paper_with;
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 fn scenario(sets: &[&str]) -> Scenario {
     short_paper_with("2", sets)

@@ -1,7 +1,9 @@
 //! The resumable simulator: bounded advancing takes the same steps as
 //! unbounded advancing, and inputs changed between calls take effect.
 
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_scenario::Scenario;
+use snake_scenario::{ApplyScenario, FromScenario};
 
 #[test]
 fn bounded_advance_takes_the_same_steps() {

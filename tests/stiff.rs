@@ -15,7 +15,7 @@ use snake_core::integrate::{
     AUTO_H_LAMBDA, STIFF_H_LAMBDA,
 };
 use snake_core::integrate::{EventAction, EventDirection, StepOutcome, Stepper, WithEvents};
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 // ---------------------------------------------------------------------------
 // The coefficients.

@@ -4,7 +4,9 @@
 //! the integrator's tolerance; holding the same law's torques between
 //! calls does not (the trap the method exists to avoid).
 
-use snake_core::{Scenario, Simulation, TorqueLaw};
+use snake_core::{Simulation, TorqueLaw};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// u_i = kp (φ_i,ref − φ_i) − kd φ̇_i with the paper's link-form reference
 /// φ_i,ref = −2α sin(β/2) cos(ωt + (i−1)β + β/2).
@@ -160,7 +162,7 @@ fn a_run_with_a_law_reports_the_laws_torques_and_energy() {
     let external = builtin
         .with_override_str("controller.kind=external", "test")
         .unwrap();
-    let window = snake_core::run::metrics_window(&builtin, 0.0, None).unwrap();
+    let window = snake_scenario::run::metrics_window(&builtin, 0.0, None).unwrap();
     let times: Vec<f64> = (0..=80).map(|k| k as f64 * 0.1).collect();
     let mut a = Simulation::from_scenario(&builtin.to_valid("test").unwrap()).unwrap();
     let mut samples_a = Vec::new();

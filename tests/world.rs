@@ -30,7 +30,9 @@ mod common;
 
 use common::{chain_positions, chain_velocities, samples_of};
 use snake_core::integrate::{DormandPrince, OdeSystem, SolverOptions, Stepper};
-use snake_core::{Formulation, Scenario, Simulation, SnakeModel};
+use snake_core::{Formulation, Simulation, SnakeModel};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 fn tight(mut s: Scenario, rtol: f64) -> Scenario {
     s.solver.rtol = rtol;
@@ -591,7 +593,7 @@ fn patch_crossings_are_located_and_agree_with_small_steps() {
 /// −n m g sin σ · (distance downhill over the window).
 #[test]
 fn the_world_metrics_have_their_closed_forms() {
-    use snake_core::run::{run_scenario, RunOptions};
+    use snake_scenario::run::{run_scenario, RunOptions};
     struct Discard;
     impl snake_core::SampleSink for Discard {
         type Error = std::convert::Infallible;
@@ -601,7 +603,7 @@ fn the_world_metrics_have_their_closed_forms() {
     }
     let weight = 9.81 * 10f64.to_radians().sin(); // m g sin σ, m = 1
     let mut s = passive(10.0, -90.0, "ct = 0.5\ncn = 3.0");
-    s.wall.push(snake_core::scenario::WallEntry {
+    s.wall.push(snake_scenario::WallEntry {
         point: [0.0, -0.031],
         normal: [0.0, 1.0],
     });
@@ -674,7 +676,7 @@ fn the_world_metrics_have_their_closed_forms() {
 /// 8.8e-4, 2.8e-4, 6.2e-5 m/s from k = 1e4 to 1e7, about k^−0.6).
 #[test]
 fn the_corridor_speed_converges_as_the_stiffness_grows() {
-    use snake_core::run::{run_scenario, RunOptions};
+    use snake_scenario::run::{run_scenario, RunOptions};
     struct Discard;
     impl snake_core::SampleSink for Discard {
         type Error = std::convert::Infallible;
@@ -771,14 +773,14 @@ fn contact_forces_and_torques_have_their_hand_values_in_the_dynamics() {
     let base = scenario("[robot]\nradius = 0.03\n[contact]\nstiffness = 1e4\ndamping = 5.0\n");
     let peg = |x: f64, y: f64| {
         let mut s = base.clone();
-        s.obstacle.push(snake_core::scenario::ObstacleEntry {
+        s.obstacle.push(snake_scenario::ObstacleEntry {
             center: [x, y],
             radius: 0.05,
         });
         s
     };
     let mut wall = base.clone();
-    wall.wall.push(snake_core::scenario::WallEntry {
+    wall.wall.push(snake_scenario::WallEntry {
         point: [10.70 + 0.02 * h, 0.02 * h],
         normal: [-1.0, -1.0],
     });
@@ -919,14 +921,14 @@ fn ten_thousand_far_pegs_change_nothing() {
     );
     for k in 0..5 {
         for (row, shift) in [(0.15, 0.0), (-0.15, 0.15)] {
-            near.obstacle.push(snake_core::scenario::ObstacleEntry {
+            near.obstacle.push(snake_scenario::ObstacleEntry {
                 center: [-0.6 + 0.3 * k as f64 + shift, row],
                 radius: 0.05,
             });
         }
     }
     let mut far = near.clone();
-    far.obstacles.lattice = Some(snake_core::scenario::LatticeSection {
+    far.obstacles.lattice = Some(snake_scenario::LatticeSection {
         spacing: 1.0,
         radius: 0.05,
         x: [100.0, 199.5],

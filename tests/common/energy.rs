@@ -3,7 +3,7 @@
 //! terms of the energy balance the metric and actuator tests check.
 
 use super::chain_velocities;
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 /// Friction power Σ (f·v) + Σ τ_R θ̇ (W, ≤ 0) at one state, from an
 /// implementation of the friction law written here in each link's frame.

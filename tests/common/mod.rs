@@ -216,11 +216,11 @@ pub fn random_gait_kind(rng: &mut Rng) -> GaitKind {
 }
 
 /// Every sample of a run of `s` (validated as "test").
-pub fn samples_of(s: &snake_core::Scenario) -> Vec<snake_core::Observation> {
+pub fn samples_of(s: &snake_scenario::Scenario) -> Vec<snake_core::Observation> {
     let mut out = Vec::new();
-    snake_core::run::run_scenario(
+    snake_scenario::run::run_scenario(
         &s.to_valid("test").unwrap(),
-        &snake_core::run::RunOptions::default(),
+        &snake_scenario::run::RunOptions::default(),
         &mut out,
     )
     .unwrap();

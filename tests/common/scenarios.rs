@@ -1,7 +1,9 @@
 //! Paper scenarios with overrides and their runs, shared by the tests of
 //! the model's features (guidance, extensions, the driver, warnings).
 
-use snake_core::{MetricsWindow, Observation, RunReport, Scenario, ScenarioError, Simulation};
+use snake_core::{MetricsWindow, Observation, RunReport, Simulation};
+use snake_scenario::FromScenario;
+use snake_scenario::{Scenario, ScenarioError};
 
 /// The paper scenario with `section.key=value` overrides, or the error.
 pub fn try_paper_with(overrides: &[&str]) -> Result<Scenario, ScenarioError> {
@@ -76,9 +78,9 @@ impl snake_core::SampleSink for Discard {
 /// default options, samples discarded); panics when the run fails or has
 /// no metrics.
 pub fn metrics_of(scenario: &Scenario) -> snake_core::Metrics {
-    snake_core::run::run_scenario(
+    snake_scenario::run::run_scenario(
         &scenario.to_valid("test").unwrap(),
-        &snake_core::run::RunOptions::default(),
+        &snake_scenario::run::RunOptions::default(),
         &mut Discard,
     )
     .unwrap()

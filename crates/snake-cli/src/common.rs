@@ -1,14 +1,15 @@
 //! Pieces shared by the subcommands: failures and their exit codes,
 //! scenario loading with `--set` overrides, and output destinations
-//! (standard output, or a [`snake_core::output::OutputFile`] that appears
+//! (standard output, or a [`snake_io::output::OutputFile`] that appears
 //! only when complete).
 
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
-use snake_core::output::OutputFile;
-use snake_core::record::{estimated_csv_bytes, ColumnSelection};
-use snake_core::{Observation, SampleSink, Scenario, SnakeModel};
+use snake_core::{Observation, SampleSink, SnakeModel};
+use snake_io::output::OutputFile;
+use snake_io::record::{estimated_csv_bytes, ColumnSelection};
+use snake_scenario::Scenario;
 
 /// Exit code for a failed simulation or output.
 pub const EXIT_FAILURE: u8 = 1;
@@ -52,7 +53,7 @@ impl Failure {
 }
 
 /// Prints each warning as `snake-cli: warning: …` on standard error.
-pub fn print_warnings(warnings: &[snake_core::ScenarioWarning]) {
+pub fn print_warnings(warnings: &[snake_scenario::ScenarioWarning]) {
     for w in warnings {
         eprintln!("snake-cli: warning: {w}");
     }
@@ -129,7 +130,7 @@ pub fn large_output_warning(scenario: &Scenario, columns: &ColumnSelection) -> O
             "the CSV will be about {:.1} GB ({rows} rows × {} columns, about {} bytes a number); to write less, select columns with --columns (e.g. --columns t,px,py,vt), raise simulation.output_interval (now {} s), or use --summary-only",
             bytes as f64 / 1e9,
             columns.len(),
-            snake_core::record::CSV_BYTES_PER_VALUE,
+            snake_io::record::CSV_BYTES_PER_VALUE,
             scenario.simulation.output_interval,
         )
     })
@@ -187,8 +188,7 @@ pub enum FileKind {
 /// The kind of the TOML file at `path`, or None if it is not readable
 /// TOML or is neither kind.
 pub fn file_kind(path: &Path) -> Option<FileKind> {
-    let text = snake_core::scenario::read_text_bounded(path, snake_core::scenario::MAX_INPUT_BYTES)
-        .ok()?;
+    let text = snake_scenario::read_text_bounded(path, snake_scenario::MAX_INPUT_BYTES).ok()?;
     let table: toml::Table = toml::from_str(&text).ok()?;
     if table.contains_key("maximize") || table.contains_key("minimize") {
         return Some(FileKind::Optimization);
@@ -199,7 +199,7 @@ pub fn file_kind(path: &Path) -> Option<FileKind> {
     if table.contains_key("base") || table.contains_key("parameter") {
         return Some(FileKind::Sweep);
     }
-    let mut sections: Vec<&str> = snake_core::scenario::KEYS
+    let mut sections: Vec<&str> = snake_scenario::KEYS
         .iter()
         .filter_map(|k| k.split_once('.').map(|(s, _)| s))
         .collect();

@@ -13,10 +13,10 @@ use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::thread::JoinHandle;
 
-use snake_core::record::{
+use snake_core::{Observation, SampleSink, SnakeModel};
+use snake_io::record::{
     column_count_with, ColumnSelection, CsvWriter, GuidanceColumns, CSV_BYTES_PER_VALUE,
 };
-use snake_core::{Observation, SampleSink, SnakeModel};
 
 /// Samples per batch handed to a worker.
 const BATCH_SAMPLES: usize = 256;
@@ -282,7 +282,8 @@ impl Drop for ThreadedCsvSink {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snake_core::{Scenario, Simulation, ValidScenario};
+    use snake_core::Simulation;
+    use snake_scenario::{FromScenario, Scenario, ValidScenario};
 
     fn scenario() -> ValidScenario {
         let mut s = Scenario::paper();

@@ -1,5 +1,5 @@
 //! The reference pages, generated from the code: the scenario keys (from
-//! the core's key registry, `snake_core::scenario::KEY_DOCS`), the CSV
+//! the core's key registry, `snake_scenario::KEY_DOCS`), the CSV
 //! columns, the metrics and the summary columns, the sweep and
 //! optimisation file keys, and the exit codes. `snake-cli keys` prints the
 //! scenario-key table; `snake-cli reference DIR` writes every page (and the
@@ -10,7 +10,7 @@
 
 use std::path::Path;
 
-use snake_core::scenario::{KeyDoc, KEY_DOCS};
+use snake_scenario::{KeyDoc, KEY_DOCS};
 
 use crate::common::{Failure, EXIT_BAD_INPUT, EXIT_FAILURE};
 use crate::interrupt::EXIT_INTERRUPTED;
@@ -58,7 +58,7 @@ fn default_cell(k: &KeyDoc) -> String {
 pub fn scenario_keys_page() -> String {
     let mut s = header(
         "Scenario keys",
-        "the key registry (crates/snake-core/src/scenario/keys.rs)",
+        "the key registry (crates/snake-scenario/src/scenario/keys.rs)",
     );
     s.push_str(
         "Every key is optional; a key left out takes the paper's value (the default below). \
@@ -370,7 +370,7 @@ fn column_matches(c: &Column, column: &str) -> bool {
 pub fn csv_columns_page() -> String {
     let mut s = header(
         "CSV columns",
-        "crates/snake-cli/src/keys.rs (checked against snake_core::record)",
+        "crates/snake-cli/src/keys.rs (checked against snake_io::record)",
     );
     s.push_str(
         "`snake-cli run` writes one row per output time t = 0, Δt, 2Δt, … up to T inclusive \
@@ -457,7 +457,7 @@ pub fn metrics_page() -> String {
     );
     s.push_str(
         "One definition in `snake-core` (`snake_core::metrics`, computed by the one run path \
-         `snake_core::run`), used by `run`'s summary, sweeps, optimisation, Python and the web \
+         `snake_scenario::run`), used by `run`'s summary, sweeps, optimisation, Python and the web \
          page. Averages are over a window [t_a, t_b] of whole gait periods (2π/ω) ending at the \
          end of the run: by default the whole periods in the last third of the run (9 periods, \
          41.15–60 s, for the paper's 60 s), or the last `metrics.periods` = K periods (more than \
@@ -667,7 +667,7 @@ pub fn write_reference(dir: &Path) -> Result<(), Failure> {
             })?;
         }
         let (output, mut file) =
-            snake_core::output::OutputFile::create(&path).map_err(Failure::input)?;
+            snake_io::output::OutputFile::create(&path).map_err(Failure::input)?;
         std::io::Write::write_all(&mut file, text.as_bytes())
             .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
         drop(file);
@@ -680,7 +680,7 @@ pub fn write_reference(dir: &Path) -> Result<(), Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snake_core::record::{ColumnSelection, GuidanceColumns};
+    use snake_io::record::{ColumnSelection, GuidanceColumns};
 
     /// Every column the CSV can have is documented by exactly one entry,
     /// and every entry documents a column.

@@ -12,9 +12,10 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::{CommandFactory, Parser, Subcommand};
-use snake_core::record::ColumnSelection;
-use snake_core::run::{run_prepared, RunOptions};
-use snake_core::{Method, RunError, SampleSink, Scenario, Simulation, ValidScenario};
+use snake_core::{Method, RunError, SampleSink, Simulation};
+use snake_io::record::ColumnSelection;
+use snake_scenario::run::{run_prepared, RunOptions};
+use snake_scenario::{Scenario, ValidScenario};
 
 mod animate;
 mod common;
@@ -30,6 +31,7 @@ mod show;
 mod sweep;
 
 use common::{load_scenario, Destination, Failure};
+use snake_scenario::FromScenario;
 
 #[derive(Parser)]
 #[command(

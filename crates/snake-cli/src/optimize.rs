@@ -101,7 +101,7 @@ fn wrong_file(e: snake_study::Error, path: &Path) -> Failure {
     }
     let shown = path.display();
     let table: Option<toml::Table> =
-        snake_core::scenario::read_text_bounded(path, snake_core::scenario::MAX_INPUT_BYTES)
+        snake_scenario::read_text_bounded(path, snake_scenario::MAX_INPUT_BYTES)
             .ok()
             .and_then(|t| toml::from_str(&t).ok());
     let Some(table) = table else {

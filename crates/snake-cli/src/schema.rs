@@ -1,6 +1,6 @@
 //! `snake-cli schema`: JSON Schemas (draft-07) of the scenario, sweep and
 //! optimisation files, generated from the key registry
-//! (`snake_core::scenario::KEY_DOCS`) and the study-file tables of
+//! (`snake_scenario::KEY_DOCS`) and the study-file tables of
 //! [`crate::keys`], so that editors (Taplo, Even Better TOML) complete and
 //! check keys. The schemas accept every valid file and refuse unknown keys
 //! and wrong types; rules that join keys (Δt ≤ T, guidance only with the
@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use serde_json::{json, Map, Value};
-use snake_core::scenario::{Allowed, KEYS, KEY_DOCS};
+use snake_scenario::{Allowed, KEYS, KEY_DOCS};
 
 use crate::common::Failure;
 use crate::keys::{FileKey, OPTIMIZE_KEYS, SWEEP_KEYS};
@@ -359,7 +359,7 @@ pub fn main(kind: FileKind, output: Option<&Path>) -> Result<(), Failure> {
         }
         Some(path) => {
             let (output, mut file) =
-                snake_core::output::OutputFile::create(path).map_err(Failure::input)?;
+                snake_io::output::OutputFile::create(path).map_err(Failure::input)?;
             std::io::Write::write_all(&mut file, text.as_bytes())
                 .map_err(|e| Failure::runtime(format!("{}: {e}", path.display())))?;
             drop(file);

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use snake_core::scenario::{parse_override, read_text_bounded, KEYS, MAX_INPUT_BYTES};
+use snake_scenario::{parse_override, read_text_bounded, KEYS, MAX_INPUT_BYTES};
 
 use crate::common::{load_scenario, Failure};
 

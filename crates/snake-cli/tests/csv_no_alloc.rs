@@ -1,13 +1,15 @@
 //! No heap allocation per CSV row, with or without a column selection
 //! (`run --columns`), counted by a global allocator.
 
-use snake_core::record::{ColumnSelection, CsvWriter, GuidanceColumns};
-use snake_core::{Scenario, Simulation};
+use snake_core::Simulation;
+use snake_io::record::{ColumnSelection, CsvWriter, GuidanceColumns};
+use snake_scenario::Scenario;
 
 // The workspace's one counting allocator (see its module docs).
 #[path = "../../../tests/common/alloc.rs"]
 mod alloc;
 use alloc::allocations_in;
+use snake_scenario::FromScenario;
 
 #[global_allocator]
 static GLOBAL: alloc::Counting = alloc::Counting;

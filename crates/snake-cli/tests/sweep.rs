@@ -8,7 +8,9 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use snake_core::{MetricsWindow, Scenario, Simulation};
+use snake_core::{MetricsWindow, Simulation};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// A short base scenario (the paper's, 10 s at 0.05 s output).
 fn write_base(dir: &Path) -> PathBuf {

@@ -232,7 +232,7 @@ fn run_figure_titles_state_form_offset_and_controller() {
 /// simulate (the file with the --set applied).
 #[test]
 fn show_prints_the_resolved_scenario_with_origins() {
-    use snake_core::Scenario;
+    use snake_scenario::Scenario;
     let dir = scratch("wf-show");
     fs::write(
         dir.join("s.toml"),
@@ -262,7 +262,7 @@ fn show_prints_the_resolved_scenario_with_origins() {
     assert!(line("offset_deg").ends_with("# --set"), "{text}");
     assert!(line("duration").ends_with("# file s.toml"), "{text}");
     assert!(line("kp").ends_with("# default"), "{text}");
-    for key in snake_core::scenario::KEYS {
+    for key in snake_scenario::KEYS {
         let field = key.split_once('.').unwrap().1;
         let n = text
             .lines()

@@ -8,7 +8,7 @@ use std::fmt;
 /// `3.8650446943785614e-14`), where plain notation runs to hundreds of
 /// digits; `nan`, `inf`, `-inf` as TOML spells them.
 #[derive(Clone, Copy)]
-pub(crate) struct Compact(pub f64);
+pub struct Compact(pub f64);
 
 impl fmt::Display for Compact {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -29,7 +29,7 @@ impl fmt::Display for Compact {
 /// rounded integer up to 1e15, beyond that three significant digits
 /// (`6.00e300`).
 #[derive(Clone, Copy)]
-pub(crate) struct Count(pub f64);
+pub struct Count(pub f64);
 
 impl fmt::Display for Count {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {

@@ -2,8 +2,6 @@
 //! docs/model.md ("Gaits"), lateral undulation or eel-like, with exact
 //! reference rates and accelerations.
 
-use serde::{Deserialize, Serialize};
-
 /// Where the serpenoid curve is applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GaitForm {
@@ -16,8 +14,7 @@ pub enum GaitForm {
 }
 
 /// The gait: how the serpenoid amplitude varies along the body.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum GaitKind {
     /// Lateral undulation: the same amplitude α everywhere, g(i, n) = 1.
     #[default]

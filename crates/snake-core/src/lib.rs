@@ -6,44 +6,46 @@
 //! serpenoid gait through PD joint control; and the adaptive
 //! Dormand–Prince 5(4) integrator that solves it.
 //!
-//! Data flows one way: a TOML [`Scenario`] (validated) builds a
-//! [`SnakeModel`] and its solver options; a [`Simulation`] steps them and
-//! delivers [`Observation`]s at the output times; [`record::CsvWriter`]
-//! writes them, into an [`output::OutputFile`] that appears only when
-//! complete.
+//! This crate is the numerical core only: no file formats, no I/O, no
+//! `unsafe` (`#![forbid(unsafe_code)]`), and no dependencies beyond
+//! nalgebra and thiserror (a test, `tests/core_is_numerics.rs`, reads its
+//! manifest). Scenarios (TOML, validation, overrides, warnings) are
+//! `snake-scenario`, which builds a [`SnakeModel`] and a [`Simulation`]
+//! from one; the trajectory CSV writer and output files are `snake-io`.
+//! A [`Simulation`] steps a model and delivers [`Observation`]s at the
+//! output times.
 //!
 //! ```
-//! use snake_core::{Scenario, Simulation, MetricsWindow};
+//! use snake_core::{Controller, Friction, MetricsWindow, Robot, RobotParams};
+//! use snake_core::{Serpenoid, Simulation, SnakeModel, SolverOptions};
 //!
-//! let mut scenario = Scenario::paper();
-//! scenario.simulation.duration = 6.0;
-//! scenario.simulation.output_interval = 0.5;
-//! let scenario = scenario.into_valid("example").unwrap();
-//! let mut sim = Simulation::from_scenario(&scenario).unwrap();
+//! let robot = Robot::new(RobotParams::PAPER).unwrap();
+//! let model = SnakeModel::new(robot, Friction::PAPER, Serpenoid::PAPER, Controller::PAPER);
+//! let state = vec![0.0; model.layout().dimension()];
+//! let mut sim = Simulation::new(model, 0.0, &state, SolverOptions::default()).unwrap();
 //! let window = MetricsWindow::last_periods(0.0, 6.0, sim.model().gait().period(), None);
+//! let times: Vec<f64> = (0..=12).map(|k| 0.5 * k as f64).collect();
 //! let mut samples = Vec::new();
-//! let report = sim.run(&scenario.output_times(), Some(window), &mut samples).unwrap();
+//! let report = sim.run(&times[..], Some(window), &mut samples).unwrap();
 //! assert_eq!(samples.len(), 13);
 //! assert!(report.metrics.unwrap().mean_forward_velocity > 0.0);
 //! ```
+
+#![forbid(unsafe_code)]
 
 pub mod actuator;
 pub mod banded;
 pub mod batch;
 pub mod control;
-mod display;
+pub mod display;
 pub mod dynamics;
 pub mod friction;
 pub mod gait;
 pub mod guidance;
 pub mod integrate;
-pub mod io;
 pub mod jacobian;
 pub mod metrics;
-pub mod record;
 pub mod robot;
-pub mod run;
-pub mod scenario;
 pub mod simulation;
 pub mod world;
 
@@ -55,10 +57,8 @@ pub use integrate::{
     DormandPrince, Integrator, Method, OdeSystem, SolverError, SolverOptions, SolverStats,
     StepController, Stepper,
 };
-pub use io::output;
 pub use metrics::{EarlyEnd, Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError};
 pub use robot::{Robot, RobotError, RobotParams};
-pub use scenario::{Scenario, ScenarioError, ScenarioWarning, ValidScenario};
 pub use simulation::{
     DiscardSamples, Drive, RunError, RunReport, SampleSink, Simulation, TimeGrid, TorqueLaw,
 };

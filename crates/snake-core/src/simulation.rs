@@ -11,25 +11,16 @@ use crate::integrate::{
 use crate::metrics::{
     Metrics, MetricsAccumulator, MetricsWindow, MetricsWindowError, STANDARD_GRAVITY,
 };
-use crate::scenario::{OutputTimes, ValidScenario};
 
 /// The times at which [`Simulation::run`] delivers samples: increasing,
-/// none before the simulation's current time. [`OutputTimes`] (a
-/// scenario's regular grid) and any slice of times are grids.
+/// none before the simulation's current time. Any slice of times is a
+/// grid, and so is a scenario's regular output grid (`OutputTimes` in
+/// `snake-scenario`).
 pub trait TimeGrid {
     /// Number of times (≥ 1).
     fn count(&self) -> u64;
     /// The `index`-th time (s).
     fn at(&self, index: u64) -> f64;
-}
-
-impl TimeGrid for OutputTimes {
-    fn count(&self) -> u64 {
-        self.len()
-    }
-    fn at(&self, index: u64) -> f64 {
-        self.time(index)
-    }
 }
 
 impl TimeGrid for [f64] {
@@ -230,11 +221,6 @@ pub enum RunError<E> {
     /// step is taken).
     #[error(transparent)]
     Window(#[from] MetricsWindowError),
-    /// The scenario does not validate (for a caller that validates and
-    /// runs in one chain: `scenario.to_valid(name)?` then
-    /// [`crate::run::run_scenario`]).
-    #[error(transparent)]
-    Scenario(#[from] crate::scenario::ScenarioError),
     /// The caller's cancellation flag was raised (e.g. Ctrl-C).
     #[error("cancelled at t = {} s", crate::display::Compact(*.time))]
     Cancelled {
@@ -263,10 +249,13 @@ pub struct RunReport {
 /// resumable simulator.
 ///
 /// ```
-/// use snake_core::{Scenario, Simulation};
+/// use snake_core::{Robot, RobotParams, Serpenoid, SnakeModel, Simulation, SolverOptions};
+/// use snake_core::{Controller, Friction};
 ///
-/// let paper = Scenario::paper().into_valid("paper").unwrap();
-/// let mut sim = Simulation::from_scenario(&paper).unwrap();
+/// let robot = Robot::new(RobotParams::PAPER).unwrap();
+/// let model = SnakeModel::new(robot, Viscoussnake_core::Friction::PAPER, Serpenoid::PAPER, Controller::PAPER);
+/// let state = vec![0.0; model.layout().dimension()];
+/// let mut sim = Simulation::new(model, 0.0, &state, SolverOptions::default()).unwrap();
 /// sim.advance_to(1.0).unwrap();
 /// assert_eq!(sim.time(), 1.0);
 /// // Change an input and go on.
@@ -329,24 +318,6 @@ impl Simulation {
             model,
             stepper,
         })
-    }
-
-    /// The scenario's model from its start (`[initial]`: straight, at rest)
-    /// at t = 0. The scenario is validated by type (see
-    /// [`crate::Scenario::into_valid`]); an error is left only for what the
-    /// integrator itself refuses.
-    pub fn from_scenario(scenario: &ValidScenario) -> Result<Self, SolverError> {
-        let model = scenario.build_model();
-        let state = scenario.initial_state(&model);
-        let mut simulation = Simulation::with_method(
-            model,
-            0.0,
-            &state,
-            scenario.solver_options(),
-            scenario.method(),
-        )?;
-        simulation.set_gravity(scenario.friction.gravity);
-        Ok(simulation)
     }
 
     /// The gravity g (m/s²) the cost of transport divides by (the
@@ -425,7 +396,7 @@ impl Simulation {
     /// [`SolverError::Stopped`] and changes nothing, until
     /// [`set_state`](Self::set_state) or
     /// [`set_guidance`](Self::set_guidance) (also through
-    /// [`apply_scenario`](Self::apply_scenario) with a changed guidance)
+    /// `apply_scenario` of `snake-scenario` with a changed guidance)
     /// replaces what ended it.
     pub fn stopped_at(&self) -> Option<f64> {
         self.stopped
@@ -451,52 +422,6 @@ impl Simulation {
             }
         }
         outcome
-    }
-
-    /// Applies a changed scenario to the running simulation without
-    /// restarting it: friction, gait, controller and solver options take
-    /// effect from the current time (so does `solver.dynamics`, which
-    /// changes nothing but the speed). The robot (`[robot]`) and the
-    /// state's layout (the actuator's lag on or off, ILOS on or off) cannot
-    /// change under a running simulation: if they differ, nothing is applied and
-    /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
-    /// is needed. `[simulation]` is not used here.
-    pub fn apply_scenario(&mut self, scenario: &ValidScenario) -> Result<bool, SolverError> {
-        if scenario.robot_params() != *self.model.robot().params() {
-            return Ok(false);
-        }
-        let built = scenario.build_model();
-        if built.layout() != self.model.layout() {
-            return Ok(false);
-        }
-        self.stepper.set_options(scenario.solver_options())?;
-        // g lives once: the friction's and the cost of transport's.
-        self.set_gravity(scenario.friction.gravity);
-        let model = self.model_mut();
-        model.set_friction(scenario.friction_model());
-        model.set_gait(scenario.serpenoid());
-        model.set_controller(scenario.joint_controller());
-        model.set_torque_limit(scenario.controller.max_torque);
-        model.set_actuator(*built.actuator());
-        model.set_joint_stops(built.joint_stops().copied());
-        model.set_ramp(built.ramp());
-        model.set_formulation(scenario.formulation());
-        // The world (issue 26): rebuilt only when it changed.
-        let world = scenario.world_spec();
-        if world.as_ref() != model.world().map(crate::world::World::spec) {
-            model.set_world(world);
-            self.stepper.invalidate_derivative();
-        }
-        // Guidance: an unchanged law keeps its active segment; a changed
-        // one starts on its path from the current state.
-        let mut law = scenario.guidance_law();
-        if let (Some(new), Some(old)) = (law.as_mut(), self.model.guidance()) {
-            new.set_segment(old.segment());
-        }
-        if law.as_ref() != self.model.guidance() {
-            self.set_guidance(law);
-        }
-        Ok(true)
     }
 
     /// Sets the guidance (heading control or path following; `None` turns
@@ -1073,69 +998,5 @@ fn apply_law<L: TorqueLaw + ?Sized>(
         law.torques(t, state, torques);
         // n − 1 torques by construction (the simulation's own buffer).
         let _ = model.set_external_torques(torques);
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::Scenario;
-
-    /// Ignores every sample, and says so.
-    struct Discarding;
-
-    impl SampleSink for Discarding {
-        type Error = std::convert::Infallible;
-        fn sample(&mut self, _: &Observation) -> Result<(), Self::Error> {
-            unreachable!("a discarding sink gets no samples")
-        }
-        fn sample_state(
-            &mut self,
-            _: &mut SnakeModel,
-            _: f64,
-            _: &[f64],
-            _: &mut Observation,
-        ) -> Result<(), Self::Error> {
-            unreachable!("a discarding sink gets no samples")
-        }
-        fn discards_samples(&self) -> bool {
-            true
-        }
-    }
-
-    /// A sink that discards its samples gets none, and the run's report
-    /// (metrics, statistics, samples counted) and final state are those of
-    /// a run whose samples are built and kept, bit for bit: for the paper
-    /// scenario and for path following (events, segment switches).
-    #[test]
-    fn discarding_the_samples_changes_no_result() {
-        let mut los = Scenario::paper()
-            .with_overrides_str(
-                &[
-                    "gait.applied_to=joints",
-                    "guidance.kind=path",
-                    "guidance.waypoints=[[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]]",
-                    "simulation.duration=12",
-                ],
-                "test",
-            )
-            .unwrap();
-        los.simulation.output_interval = 0.05;
-        let mut paper = Scenario::paper();
-        paper.simulation.duration = 12.0;
-        for scenario in [paper, los] {
-            let valid = scenario.into_valid("test").unwrap();
-            let window = MetricsWindow::last_periods(0.0, 12.0, valid.serpenoid().period(), None);
-            let times = valid.output_times();
-            let mut kept = Vec::new();
-            let mut a = Simulation::from_scenario(&valid).unwrap();
-            let report_a = a.run(&times, Some(window), &mut kept).unwrap();
-            let mut b = Simulation::from_scenario(&valid).unwrap();
-            let report_b = b.run(&times, Some(window), &mut Discarding).unwrap();
-            assert_eq!(report_a.samples, kept.len() as u64);
-            assert_eq!(format!("{report_a:?}"), format!("{report_b:?}"));
-            let bits = |s: &Simulation| s.state().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&a), bits(&b));
-        }
     }
 }

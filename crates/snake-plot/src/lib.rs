@@ -27,14 +27,15 @@ use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
-use snake_core::output::OutputFile;
-use snake_core::scenario::read_bounded;
+use snake_io::output::OutputFile;
+use snake_scenario::read_bounded;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use snake_core::guidance::GuidanceOutput;
-use snake_core::record::GuidanceColumns;
-use snake_core::scenario::GuidanceKind;
-use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Scenario, Simulation};
+use snake_core::{GaitForm, Metrics, Observation, RunError, SampleSink, Simulation};
+use snake_io::record::GuidanceColumns;
+use snake_scenario::GuidanceKind;
+use snake_scenario::Scenario;
 use snake_study::{metrics_window, Error, Summary};
 
 pub mod animate;

@@ -2,6 +2,7 @@
 //! simulation or a trajectory CSV.
 
 use super::*;
+use snake_scenario::FromScenario;
 
 /// A run kept in memory for plotting.
 pub(crate) struct RunData {
@@ -154,7 +155,7 @@ pub fn run_figures_from_csv(
 }
 
 /// Reads a trajectory CSV (the columns of
-/// [`snake_core::record::column_names_with`] for `links` links and the
+/// [`snake_io::record::column_names_with`] for `links` links and the
 /// scenario's guidance columns, then `contact_fn_1 … contact_fn_n` when
 /// `contacts`: a scenario with obstacles or walls) into observations.
 pub(crate) fn read_trajectory(
@@ -182,7 +183,7 @@ pub(crate) fn read_trajectory(
         }
     };
     let header: Vec<&str> = header.trim_end().split(',').collect();
-    let mut expected = snake_core::record::column_names_with(links, guidance);
+    let mut expected = snake_io::record::column_names_with(links, guidance);
     if contacts {
         expected.extend((1..=links).map(|i| format!("contact_fn_{i}")));
     }
@@ -381,7 +382,7 @@ pub(crate) fn draw_run(
 /// the friction, the gait (its kind if not lateral undulation, its form,
 /// α, ω, β, γ) and the controller (its kind, gains and torque limit).
 pub(crate) fn scenario_note(s: &Scenario) -> String {
-    use snake_core::scenario::{AppliedTo, ControllerKind, GaitKind};
+    use snake_scenario::{AppliedTo, ControllerKind, GaitKind};
     let g = &s.gait;
     let c = &s.controller;
     let kind = match g.kind {

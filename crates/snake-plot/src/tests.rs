@@ -315,10 +315,10 @@ fn contact_forces_get_their_panels_and_read_back_from_a_csv() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.csv");
     {
-        let columns = snake_core::record::ColumnSelection::all(n, GuidanceColumns::None)
+        let columns = snake_io::record::ColumnSelection::all(n, GuidanceColumns::None)
             .with_contact_columns(n, true);
         let file = std::fs::File::create(&path).unwrap();
-        let mut writer = snake_core::record::CsvWriter::with_columns(file, &columns).unwrap();
+        let mut writer = snake_io::record::CsvWriter::with_columns(file, &columns).unwrap();
         for o in &data.obs {
             writer.write(o).unwrap();
         }

@@ -42,9 +42,9 @@ fn half_plane(point: [f64; 2], normal: [f64; 2]) -> Vec<(f64, f64)> {
 }
 
 /// A patch's friction keys, as the note shows them ("coulomb, μt 0.02").
-fn patch_keys(p: &snake_core::scenario::PatchEntry) -> String {
+fn patch_keys(p: &snake_scenario::PatchEntry) -> String {
     let mut parts = Vec::new();
-    use snake_core::scenario::FrictionModel;
+    use snake_scenario::FrictionModel;
     if let Some(m) = p.model {
         parts.push(
             match m {

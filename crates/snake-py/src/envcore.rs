@@ -38,7 +38,9 @@
 //! NaN reaches an observation.
 
 use snake_core::integrate::{Method, Stepper};
-use snake_core::{Controller, Drive, Scenario, Simulation, SnakeModel, SolverOptions};
+use snake_core::{Controller, Drive, Simulation, SnakeModel, SolverOptions};
+use snake_scenario::FromScenario;
+use snake_scenario::Scenario;
 
 /// Number of gait parameters of [`ActionMode::Gait`]: α, ω, β, γ.
 pub const GAIT_PARAMETERS: usize = 4;

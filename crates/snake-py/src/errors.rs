@@ -8,7 +8,8 @@ use pyo3::exceptions::{
     PyValueError,
 };
 use pyo3::prelude::*;
-use snake_core::{ScenarioError as CoreScenarioError, SolverError};
+use snake_core::SolverError;
+use snake_scenario::ScenarioError as CoreScenarioError;
 
 pyo3::create_exception!(
     snake_rs,
@@ -106,7 +107,7 @@ pub fn io_error(path: &Path, what: &str, error: &std::io::Error) -> PyErr {
 
 /// An output that could not be opened or put in place (its message names
 /// the path already).
-pub fn output_error(error: snake_core::output::OutputError) -> PyErr {
+pub fn output_error(error: snake_io::output::OutputError) -> PyErr {
     os_error(error.kind(), error.to_string())
 }
 

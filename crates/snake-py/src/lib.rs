@@ -2,7 +2,7 @@
 //!
 //! A thin pyo3 layer over `snake-core`: the scenario (`Scenario`), the CLI's
 //! run collected into numpy arrays (`run` → `Result`, whose `to_csv` writes
-//! the CLI's CSV byte for byte through `snake_core::record::CsvWriter`), and
+//! the CLI's CSV byte for byte through `snake_io::record::CsvWriter`), and
 //! the resumable stepper with external joint control (`Simulator`). No
 //! physics and no number formatting live here: every number comes from the
 //! core.
@@ -31,13 +31,13 @@ mod vecenv;
 /// phi_ref_1..phi_ref_(n-1), u_1..u_(n-1), x_1..x_n, y_1..y_n`.
 #[pyfunction]
 fn column_names(links: usize) -> PyResult<Vec<String>> {
-    let max = snake_core::scenario::MAX_LINKS as usize;
+    let max = snake_scenario::MAX_LINKS as usize;
     if !(2..=max).contains(&links) {
         return Err(pyo3::exceptions::PyValueError::new_err(format!(
             "links must be an integer from 2 to {max}, got {links}"
         )));
     }
-    Ok(snake_core::record::column_names(links))
+    Ok(snake_io::record::column_names(links))
 }
 
 /// snake_rs: the planar wheel-less snake robot of Baysal & Altas (2020)

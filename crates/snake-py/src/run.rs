@@ -11,10 +11,10 @@ use pyo3::exceptions::{PyKeyError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 use snake_core::guidance::GuidanceOutput;
-use snake_core::output::OutputFile;
-use snake_core::record::{column_names_with, ColumnSelection, CsvWriter, GuidanceColumns};
-use snake_core::run::{run_scenario, RunOptions};
 use snake_core::{EarlyEnd, Metrics, Observation, RunError, SampleSink, SolverStats};
+use snake_io::output::OutputFile;
+use snake_io::record::{column_names_with, ColumnSelection, CsvWriter, GuidanceColumns};
+use snake_scenario::run::{run_scenario, RunOptions};
 
 use crate::errors::{
     io_error, output_error, scenario_error, scenario_value_error, simulation_error,
@@ -27,7 +27,9 @@ const SCALARS: [&str; 7] = ["t", "px", "py", "vx", "vy", "vt", "heading"];
 /// The scalar columns after the groups, in CSV order.
 const TRAILING: [&str; 1] = ["power"];
 
-use snake_core::record::COLUMN_GROUPS as GROUPS;
+use snake_io::record::TableRow;
+use snake_io::record::COLUMN_GROUPS as GROUPS;
+use snake_scenario::FromScenario;
 
 fn group_len(per_link: bool, links: usize) -> usize {
     if per_link {
@@ -45,7 +47,7 @@ const CONTACT_GROUP: &str = "contact_fn";
 /// `contact_fn_*` columns last when the scenario has obstacles or walls
 /// (as `snake-cli run` writes them).
 pub(crate) fn result_columns(
-    scenario: &snake_core::Scenario,
+    scenario: &snake_scenario::Scenario,
     guidance: GuidanceColumns,
 ) -> Vec<String> {
     let links = scenario.robot.links as usize;
@@ -153,7 +155,7 @@ impl SampleSink for TableSink {
 /// Runs a scenario the way `snake-cli run` does. Returns the table, the
 /// report and the final state.
 fn simulate(
-    scenario: &snake_core::Scenario,
+    scenario: &snake_scenario::Scenario,
 ) -> Result<(Vec<f64>, snake_core::RunReport, GuidanceColumns), RunError<PyErr>> {
     let scenario = scenario.to_valid("run")?;
     let times = scenario.output_times();
@@ -165,10 +167,10 @@ fn simulate(
 
 /// A table collector for `rows` expected samples of `scenario` (with the
 /// contact columns when it has obstacles or walls).
-pub(crate) fn table_sink(rows: u64, scenario: &snake_core::Scenario) -> TableSink {
+pub(crate) fn table_sink(rows: u64, scenario: &snake_scenario::Scenario) -> TableSink {
     let links = scenario.robot.links as usize;
     let contacts = scenario.has_contacts();
-    let columns = snake_core::record::column_count(links) + if contacts { links } else { 0 };
+    let columns = snake_io::record::column_count(links) + if contacts { links } else { 0 };
     TableSink {
         data: Vec::with_capacity((rows as usize).saturating_mul(columns).min(1 << 27)),
         contacts,
@@ -278,7 +280,7 @@ pub fn run(
             let f = crate::simulator::check_torque_fn(&sim, Some(f))?
                 .map(|f| f.into_bound(py))
                 .ok_or_else(|| PyValueError::new_err("torque_fn is None"))?;
-            let window = snake_core::run::metrics_window(&core, 0.0, None)
+            let window = snake_scenario::run::metrics_window(&core, 0.0, None)
                 .map_err(|e| run_error(py, e.into()))?;
             let times = core.output_times();
             let mut sink = table_sink(times.len(), &core);
@@ -1206,7 +1208,7 @@ impl<'a, 'py> DictReader<'a, 'py> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snake_core::record::column_names;
+    use snake_io::record::column_names;
 
     /// append_row and fill_observation are inverses and follow the CSV column
     /// order.
@@ -1266,7 +1268,7 @@ mod tests {
     /// quantities that are not columns (`absolute_power`) included.
     #[test]
     fn a_row_rebuilds_the_models_observation() {
-        let scenario = snake_core::Scenario::paper().to_valid("test").unwrap();
+        let scenario = snake_scenario::Scenario::paper().to_valid("test").unwrap();
         let mut sim = snake_core::Simulation::from_scenario(&scenario).unwrap();
         sim.advance_to(1.3).unwrap();
         let obs = sim.observe().clone();

@@ -1,5 +1,5 @@
 //! `snake_rs.Scenario`: a validated scenario, the same TOML format, keys and
-//! validation as the CLI (`snake_core::Scenario`).
+//! validation as the CLI (`snake_scenario::Scenario`).
 
 use std::path::{Path, PathBuf};
 
@@ -7,8 +7,8 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyString};
-use snake_core::scenario::{parse_override, KEYS};
-use snake_core::{Scenario, ScenarioError as CoreScenarioError};
+use snake_scenario::{parse_override, KEYS};
+use snake_scenario::{Scenario, ScenarioError as CoreScenarioError};
 
 use crate::errors::{io_error, scenario_error, scenario_value_error};
 
@@ -372,7 +372,7 @@ impl PyScenario {
             let value = crate::optimize::toml_any("obstacles", o)?;
             match value {
                 toml::Value::Table(_) => {
-                    let lattice: snake_core::scenario::LatticeSection =
+                    let lattice: snake_scenario::LatticeSection =
                         value.try_into().map_err(|e| {
                             bad(
                                 "obstacles.lattice",
@@ -388,14 +388,13 @@ impl PyScenario {
                 toml::Value::Array(entries) => {
                     let mut pegs = Vec::with_capacity(entries.len());
                     for (i, entry) in entries.into_iter().enumerate() {
-                        let peg: snake_core::scenario::ObstacleEntry =
-                            entry.try_into().map_err(|e| {
-                                bad(
-                                    &format!("obstacle.{i}"),
-                                    o,
-                                    format!("a peg {{center: [x, y], radius}} ({e})"),
-                                )
-                            })?;
+                        let peg: snake_scenario::ObstacleEntry = entry.try_into().map_err(|e| {
+                            bad(
+                                &format!("obstacle.{i}"),
+                                o,
+                                format!("a peg {{center: [x, y], radius}} ({e})"),
+                            )
+                        })?;
                         pegs.push(peg);
                     }
                     inner.obstacle = pegs;
@@ -420,7 +419,7 @@ impl PyScenario {
             };
             let mut list = Vec::with_capacity(entries.len());
             for (i, entry) in entries.into_iter().enumerate() {
-                let wall: snake_core::scenario::WallEntry = entry.try_into().map_err(|e| {
+                let wall: snake_scenario::WallEntry = entry.try_into().map_err(|e| {
                     bad(
                         &format!("wall.{i}"),
                         w,
@@ -472,8 +471,8 @@ impl PyScenario {
                 }
             }
             // A world key inside a list or the lattice (`terrain.patch.0.mu_n`).
-            _ if snake_core::scenario::is_nested_key(key) => {
-                match snake_core::scenario::nested_value(&self.inner, key) {
+            _ if snake_scenario::is_nested_key(key) => {
+                match snake_scenario::nested_value(&self.inner, key) {
                     Some(v) => py_value(py, &v),
                     None => Ok(py.None().into_bound(py)),
                 }

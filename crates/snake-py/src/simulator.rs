@@ -14,6 +14,7 @@ use snake_core::{Controller, Serpenoid, Simulation, TorqueLaw};
 use crate::errors::{scenario_error, simulation_error};
 use crate::run::PySolverStats;
 use crate::scenario::{resolve, PyScenario};
+use snake_scenario::{ApplyScenario, FromScenario};
 
 /// A snake and its Dormand–Prince 5(4) stepper, driven step by step: the
 /// same integrator `run` uses, started straight, at rest, at the origin at
@@ -322,7 +323,7 @@ impl PySimulator {
             }
         }
         .map_err(|e| crate::run::run_error(py, e))?;
-        let guidance = snake_core::record::GuidanceColumns::of(this.sim.model());
+        let guidance = snake_io::record::GuidanceColumns::of(this.sim.model());
         crate::run::PyRunResult::from_table(this.scenario.clone(), sink.data, report, guidance)
     }
 

@@ -15,7 +15,7 @@ use numpy::IntoPyArray;
 use pyo3::exceptions::{PyIndexError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
-use snake_core::output::OutputFile;
+use snake_io::output::OutputFile;
 use snake_study::{Chunk, Design, ErrorKind, KeyKind, Summary, Sweep};
 
 use crate::errors::{io_error, output_error, ScenarioError};

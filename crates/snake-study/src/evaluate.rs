@@ -13,7 +13,7 @@
 //!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
-//! use snake_core::Scenario;
+//! use snake_scenario::Scenario;
 //! let keys = vec!["gait.amplitude_deg".to_string(), "gait.phase_shift_deg".to_string()];
 //! let points = [30.0, 60.0, 45.0, 40.0]; // two points (α, β)
 //! let pool = snake_study::thread_pool(Some(2))?;
@@ -27,7 +27,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-use snake_core::{Scenario, SolverStats};
+use snake_core::SolverStats;
+use snake_scenario::Scenario;
 
 use crate::run::{run_summary_only, CaseResult};
 use crate::summary::{header_for, metric_values, row_cells, METRIC_COLUMNS};

@@ -46,8 +46,8 @@
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
-use snake_core::record::column_names;
-use snake_core::Scenario;
+use snake_io::record::column_names;
+use snake_scenario::Scenario;
 
 use crate::evaluate::PointKeys;
 use crate::optimize::{base_value, number, parse_parameters, ParamFile};
@@ -291,7 +291,7 @@ impl FitSpec {
     pub fn from_toml_str(text: &str, source: &str, dir: &Path) -> Result<FitSpec, Error> {
         let bad = |message: String| Error::input(format!("{source}: {message}"));
         let file: FitFile = toml::from_str(text).map_err(|e| {
-            bad(snake_core::scenario::plain_toml_error(
+            bad(snake_scenario::plain_toml_error(
                 text,
                 &e,
                 &["set", "fit", "units", "noise", "weights"],
@@ -608,7 +608,7 @@ impl FitSpec {
     pub fn read_estimates(&self, path: &Path) -> Result<Vec<f64>, Error> {
         let shown = path.display();
         let bad = |m: String| Error::input(format!("{shown}: {m}"));
-        let bytes = snake_core::scenario::read_bounded(path, MAX_DATA_BYTES)
+        let bytes = snake_scenario::read_bounded(path, MAX_DATA_BYTES)
             .map_err(|e| bad(format!("cannot read the estimates: {e}")))?;
         let mut reader = csv::Reader::from_reader(bytes.as_slice());
         let header = reader
@@ -739,7 +739,7 @@ fn read_data(
     offset: &TimeOffset,
 ) -> Result<FitData, Error> {
     let bad = |message: String| Error::input(format!("{source}: data `{shown}`: {message}"));
-    let bytes = snake_core::scenario::read_bounded(path, MAX_DATA_BYTES)
+    let bytes = snake_scenario::read_bounded(path, MAX_DATA_BYTES)
         .map_err(|e| bad(format!("cannot read it: {e}")))?;
     let mut reader = csv::ReaderBuilder::new()
         .comment(Some(b'#'))

@@ -47,11 +47,13 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use snake_cmaes::{CmaEs, Fitness, Options};
-use snake_core::record::column_count;
 use snake_core::{Observation, SampleSink, Simulation};
+use snake_io::record::column_count;
 
 use crate::fit::{ColumnKind, FitSpec, TimeOffset, Weighting};
 use crate::{format_number, Error};
+use snake_io::record::TableRow;
+use snake_scenario::FromScenario;
 
 /// Forward-difference step in the scaled space.
 pub const FD_STEP: f64 = 1e-5;

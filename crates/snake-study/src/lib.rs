@@ -39,6 +39,7 @@ mod error;
 mod evaluate;
 pub mod fit;
 pub mod fit_solve;
+pub mod lanes;
 mod optimize;
 mod optimize_history;
 pub mod rng;

@@ -52,7 +52,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::Deserialize;
 use snake_cmaes::{CmaEs, Fitness, Options, RestartStart, Restarts};
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 use crate::evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};
 use crate::summary::METRIC_COLUMNS;
@@ -352,7 +352,7 @@ impl OptimizeSpec {
     pub fn from_toml_str(text: &str, source: &str, dir: &Path) -> Result<OptimizeSpec, Error> {
         let bad = |message: String| Error::input(format!("{source}: {message}"));
         let file: OptFile = toml::from_str(text).map_err(|e| {
-            bad(snake_core::scenario::plain_toml_error(
+            bad(snake_scenario::plain_toml_error(
                 text,
                 &e,
                 &["set", "cmaes"],

@@ -12,14 +12,16 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 use snake_core::batch::{BatchCase, LaneResult};
-use snake_core::output::OutputFile;
-use snake_core::record::CsvWriter;
 use snake_core::{
-    MetricsWindow, Observation, RunError, RunReport, SampleSink, Scenario, Simulation, SolverStats,
+    MetricsWindow, Observation, RunError, RunReport, SampleSink, Simulation, SolverStats,
 };
+use snake_io::output::OutputFile;
+use snake_io::record::CsvWriter;
+use snake_scenario::Scenario;
 
 use crate::sweep::{case_file_name, value_text, Case, Chunk, Sweep};
 use crate::Error;
+use snake_scenario::{BatchFromScenario, FromScenario};
 
 /// How one case ended.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,10 +86,10 @@ impl<W: Write> SampleSink for CsvSink<'_, W> {
 }
 
 /// The metrics window of a case, by the core's one rule
-/// ([`snake_core::run::metrics_window`]): a sweep's `periods` (K) overrides
+/// ([`snake_scenario::run::metrics_window`]): a sweep's `periods` (K) overrides
 /// the scenario's `metrics.periods`; more periods than fit is an error.
 pub fn metrics_window(scenario: &Scenario, periods: Option<u32>) -> Result<MetricsWindow, String> {
-    snake_core::run::metrics_window(scenario, 0.0, periods).map_err(|e| e.to_string())
+    snake_scenario::run::metrics_window(scenario, 0.0, periods).map_err(|e| e.to_string())
 }
 
 /// Runs one case exactly as `snake-cli run` runs a scenario; with `keep`,
@@ -369,7 +371,7 @@ pub fn run_summary_only_on(
                     let t0 = started.borrow_mut().remove(&k);
                     store(k, lane_case_result(lane, t0, width));
                 };
-                snake_core::batch::run_batch(max_dim, &mut next, &mut done, Some(cancel));
+                crate::lanes::run_batch(max_dim, &mut next, &mut done, Some(cancel));
                 // A cancelled batch takes no more cases: the rest are
                 // reported as not run, as the scalar path reports them.
                 loop {

@@ -214,7 +214,10 @@ pub fn header_for(parameters: &[String], joints: usize) -> Vec<String> {
 
 /// The table of arbitrary scenarios run one per row (no parameter
 /// columns), results in input order.
-pub fn scenarios_summary(scenarios: &[snake_core::Scenario], results: &[CaseResult]) -> Summary {
+pub fn scenarios_summary(
+    scenarios: &[snake_scenario::Scenario],
+    results: &[CaseResult],
+) -> Summary {
     let joints = scenarios
         .iter()
         .map(|s| s.robot.links as usize - 1)

@@ -37,8 +37,8 @@
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use snake_core::scenario::{read_text_bounded, MAX_INPUT_BYTES};
-use snake_core::Scenario;
+use snake_scenario::Scenario;
+use snake_scenario::{read_text_bounded, MAX_INPUT_BYTES};
 
 use crate::design::{scale, unit_samples, Design};
 use crate::{format_number, Error};
@@ -53,9 +53,9 @@ struct SweepFile {
     base: String,
     title: Option<String>,
     design: Option<Design>,
-    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
+    #[serde(default, deserialize_with = "snake_scenario::optional_integer")]
     samples: Option<i64>,
-    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
+    #[serde(default, deserialize_with = "snake_scenario::optional_integer")]
     seed: Option<i64>,
     #[serde(default)]
     set: toml::Table,
@@ -72,7 +72,7 @@ struct ParameterFile {
     values: Option<Vec<toml::Value>>,
     start: Option<toml::Value>,
     stop: Option<toml::Value>,
-    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
+    #[serde(default, deserialize_with = "snake_scenario::optional_integer")]
     count: Option<i64>,
     step: Option<toml::Value>,
     spacing: Option<Spacing>,
@@ -83,7 +83,7 @@ struct ParameterFile {
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct MetricsFile {
-    #[serde(default, deserialize_with = "snake_core::scenario::optional_integer")]
+    #[serde(default, deserialize_with = "snake_scenario::optional_integer")]
     periods: Option<i64>,
 }
 
@@ -171,10 +171,10 @@ pub enum KeyKind {
 
 /// The type of a scenario key, or None for an unknown key.
 pub fn key_kind(scenario: &Scenario, key: &str) -> Option<KeyKind> {
-    if snake_core::scenario::is_nested_key(key) {
+    if snake_scenario::is_nested_key(key) {
         // A world key by its path (`obstacles.lattice.spacing`,
         // `terrain.patch.0.mu_n`): its entry must exist in the base.
-        return match snake_core::scenario::nested_value(scenario, key) {
+        return match snake_scenario::nested_value(scenario, key) {
             Some(toml::Value::Integer(_)) => Some(KeyKind::Integer),
             Some(toml::Value::String(_)) => Some(KeyKind::String),
             Some(_) => Some(KeyKind::Float),
@@ -182,7 +182,7 @@ pub fn key_kind(scenario: &Scenario, key: &str) -> Option<KeyKind> {
             None => None,
         };
     }
-    if !snake_core::scenario::KEYS.contains(&key) {
+    if !snake_scenario::KEYS.contains(&key) {
         return None;
     }
     let (section, field) = key.split_once('.')?;
@@ -196,9 +196,9 @@ pub fn key_kind(scenario: &Scenario, key: &str) -> Option<KeyKind> {
 }
 
 pub(crate) fn unknown_key(key: &str) -> String {
-    let hint = match snake_core::scenario::nearest_key(key) {
+    let hint = match snake_scenario::nearest_key(key) {
         Some(k) => format!(" (did you mean `{k}`?)"),
-        None => format!("; valid keys: {}", snake_core::scenario::KEYS.join(", ")),
+        None => format!("; valid keys: {}", snake_scenario::KEYS.join(", ")),
     };
     format!("unknown scenario key `{key}`{hint}")
 }
@@ -221,12 +221,10 @@ pub fn typed_values(
                 toml::Value::Float(as_number(&v).unwrap())
             }
             (KeyKind::Integer, toml::Value::Integer(_)) => v.clone(),
-            (KeyKind::Integer, toml::Value::Float(f)) => {
-                match snake_core::scenario::integral_float(*f) {
-                    Ok(i) => toml::Value::Integer(i),
-                    Err(reason) => return Err(bad(format!("value {v}: {key} {reason}"))),
-                }
-            }
+            (KeyKind::Integer, toml::Value::Float(f)) => match snake_scenario::integral_float(*f) {
+                Ok(i) => toml::Value::Integer(i),
+                Err(reason) => return Err(bad(format!("value {v}: {key} {reason}"))),
+            },
             (KeyKind::Integer, _) => {
                 return Err(bad(format!("value {v}: {key} must be an integer")))
             }
@@ -316,7 +314,7 @@ impl Sweep {
     ) -> Result<Sweep, Error> {
         let bad = |message: String| Error::input(format!("{source}: {message}"));
         let file: SweepFile = toml::from_str(text).map_err(|e| {
-            bad(snake_core::scenario::plain_toml_error(
+            bad(snake_scenario::plain_toml_error(
                 text,
                 &e,
                 &["set", "metrics"],
@@ -409,7 +407,7 @@ impl Sweep {
         // `--periods` and `[metrics] periods` have the one range of the
         // scenario's `metrics.periods`.
         let check = |name: &str, k: i64| {
-            snake_core::scenario::check_periods(k)
+            snake_scenario::check_periods(k)
                 .map_err(|reason| bad(format!("{name} = {k}: {reason}")))
         };
         let periods = match (periods, file.metrics.periods) {
@@ -464,7 +462,7 @@ impl Sweep {
             });
         }
         if let Some(k) = periods {
-            snake_core::scenario::check_periods(i64::from(k))
+            snake_scenario::check_periods(i64::from(k))
                 .map_err(|reason| bad(format!("periods = {k}: {reason}")))?;
         }
         Sweep::assemble(source, base_path, None, design, base, params, periods)
@@ -641,8 +639,8 @@ impl Sweep {
     /// The settings that do nothing ([`Scenario::warnings`]) in the base
     /// scenario or any case, once per key, in the order first met; a
     /// warning that holds in only some cases says in how many.
-    pub fn warnings(&self) -> Vec<snake_core::ScenarioWarning> {
-        let mut found: Vec<(snake_core::ScenarioWarning, usize)> = Vec::new();
+    pub fn warnings(&self) -> Vec<snake_scenario::ScenarioWarning> {
+        let mut found: Vec<(snake_scenario::ScenarioWarning, usize)> = Vec::new();
         for case in &self.cases {
             for w in case.scenario.warnings() {
                 match found.iter_mut().find(|(f, _)| f.key == w.key) {

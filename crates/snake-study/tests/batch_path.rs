@@ -5,7 +5,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 use snake_study::{run_summary_only_on, thread_pool, CasePath, CaseResult};
 
 fn case(sets: &[&str]) -> Scenario {

@@ -4,7 +4,7 @@
 //! or column named.
 //!
 //! The "measured" data are made here, independently of the fit's own
-//! residual path: the scenario is run by `snake_core::run::run_scenario`
+//! residual path: the scenario is run by `snake_scenario::run::run_scenario`
 //! on its regular output grid, with tighter solver tolerances (1e-11) than
 //! the fit's (1e-8), and the columns are read from the observations by
 //! name; noise comes from this file's own generator.
@@ -12,9 +12,11 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use snake_core::record::column_names;
-use snake_core::run::{run_scenario, RunOptions};
-use snake_core::{Observation, Scenario};
+use snake_core::Observation;
+use snake_io::record::column_names;
+use snake_io::record::TableRow;
+use snake_scenario::run::{run_scenario, RunOptions};
+use snake_scenario::Scenario;
 use snake_study::rng::SplitMix64;
 use snake_study::{run_fit, thread_pool, ErrorKind, FitResult, FitSpec};
 

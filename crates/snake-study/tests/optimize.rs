@@ -195,7 +195,7 @@ fn best_scenario_file_reproduces_the_best() {
     let h = run(&s, 2);
     let best = h.best_evaluation().unwrap();
     let text = best_scenario_toml(&s, &h).unwrap();
-    let back = snake_core::Scenario::from_toml_str(&text, "best.toml").unwrap();
+    let back = snake_scenario::Scenario::from_toml_str(&text, "best.toml").unwrap();
     assert_eq!(back, s.scenario_at(&best.values).unwrap());
     assert_eq!(back.gait.amplitude_deg, best.values[0]);
     assert_eq!(back.controller.kp, best.values[1]);

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 use snake_study::{
     evaluate_points, summary, thread_pool, Design, ErrorKind, PointKeys, PointStatus, Sweep,
     METRIC_COLUMNS,

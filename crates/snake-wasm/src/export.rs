@@ -10,9 +10,10 @@
 //! equal to about 1e-12 (its math functions, Rust's own, differ from the
 //! system libm in the last bit).
 
-use snake_core::record::{estimated_csv_bytes, ColumnSelection, CsvWriter};
-use snake_core::run::{run_scenario, RunOptions};
-use snake_core::{Observation, SampleSink, Scenario};
+use snake_core::{Observation, SampleSink};
+use snake_io::record::{estimated_csv_bytes, ColumnSelection, CsvWriter};
+use snake_scenario::run::{run_scenario, RunOptions};
+use snake_scenario::Scenario;
 use wasm_bindgen::prelude::*;
 
 use crate::{js_error, json_number, Simulation};
@@ -130,7 +131,7 @@ mod tests {
         let text = String::from_utf8(bytes).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap();
-        assert_eq!(header, snake_core::record::column_names(5).join(","));
+        assert_eq!(header, snake_io::record::column_names(5).join(","));
         let rows: Vec<Vec<f64>> = lines
             .map(|l| l.split(',').map(|c| c.parse().unwrap()).collect())
             .collect();

@@ -42,9 +42,12 @@ pub mod ranges;
 use history::PlotSamples;
 use period_metrics::PeriodMetrics;
 pub use ranges::MAX_LINKS_WASM;
-use snake_core::record::column_names;
-use snake_core::scenario::KEYS;
-use snake_core::{Metrics, Observation, SampleSink, Scenario, SolverError, SolverStats};
+use snake_core::{Metrics, Observation, SampleSink, SolverError, SolverStats};
+use snake_io::record::column_names;
+use snake_io::record::TableRow;
+use snake_scenario::Scenario;
+use snake_scenario::KEYS;
+use snake_scenario::{ApplyScenario, FromScenario};
 use wasm_bindgen::prelude::*;
 
 /// Source name in the messages of errors raised by `set`.
@@ -239,7 +242,7 @@ impl LiveSimulation {
 
     /// What in the scenario in force does nothing (e.g. γ ≠ 0 with the link
     /// form, where it cancels), from the core's
-    /// [`Scenario::warnings`](snake_core::Scenario::warnings): for each,
+    /// [`Scenario::warnings`](snake_scenario::Scenario::warnings): for each,
     /// the key (`section.key`) and the message (which names the key).
     pub fn warnings(&self) -> Vec<(String, String)> {
         self.scenario
@@ -1083,9 +1086,9 @@ impl Simulation {
             .iter()
             .map(|p| {
                 let shape = match p.shape {
-                    snake_core::scenario::PatchShape::Rectangle => "rectangle",
-                    snake_core::scenario::PatchShape::Circle => "circle",
-                    snake_core::scenario::PatchShape::HalfPlane => "half_plane",
+                    snake_scenario::PatchShape::Rectangle => "rectangle",
+                    snake_scenario::PatchShape::Circle => "circle",
+                    snake_scenario::PatchShape::HalfPlane => "half_plane",
                 };
                 let model = p.model.map_or("null".to_string(), |m| {
                     json_string(toml::Value::try_from(m).ok().and_then(|v| v.as_str().map(str::to_string)).as_deref().unwrap_or(""))
@@ -1341,7 +1344,7 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use snake_core::record::CsvWriter;
+    use snake_io::record::CsvWriter;
 
     fn short_paper() -> LiveSimulation {
         let mut scenario = Scenario::paper();

@@ -165,8 +165,9 @@ impl PeriodMetrics {
 #[cfg(test)]
 mod tests {
     use crate::{LiveSimulation, SetValue};
-    use snake_core::run::{run_scenario, RunOptions};
-    use snake_core::{Metrics, Observation, Scenario};
+    use snake_core::{Metrics, Observation};
+    use snake_scenario::run::{run_scenario, RunOptions};
+    use snake_scenario::Scenario;
 
     /// `snake-cli run`'s metrics for `scenario` run for `duration` s with
     /// `metrics.periods = 1` (the CLI's own entry point).

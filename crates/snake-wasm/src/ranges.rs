@@ -5,7 +5,7 @@
 //! on every scenario and `set`, and the page reads it (`Simulation.ranges()`)
 //! for its fields' limits and messages.
 
-use snake_core::Scenario;
+use snake_scenario::Scenario;
 
 /// An allowed closed interval for one scenario key.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,7 +27,7 @@ pub struct Range {
 /// Most links a simulation in the browser may have: every frame solves the
 /// n-link model from scratch, and beyond a thousand links one frame's work
 /// no longer fits in a browser's frame. The core allows
-/// [`snake_core::scenario::MAX_LINKS`].
+/// [`snake_scenario::MAX_LINKS`].
 pub const MAX_LINKS_WASM: i64 = 1000;
 
 /// The ranges, by key.
@@ -482,7 +482,7 @@ mod tests {
         check_scenario(&Scenario::paper(), "paper").unwrap();
         // Every key of the table is a real scenario key.
         for r in RANGES {
-            assert!(snake_core::scenario::KEYS.contains(&r.key), "{}", r.key);
+            assert!(snake_scenario::KEYS.contains(&r.key), "{}", r.key);
             assert!(r.min < r.max && !r.why.is_empty());
         }
     }
@@ -492,7 +492,7 @@ mod tests {
     /// the registry's.
     #[test]
     fn the_ranges_lie_inside_the_key_registry() {
-        use snake_core::scenario::{key_doc, Allowed};
+        use snake_scenario::{key_doc, Allowed};
         for r in RANGES {
             let doc = key_doc(r.key).unwrap_or_else(|| panic!("{} has no KeyDoc", r.key));
             assert_eq!(r.unit, doc.unit, "{}: unit", r.key);

@@ -1,7 +1,7 @@
 //! Many snakes at once: Dormand–Prince 5(4) in lock-step over L lanes.
 //!
 //! The cases of a sweep, the candidates of an optimiser's generation and
-//! the like are independent copies of one small system. [`run_batch`]
+//! the like are independent copies of one small system. [`run_lanes`]
 //! integrates up to L of them together: their states are held as a
 //! structure of arrays (component i of every lane side by side, one
 //! `[f64; L]` per component), so that the stage sums, the error norm and
@@ -27,7 +27,7 @@
 //! integrator's own arithmetic; docs/performance.md ("Batched lanes")
 //! measures what that wins and what bounds it.
 //!
-//! Coverage ([`BatchCase::from_scenario`]): the method `dopri5` on a model
+//! Coverage (`BatchCase::from_scenario` in `snake-scenario`): the method `dopri5` on a model
 //! without event functions (no guidance, no joint stops, no obstacles,
 //! walls or friction patches), every formulation, friction model,
 //! controller, actuator, gait and ramp; a run kept for its metrics (no
@@ -48,10 +48,9 @@ use crate::integrate::{
     SolverOptions, SolverStats,
 };
 use crate::metrics::{MetricsAccumulator, MetricsWindow, STANDARD_GRAVITY};
-use crate::scenario::ValidScenario;
 use crate::simulation::{RunError, RunReport, TimeGrid};
 
-/// The widest lane count [`run_batch_with_width`] accepts.
+/// The widest lane count [`run_lanes`] accepts.
 pub const MAX_LANES: usize = 8;
 
 /// The number of f64 lanes the CPU's widest vector unit holds: 8 with
@@ -83,11 +82,9 @@ pub enum NotBatched {
     Invalid(String),
 }
 
-/// One case for [`run_batch`]: a model, its start, its options, its end
-/// time and metrics window. Built like [`Simulation::from_scenario`]
-/// builds its run.
-///
-/// [`Simulation::from_scenario`]: crate::Simulation::from_scenario
+/// One case for [`run_lanes`]: a model, its start, its options, its end
+/// time and metrics window. Built like `Simulation::from_scenario`
+/// (`snake-scenario`) builds its run.
 #[derive(Debug, Clone)]
 pub struct BatchCase {
     model: SnakeModel,
@@ -101,34 +98,6 @@ pub struct BatchCase {
 }
 
 impl BatchCase {
-    /// The run of `scenario` from its start over its output grid, with the
-    /// metrics over `window`: what [`Simulation::from_scenario`] followed
-    /// by [`Simulation::run`] with a sink that discards its samples
-    /// computes.
-    ///
-    /// [`Simulation::from_scenario`]: crate::Simulation::from_scenario
-    /// [`Simulation::run`]: crate::Simulation::run
-    pub fn from_scenario(
-        scenario: &ValidScenario,
-        window: Option<MetricsWindow>,
-    ) -> Result<BatchCase, NotBatched> {
-        if scenario.method() != Method::Dopri5 {
-            return Err(NotBatched::Uncovered("solver.method other than dopri5"));
-        }
-        let model = scenario.build_model();
-        let state = scenario.initial_state(&model);
-        let gravity = scenario.friction.gravity;
-        BatchCase::new(
-            model,
-            0.0,
-            &state,
-            scenario.solver_options(),
-            &scenario.output_times(),
-            window,
-            gravity,
-        )
-    }
-
     /// The run of `model` from `state` at `t0` (s) over the output grid
     /// `times` (increasing, from `t0` on; its last time is the end), with
     /// the metrics over `window` and the cost of transport's gravity
@@ -233,77 +202,30 @@ pub struct BatchStats {
 }
 
 /// Runs every case that `next` hands out (`(id, case)`, `None` once the
-/// queue is empty) in lock-step lanes of the CPU's [`lane_width`], and
+/// queue is empty) in lock-step over `L` lanes (1 to [`MAX_LANES`]), and
 /// hands each result to `done` with its id as soon as its lane finishes
 /// (in the order the cases end). `max_dim` is the largest
 /// [`BatchCase::dimension`] `next` may hand out (smaller systems are padded
 /// with exact zeros); a larger case is reported as an error. A set
 /// `cancel` ends every running case with [`RunError::Cancelled`] and
 /// starts no more.
-pub fn run_batch(
+///
+/// The results do not depend on `L` (bit for bit), only the speed does.
+/// This is the lane loop only, compiled for the target's baseline
+/// instruction set; it is inlined into its caller, so a caller compiled
+/// for a wider vector unit (`#[target_feature(enable = "avx2")]`) gets
+/// the loop in those instructions. The CPU dispatch (AVX2, AVX-512F, found
+/// at run time by [`lane_width`]) is `snake_study::lanes::run_batch`: the
+/// core has no `unsafe`.
+#[inline(always)]
+pub fn run_lanes<const L: usize>(
     max_dim: usize,
     next: &mut dyn FnMut() -> Option<(usize, BatchCase)>,
     done: &mut dyn FnMut(usize, LaneResult),
     cancel: Option<&AtomicBool>,
 ) -> BatchStats {
-    run_batch_with_width(lane_width(), max_dim, next, done, cancel)
-}
-
-/// [`run_batch`] with `width` lanes (1 to [`MAX_LANES`]; rounded up to 1,
-/// 2, 4 or 8). The results do not depend on the width (bit for bit), only
-/// the speed does; the width a CPU cannot run natively is still correct
-/// (the compiler splits the vectors).
-pub fn run_batch_with_width(
-    width: usize,
-    max_dim: usize,
-    next: &mut dyn FnMut() -> Option<(usize, BatchCase)>,
-    done: &mut dyn FnMut(usize, LaneResult),
-    cancel: Option<&AtomicBool>,
-) -> BatchStats {
-    match width {
-        0 | 1 => Batch::<1>::new(max_dim).run(next, done, cancel),
-        2 => Batch::<2>::new(max_dim).run(next, done, cancel),
-        3 | 4 => {
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU has AVX2 (checked just above).
-                return unsafe { run_avx2(max_dim, next, done, cancel) };
-            }
-            Batch::<4>::new(max_dim).run(next, done, cancel)
-        }
-        _ => {
-            #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the CPU has AVX-512F (checked just above).
-                return unsafe { run_avx512(max_dim, next, done, cancel) };
-            }
-            Batch::<8>::new(max_dim).run(next, done, cancel)
-        }
-    }
-}
-
-/// Four lanes compiled for AVX2 (one 256-bit register per component).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn run_avx2(
-    max_dim: usize,
-    next: &mut dyn FnMut() -> Option<(usize, BatchCase)>,
-    done: &mut dyn FnMut(usize, LaneResult),
-    cancel: Option<&AtomicBool>,
-) -> BatchStats {
-    Batch::<4>::new(max_dim).run(next, done, cancel)
-}
-
-/// Eight lanes compiled for AVX-512F (one 512-bit register per component).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn run_avx512(
-    max_dim: usize,
-    next: &mut dyn FnMut() -> Option<(usize, BatchCase)>,
-    done: &mut dyn FnMut(usize, LaneResult),
-    cancel: Option<&AtomicBool>,
-) -> BatchStats {
-    Batch::<8>::new(max_dim).run(next, done, cancel)
+    const { assert!(L >= 1 && L <= MAX_LANES) };
+    Batch::<L>::new(max_dim).run(next, done, cancel)
 }
 
 /// One component of every lane.

@@ -3,8 +3,8 @@
 //! choose the metrics window, run over the output grid, report.
 //!
 //! ```
-//! use snake_core::run::{run_scenario, RunOptions};
-//! use snake_core::Scenario;
+//! use snake_scenario::run::{run_scenario, RunOptions};
+//! use snake_scenario::Scenario;
 //!
 //! let mut scenario = Scenario::paper();
 //! scenario.simulation.duration = 6.0;
@@ -20,9 +20,11 @@
 
 use std::sync::atomic::AtomicBool;
 
-use crate::metrics::{MetricsWindow, MetricsWindowError};
+use snake_core::metrics::{MetricsWindow, MetricsWindowError};
+use snake_core::simulation::{RunError, RunReport, SampleSink, Simulation};
+
 use crate::scenario::{Scenario, ValidScenario};
-use crate::simulation::{RunError, RunReport, SampleSink, Simulation};
+use crate::FromScenario;
 
 /// What a scenario run may be asked beyond the scenario itself.
 #[derive(Debug, Clone, Copy, Default)]
@@ -79,7 +81,7 @@ pub fn run_scenario<S: SampleSink>(
 }
 
 /// [`run_scenario`] on a simulation the caller built from `scenario` with
-/// [`Simulation::from_scenario`] (e.g. to give a sink a copy of its model
+/// [`FromScenario::from_scenario`] (e.g. to give a sink a copy of its model
 /// first): the same window, output grid and cancellation.
 pub fn run_prepared<S: SampleSink>(
     simulation: &mut Simulation,

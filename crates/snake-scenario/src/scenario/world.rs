@@ -8,7 +8,9 @@
 
 use super::*;
 
-use crate::world::{ContactLaw, Obstacle, Patch, Region, Slope, Touching, Wall, World, WorldSpec};
+use snake_core::world::{
+    ContactLaw, Obstacle, Patch, Region, Slope, Touching, Wall, World, WorldSpec,
+};
 
 /// Default link radius for contact (m).
 pub const DEFAULT_LINK_RADIUS: f64 = 0.03;

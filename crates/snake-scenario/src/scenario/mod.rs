@@ -2,7 +2,7 @@
 //! paper's values as defaults, and `section.key=value` overrides.
 //!
 //! ```
-//! use snake_core::scenario::Scenario;
+//! use snake_scenario::Scenario;
 //!
 //! let text = "[friction]\ncn = 5.0\n";
 //! let scenario = Scenario::from_toml_str(text, "inline.toml")
@@ -82,16 +82,16 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::control::Controller;
-use crate::display::{Compact, Count};
-use crate::dynamics::{Formulation, SnakeModel};
-use crate::friction::{CoulombFriction, Friction, ViscousFriction};
-pub use crate::gait::GaitKind;
-use crate::gait::{GaitForm, Serpenoid};
-use crate::integrate::{Method, SolverOptions, StepController, DEFAULT_MAX_STEPS};
-use crate::metrics::MetricsWindow;
-use crate::record::{column_count_with, GuidanceColumns};
-use crate::robot::{Robot, RobotParams};
+use snake_core::control::Controller;
+use snake_core::display::{Compact, Count};
+use snake_core::dynamics::{Formulation, SnakeModel};
+use snake_core::friction::{CoulombFriction, Friction, ViscousFriction};
+pub use snake_core::gait::GaitKind;
+use snake_core::gait::{GaitForm, Serpenoid};
+use snake_core::integrate::{Method, SolverOptions, StepController, DEFAULT_MAX_STEPS};
+use snake_core::metrics::MetricsWindow;
+use snake_core::robot::{Robot, RobotParams};
+use snake_io::record::{column_count_with, GuidanceColumns};
 
 /// Most links a scenario may have.
 pub const MAX_LINKS: i64 = 10_000;
@@ -358,7 +358,7 @@ impl Scenario {
         model.set_torque_limit(self.controller.max_torque);
         model.set_actuator(self.actuator.build().unwrap_or_default());
         model.set_joint_stops(self.joints.build().ok().flatten());
-        model.set_ramp(crate::gait::Ramp {
+        model.set_ramp(snake_core::gait::Ramp {
             time: self.gait.ramp_time,
         });
         model.set_guidance(self.guidance_law());
@@ -383,7 +383,7 @@ impl Scenario {
 
     /// The guidance law (`[guidance]`), or `None` without guidance (or for
     /// a `[guidance]` section that does not validate).
-    pub fn guidance_law(&self) -> Option<crate::guidance::Guidance> {
+    pub fn guidance_law(&self) -> Option<snake_core::guidance::Guidance> {
         self.guidance.build(self.robot_length()).ok().flatten()
     }
 
@@ -420,7 +420,7 @@ impl Scenario {
     /// the last `metrics.periods` whole gait periods, or by default the
     /// whole periods in the last third of the run; more periods than fit
     /// is an error (see [`crate::run::metrics_window`], the one rule).
-    pub fn metrics_window(&self) -> Result<MetricsWindow, crate::metrics::MetricsWindowError> {
+    pub fn metrics_window(&self) -> Result<MetricsWindow, snake_core::metrics::MetricsWindowError> {
         crate::run::metrics_window(self, 0.0, None)
     }
 

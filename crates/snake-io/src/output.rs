@@ -14,7 +14,7 @@
 //!
 //! ```no_run
 //! use std::io::Write;
-//! use snake_core::output::OutputFile;
+//! use snake_io::output::OutputFile;
 //!
 //! let (output, mut file) = OutputFile::create("trajectory.csv".as_ref())?;
 //! writeln!(file, "t,px")?;
@@ -312,33 +312,13 @@ fn replace_file(temp: &Path, target: &Path) -> io::Result<Committed> {
     fs::rename(temp, target).map(|()| Committed::default())
 }
 
-/// `renameat2(temp, target, RENAME_EXCHANGE)`.
+/// `renameat2(temp, target, RENAME_EXCHANGE)`, through rustix's safe
+/// wrapper (both paths relative to the working directory, as `std::fs`
+/// takes them).
 #[cfg(target_os = "linux")]
 fn exchange(temp: &Path, target: &Path) -> io::Result<()> {
-    use std::ffi::CString;
-    use std::os::unix::ffi::OsStrExt;
-    let c = |p: &Path| {
-        CString::new(p.as_os_str().as_bytes())
-            .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "path contains NUL"))
-    };
-    let (from, to) = (c(temp)?, c(target)?);
-    // SAFETY: both are valid NUL-terminated strings that outlive the call;
-    // the syscall reads them and keeps no reference.
-    let rc = unsafe {
-        libc::syscall(
-            libc::SYS_renameat2,
-            libc::AT_FDCWD,
-            from.as_ptr(),
-            libc::AT_FDCWD,
-            to.as_ptr(),
-            libc::RENAME_EXCHANGE,
-        )
-    };
-    if rc == 0 {
-        Ok(())
-    } else {
-        Err(io::Error::last_os_error())
-    }
+    use rustix::fs::{renameat_with, RenameFlags, CWD};
+    renameat_with(CWD, temp, CWD, target, RenameFlags::EXCHANGE).map_err(io::Error::from)
 }
 
 #[cfg(test)]
@@ -348,7 +328,7 @@ mod tests {
 
     fn scratch(name: &str) -> PathBuf {
         let dir =
-            std::env::temp_dir().join(format!("snake-core-output-{}-{name}", std::process::id()));
+            std::env::temp_dir().join(format!("snake-io-output-{}-{name}", std::process::id()));
         let _ = fs::remove_dir_all(&dir);
         fs::create_dir_all(&dir).unwrap();
         dir
@@ -398,15 +378,18 @@ mod tests {
         let _ = fs::remove_dir_all(dir);
     }
 
-    #[cfg(unix)]
+    #[cfg(target_os = "linux")]
     #[test]
     fn special_files_are_written_in_place_and_links_through() {
         let dir = scratch("special");
         // A copy of /dev/null's kind of file: a FIFO with a reader.
         let fifo = dir.join("pipe");
-        let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
-        // SAFETY: a valid NUL-terminated path.
-        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+        rustix::fs::mkfifoat(
+            rustix::fs::CWD,
+            &fifo,
+            rustix::fs::Mode::RUSR | rustix::fs::Mode::WUSR,
+        )
+        .unwrap();
         let reader = {
             let fifo = fifo.clone();
             std::thread::spawn(move || fs::read(fifo).unwrap())

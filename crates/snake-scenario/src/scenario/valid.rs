@@ -4,12 +4,13 @@ use super::*;
 
 /// A [`Scenario`] that passed [`Scenario::validate`]: the only input from
 /// which a model ([`ValidScenario::build_model`]) or a simulation
-/// ([`crate::Simulation::from_scenario`]) is built. Its fields can no longer
+/// ([`FromScenario::from_scenario`](crate::FromScenario::from_scenario)) is built. Its fields can no longer
 /// change (they are private; read them through `Deref`), so building from
 /// it cannot meet an out-of-range value.
 ///
 /// ```
-/// use snake_core::{Scenario, Simulation};
+/// use snake_core::Simulation;
+/// use snake_scenario::Scenario;
 ///
 /// let valid = Scenario::paper().into_valid("paper").unwrap();
 /// assert_eq!(valid.robot.links, 5); // fields read through Deref

@@ -3,7 +3,7 @@
 
 use super::*;
 
-use crate::guidance::{
+use snake_core::guidance::{
     Guidance, GuidanceError, DEFAULT_HEADING_GAIN, DEFAULT_INTEGRAL_GAIN, DEFAULT_MAX_OFFSET_DEG,
 };
 

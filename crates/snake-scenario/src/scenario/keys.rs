@@ -10,7 +10,7 @@
 //! when a key of [`KEYS`] has no entry here. Adding a key is one entry:
 //!
 //! ```
-//! use snake_core::scenario::{key_doc, Allowed};
+//! use snake_scenario::{key_doc, Allowed};
 //!
 //! let links = key_doc("robot.links").unwrap();
 //! assert_eq!(links.allowed, Allowed::Integer { min: 2, max: Some(10_000) });
@@ -479,7 +479,7 @@ mod tests {
         for key in KEYS {
             assert!(
                 documented.contains(key),
-                "scenario key `{key}` has no entry in KEY_DOCS (crates/snake-core/src/scenario/keys.rs): add one with its meaning, unit and range"
+                "scenario key `{key}` has no entry in KEY_DOCS (crates/snake-scenario/src/scenario/keys.rs): add one with its meaning, unit and range"
             );
         }
         assert_eq!(

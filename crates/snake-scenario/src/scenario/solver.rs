@@ -1,7 +1,7 @@
 //! `[solver]`: integrator tolerances, limits and the formulation.
 
 use super::*;
-use crate::integrate::Method;
+use snake_core::integrate::Method;
 
 /// `[solver]`: integrator tolerances and limits.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -23,13 +23,13 @@ pub struct SolverSection {
     pub step_controller: StepControllerName,
     /// Formulation of the dynamics: `"reduced"` (dense n×n), `"banded"`
     /// (O(n)) or `"auto"` (default: banded from
-    /// [`crate::dynamics::AUTO_BANDED_FROM_LINKS`] links on).
+    /// [`snake_core::dynamics::AUTO_BANDED_FROM_LINKS`] links on).
     pub dynamics: DynamicsName,
     /// Integration method: `"dopri5"` (default, explicit Dormand–Prince
     /// 5(4)), `"stiff"` (the L-stable Rosenbrock method Rodas5P, also
     /// accepted by its name `"rodas5p"`) or `"auto"` (Dormand–Prince,
     /// switching to Rodas5P while the run is stiff; see
-    /// [`crate::integrate::Method::Auto`]).
+    /// [`snake_core::integrate::Method::Auto`]).
     pub method: MethodName,
 }
 

@@ -13,11 +13,20 @@ pub enum AppliedTo {
     Joints,
 }
 
+/// [`GaitKind`]'s names in a scenario (the core has no serde).
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "GaitKind", rename_all = "snake_case")]
+enum GaitKindName {
+    LateralUndulation,
+    EelLike,
+}
+
 /// `[gait]`: the reference joint motion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GaitSection {
     /// Gait: `"lateral_undulation"` (default) or `"eel_like"`.
+    #[serde(with = "GaitKindName")]
     pub kind: GaitKind,
     /// `"links"` (paper) or `"joints"` (Liljebäck).
     pub applied_to: AppliedTo,

@@ -5,8 +5,8 @@
 
 use std::io::{self, Write};
 
-use crate::display::Compact;
-use crate::dynamics::{Observation, SnakeModel};
+use snake_core::display::Compact;
+use snake_core::dynamics::{Observation, SnakeModel};
 
 /// The guidance columns a table has after `power`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -78,7 +78,7 @@ pub fn column_names_with(links: usize, guidance: GuidanceColumns) -> Vec<String>
 ///
 /// # Panics
 /// If the 9n + 5 names do not fit in memory: `links` is a robot's link
-/// count (at most [`crate::scenario::MAX_LINKS`] in a scenario); check a
+/// count (at most `snake_scenario::MAX_LINKS` in a scenario); check a
 /// count from a user against that first.
 pub fn column_names(links: usize) -> Vec<String> {
     let mut names: Vec<String> = ["t", "px", "py", "vx", "vy", "vt", "heading"]
@@ -617,9 +617,21 @@ fn copy_short(to: &mut [u8], text: &[u8]) {
     }
 }
 
-impl Observation {
+/// A sample as a row of the table (the core's [`Observation`] has no
+/// notion of the table's column order; this crate does).
+pub trait TableRow {
     /// The row's values in the order of [`column_names`].
-    pub fn row_values(&self) -> impl Iterator<Item = f64> + '_ {
+    fn row_values(&self) -> impl Iterator<Item = f64> + '_;
+
+    /// Appends the row's values (in the order of [`column_names`]) to a
+    /// row-major table.
+    fn append_row(&self, table: &mut Vec<f64>) {
+        table.extend(self.row_values());
+    }
+}
+
+impl TableRow for Observation {
+    fn row_values(&self) -> impl Iterator<Item = f64> + '_ {
         [
             self.t,
             self.px,
@@ -638,37 +650,31 @@ impl Observation {
         .chain(self.x.iter().copied())
         .chain(self.y.iter().copied())
         .chain(std::iter::once(self.power))
-        .chain(self.guidance_values())
+        .chain(guidance_values(self))
     }
+}
 
-    /// The guidance columns' values (see [`GuidanceColumns`]): none
-    /// without guidance.
-    fn guidance_values(&self) -> impl Iterator<Item = f64> {
-        let (values, count) = match self.guidance {
-            None => ([0.0; 5], 0),
-            Some(g) => (
-                [
-                    g.offset,
-                    g.heading_ref,
-                    g.cross_track_error,
-                    g.segment as f64,
-                    self.integral_state.unwrap_or(0.0),
-                ],
-                match (self.guidance_path, self.integral_state) {
-                    (true, Some(_)) => 5,
-                    (true, None) => 4,
-                    _ => 2,
-                },
-            ),
-        };
-        values.into_iter().take(count)
-    }
-
-    /// Appends the row's values (in the order of [`column_names`]) to a
-    /// row-major table.
-    pub fn append_row(&self, table: &mut Vec<f64>) {
-        table.extend(self.row_values());
-    }
+/// The guidance columns' values of `o` (see [`GuidanceColumns`]): none
+/// without guidance.
+fn guidance_values(o: &Observation) -> impl Iterator<Item = f64> {
+    let (values, count) = match o.guidance {
+        None => ([0.0; 5], 0),
+        Some(g) => (
+            [
+                g.offset,
+                g.heading_ref,
+                g.cross_track_error,
+                g.segment as f64,
+                o.integral_state.unwrap_or(0.0),
+            ],
+            match (o.guidance_path, o.integral_state) {
+                (true, Some(_)) => 5,
+                (true, None) => 4,
+                _ => 2,
+            },
+        ),
+    };
+    values.into_iter().take(count)
 }
 
 #[cfg(test)]
@@ -848,35 +854,6 @@ mod tests {
         let e = csv.write_row(&row).unwrap_err();
         assert!(e.to_string().contains("column `u_2` at t = 0.5 s"), "{e}");
         assert_eq!(csv.finish().unwrap(), b"t,u_2\n0.5,0.5\n");
-    }
-
-    /// The size estimate is within 10 % of the paper run's real CSV (and
-    /// of a selection of it): the warning before a large output is honest.
-    #[test]
-    fn the_size_estimate_is_close_to_a_real_csv() {
-        let scenario = crate::Scenario::paper();
-        let mut sim =
-            crate::Simulation::from_scenario(&scenario.to_valid("paper").unwrap()).unwrap();
-        let mut samples = Vec::new();
-        sim.run(&scenario.output_times(), None, &mut samples)
-            .unwrap();
-        assert_eq!(samples.len() as u64, scenario.output_times().len());
-        for list in [None, Some("px,py,theta_*,u_*,x_*,y_*")] {
-            let columns = match list {
-                None => ColumnSelection::all(5, GuidanceColumns::None),
-                Some(l) => ColumnSelection::parse(l, 5, GuidanceColumns::None).unwrap(),
-            };
-            let mut csv = CsvWriter::with_columns(Vec::new(), &columns).unwrap();
-            for o in &samples {
-                csv.write(o).unwrap();
-            }
-            let real = csv.finish().unwrap().len() as f64;
-            let estimate = estimated_csv_bytes(samples.len() as u64, columns.len()) as f64;
-            assert!(
-                (estimate / real - 1.0).abs() < 0.1,
-                "{list:?}: estimate {estimate}, real {real}"
-            );
-        }
     }
 
     /// The short copy equals a plain copy at every length it can be given.

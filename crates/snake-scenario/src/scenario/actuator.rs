@@ -4,7 +4,7 @@
 
 use super::*;
 
-use crate::actuator::{
+use snake_core::actuator::{
     Actuator, ActuatorError, JointStops, DEFAULT_STOP_DAMPING, DEFAULT_STOP_STIFFNESS,
 };
 
