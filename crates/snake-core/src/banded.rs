@@ -412,6 +412,16 @@ impl BandedWorkspace {
         let m = params.mass;
         let n = self.sin.len();
         let (friction, fx, fy) = (&loads.friction[..n], &loads.fx[..n], &loads.fy[..n]);
+        // The world has computed sin θ_i and cos θ_i at its evaluation:
+        // taken into the cache where its θ_i is this one (the same bits).
+        for i in 0..n {
+            let bits = theta[i].to_bits();
+            if loads.theta[i].to_bits() == bits {
+                self.sin[i] = loads.sin[i];
+                self.cos[i] = loads.cos[i];
+                self.angle_bits[i] = bits;
+            }
+        }
         let mut i = 0;
         self.velocities_and_forces(params, theta, rate, cm_velocity, |s, c, vx, vy| {
             let (a, b) = friction[i].force(m, s, c, vx, vy);

@@ -1368,9 +1368,15 @@ impl SnakeModel {
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
         let sc = &mut self.scratch;
+        let loads = self.world.as_deref().map(World::loads);
 
         for i in 0..n {
-            let (s, c) = theta[i].sin_cos();
+            // In a world, the sines and cosines its evaluation at this
+            // state computed (the same bits).
+            let (s, c) = match loads {
+                Some(w) if w.theta[i].to_bits() == theta[i].to_bits() => (w.sin[i], w.cos[i]),
+                _ => theta[i].sin_cos(),
+            };
             sc.sin[i] = s;
             sc.cos[i] = c;
             sc.sin_rate[i] = s * rate[i];
@@ -1386,7 +1392,6 @@ impl SnakeModel {
         sc.link_vy.gemv(-l, kt, &sc.cos_rate, 1.0);
         // Friction forces on every link.
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
-        let loads = self.world.as_deref().map(World::loads);
         for i in 0..n {
             let (fx, fy) = match loads {
                 Some(loads) => {

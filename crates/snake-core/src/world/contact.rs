@@ -129,6 +129,12 @@ fn closest_point(link: &LinkState, l: f64, c: [f64; 2]) -> ([f64; 2], [f64; 2], 
     (q, dv, dv[0] * dv[0] + dv[1] * dv[1])
 }
 
+/// |q − c|² for the closest point q on the link's axis to `c` (m²).
+#[inline]
+pub fn axis_distance_sq(link: &LinkState, l: f64, c: [f64; 2]) -> f64 {
+    closest_point(link, l, c).2
+}
+
 #[inline]
 fn finish_peg(
     link: &LinkState,

@@ -92,7 +92,28 @@ impl Grid {
     /// segment from `a` to `b` (each once): those in the cells that the
     /// segment's box, widened by r + R_max, overlaps. No allocation.
     #[inline]
-    pub fn for_each_near(&self, a: [f64; 2], b: [f64; 2], mut visit: impl FnMut(usize)) {
+    pub fn for_each_near(&self, a: [f64; 2], b: [f64; 2], visit: impl FnMut(usize)) {
+        self.visit_box(a, b, self.reach, visit);
+    }
+
+    /// [`for_each_near`](Self::for_each_near) with the box widened by
+    /// `extra` (m, ≥ 0) more: every obstacle whose distance from the
+    /// segment is below r + R_max + `extra`, and others, each once, in the
+    /// same global order as [`for_each_near`](Self::for_each_near) (row by
+    /// row of cells, cell by cell, then the cell's order).
+    #[inline]
+    pub fn for_each_near_within(
+        &self,
+        a: [f64; 2],
+        b: [f64; 2],
+        extra: f64,
+        visit: impl FnMut(usize),
+    ) {
+        self.visit_box(a, b, self.reach + extra, visit);
+    }
+
+    #[inline]
+    fn visit_box(&self, a: [f64; 2], b: [f64; 2], widen: f64, mut visit: impl FnMut(usize)) {
         if self.items.is_empty() {
             return;
         }
@@ -100,8 +121,8 @@ impl Grid {
         // coordinate the truncating cast is the floor, so no `floor` call
         // (a library call on the baseline x86-64 target) in the query.
         let cell_range = |lo: f64, hi: f64, origin: f64, count: usize| {
-            let lo = (lo - self.reach - origin) / self.cell;
-            let hi = (hi + self.reach - origin) / self.cell;
+            let lo = (lo - widen - origin) / self.cell;
+            let hi = (hi + widen - origin) / self.cell;
             if !(hi >= 0.0 && lo < count as f64) {
                 // Beside the grid, or NaN.
                 return None;

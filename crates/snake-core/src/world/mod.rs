@@ -20,12 +20,14 @@
 
 pub mod contact;
 pub mod grid;
+mod neighbours;
 
 pub use contact::{ContactForce, ContactLaw, LinkState};
 
 use crate::friction::Friction;
 use crate::robot::RobotParams;
 use grid::Grid;
+use neighbours::Neighbours;
 
 /// A circular obstacle (peg).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,6 +166,26 @@ pub struct LinkLoads {
     pub fy: Vec<f64>,
     /// Extra torque about each link's CM (N·m).
     pub torque: Vec<f64>,
+    /// The link angles θ_i of the evaluation (rad).
+    pub theta: Vec<f64>,
+    /// sin θ_i at the evaluation: the dynamics take them from here rather
+    /// than computing them again (the same bits).
+    pub sin: Vec<f64>,
+    /// cos θ_i at the evaluation.
+    pub cos: Vec<f64>,
+}
+
+impl LinkLoads {
+    /// Copies the first `n` links' entries of `other`.
+    fn copy_from(&mut self, other: &LinkLoads, n: usize) {
+        self.friction[..n].copy_from_slice(&other.friction[..n]);
+        self.fx[..n].copy_from_slice(&other.fx[..n]);
+        self.fy[..n].copy_from_slice(&other.fy[..n]);
+        self.torque[..n].copy_from_slice(&other.torque[..n]);
+        self.theta[..n].copy_from_slice(&other.theta[..n]);
+        self.sin[..n].copy_from_slice(&other.sin[..n]);
+        self.cos[..n].copy_from_slice(&other.cos[..n]);
+    }
 }
 
 /// Everything [`World::evaluate`] leaves behind at one state, with the
@@ -250,11 +272,16 @@ pub struct World {
     centers: Vec<[f64; 2]>,
     radii: Vec<f64>,
     grid: Grid,
+    /// The per-link candidate lists over the grid.
+    neighbours: Neighbours,
     /// Index 0: `[friction]`; k + 1: patch k; each with the normal load
     /// m·g·cos σ.
     frictions: Vec<Friction>,
     half_length: f64,
     links: Vec<LinkState>,
+    /// The bits of the θ_i whose sines and cosines `links` holds: they are
+    /// computed again only for the angles that changed.
+    angle_bits: Vec<u64>,
     /// n zeros (the rates of a position-only evaluation).
     zeros: Vec<f64>,
     loads: LinkLoads,
@@ -270,6 +297,15 @@ pub struct World {
     memo: Vec<Evaluation>,
     /// The slot the next new evaluation goes to.
     memo_next: usize,
+}
+
+/// The skin s of the candidate lists (m): a tenth of the reach
+/// l + r + R_max of a link. A larger skin keeps a list longer but with
+/// more pegs in it; on `configs/peg_lattice.toml` a tenth and a quarter
+/// cost the same to within the noise (docs/performance.md, "World").
+fn neighbour_skin(l: f64, r: f64, radii: &[f64]) -> f64 {
+    let r_max = radii.iter().copied().fold(0.0, f64::max);
+    0.1 * (l + r + r_max)
 }
 
 /// The friction model with its Coulomb normal load scaled by cos σ.
@@ -291,6 +327,10 @@ impl World {
         let centers: Vec<[f64; 2]> = spec.obstacles.iter().map(|o| o.center).collect();
         let radii: Vec<f64> = spec.obstacles.iter().map(|o| o.radius).collect();
         let grid = Grid::new(&centers, &radii, params.half_length, spec.link_radius);
+        let neighbours = Neighbours::new(
+            n,
+            neighbour_skin(params.half_length, spec.link_radius, &radii),
+        );
         let walls = spec
             .walls
             .iter()
@@ -316,6 +356,9 @@ impl World {
             fx: vec![0.0; n],
             fy: vec![0.0; n],
             torque: vec![0.0; n],
+            theta: vec![0.0; n],
+            sin: vec![0.0; n],
+            cos: vec![1.0; n],
         };
         let slot = Evaluation {
             valid: false,
@@ -335,9 +378,12 @@ impl World {
             centers,
             radii,
             grid,
+            neighbours,
             frictions,
             half_length: params.half_length,
             links: vec![still; n],
+            // sin 0 = 0 and cos 0 = 1 exactly: the cache starts consistent.
+            angle_bits: vec![0.0f64.to_bits(); n],
             zeros: vec![0.0; n],
             loads,
             normal_sum: vec![0.0; n],
@@ -390,6 +436,12 @@ impl World {
         self.contact_power
     }
 
+    /// How many per-link candidate lists have been built so far (each a
+    /// grid query; see [`World::evaluate`]'s cost model).
+    pub fn candidate_list_rebuilds(&self) -> u64 {
+        self.neighbours.rebuilds()
+    }
+
     /// Whether anything touched at the last evaluation.
     pub fn touching(&self) -> bool {
         self.touching
@@ -412,11 +464,18 @@ impl World {
         let n = theta.len();
         let l = self.half_length;
         let links = &mut self.links[..n];
+        let angle_bits = &mut self.angle_bits[..n];
         let (mut rx, mut ry, mut wx, mut wy) = (0.0, 0.0, 0.0, 0.0);
         let (mut sum_r, mut sum_v) = ([0.0; 2], [0.0; 2]);
         let (mut prev_s, mut prev_c, mut prev_w) = (0.0, 0.0, 0.0);
         for i in 0..n {
-            let (s, c) = theta[i].sin_cos();
+            let bits = theta[i].to_bits();
+            let (s, c) = if bits == angle_bits[i] {
+                (links[i].sin, links[i].cos)
+            } else {
+                angle_bits[i] = bits;
+                theta[i].sin_cos()
+            };
             let w = rate[i];
             if i > 0 {
                 rx += l * (prev_c + c);
@@ -484,10 +543,7 @@ impl World {
             .iter()
             .find(|e| e.matches(mass, theta, rate, cm, cm_velocity))
         {
-            self.loads.friction[..n].copy_from_slice(&slot.loads.friction[..n]);
-            self.loads.fx[..n].copy_from_slice(&slot.loads.fx[..n]);
-            self.loads.fy[..n].copy_from_slice(&slot.loads.fy[..n]);
-            self.loads.torque[..n].copy_from_slice(&slot.loads.torque[..n]);
+            self.loads.copy_from(&slot.loads, n);
             self.normal_sum[..n].copy_from_slice(&slot.normal_sum[..n]);
             self.max_penetration = slot.max_penetration;
             self.contact_power = slot.contact_power;
@@ -506,10 +562,7 @@ impl World {
         slot.mass = mass;
         slot.cm = cm;
         slot.cm_velocity = cm_velocity;
-        slot.loads.friction[..n].copy_from_slice(&self.loads.friction[..n]);
-        slot.loads.fx[..n].copy_from_slice(&self.loads.fx[..n]);
-        slot.loads.fy[..n].copy_from_slice(&self.loads.fy[..n]);
-        slot.loads.torque[..n].copy_from_slice(&self.loads.torque[..n]);
+        slot.loads.copy_from(&self.loads, n);
         slot.normal_sum[..n].copy_from_slice(&self.normal_sum[..n]);
         slot.max_penetration = self.max_penetration;
         slot.contact_power = self.contact_power;
@@ -529,6 +582,11 @@ impl World {
     ) {
         let n = theta.len();
         self.kinematics(theta, rate, cm, cm_velocity);
+        for (i, link) in self.links[..n].iter().enumerate() {
+            self.loads.theta[i] = theta[i];
+            self.loads.sin[i] = link.sin;
+            self.loads.cos[i] = link.cos;
+        }
         let (gx, gy) = self.gravity_force(params.mass);
         let l = self.half_length;
         let World {
@@ -537,6 +595,7 @@ impl World {
             centers,
             radii,
             grid,
+            neighbours,
             frictions,
             links,
             loads,
@@ -573,7 +632,7 @@ impl World {
             if !centers.is_empty() {
                 let a = [link.x - l * link.cos, link.y - l * link.sin];
                 let b = [link.x + l * link.cos, link.y + l * link.sin];
-                grid.for_each_near(a, b, |o| {
+                neighbours.for_each_candidate(i, &link, l, r, a, b, grid, centers, radii, |o| {
                     if let Some(c) = contact::peg_force(law, &link, l, r, centers[o], radii[o]) {
                         add(c, Touching::Obstacle(o));
                     }
@@ -804,6 +863,93 @@ mod tests {
             (w.loads().clone(), w.normal_force_sums().to_vec()),
             fresh(other)
         );
+    }
+
+    /// The per-link candidate lists (a Verlet list with a skin) find
+    /// exactly the pegs the full grid query finds within reach: on a
+    /// random walk of the snake through a dense staggered lattice (small
+    /// moves that reuse the lists, jumps that rebuild them), the loads
+    /// with the lists equal those without bit for bit, and both equal
+    /// an all-pairs sum over every peg to rounding.
+    #[test]
+    fn the_candidate_lists_find_the_pegs_the_full_query_finds() {
+        let params = RobotParams::PAPER;
+        let n = params.links;
+        let mut s = spec();
+        s.contact.friction = 0.3;
+        for a in 0..40 {
+            for b in 0..20 {
+                let shift = if b % 2 == 1 { 0.15 } else { 0.0 };
+                s.obstacles.push(Obstacle {
+                    center: [-3.0 + 0.3 * a as f64 + shift, -3.0 + 0.3 * b as f64],
+                    radius: 0.05 + 0.01 * ((a * 7 + b * 3) % 4) as f64,
+                });
+            }
+        }
+        let mut listed = World::new(s.clone(), &params, Friction::PAPER);
+        let mut plain = World::new(s.clone(), &params, Friction::PAPER);
+        plain.neighbours.set_enabled(false);
+        let mut seed = 99u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut theta = vec![0.0; n];
+        let mut rate = vec![0.0; n];
+        let (mut cm, mut v) = ((0.0, 0.0), (0.0, 0.0));
+        let (mut evaluations, mut contacts) = (0u64, 0usize);
+        for step in 0..4000 {
+            let jump = step % 200 == 0;
+            let size = if jump { 1.0 } else { 0.004 };
+            cm = (
+                (cm.0 + 4.0 * size * rnd()).clamp(-2.5, 8.0),
+                (cm.1 + 4.0 * size * rnd()).clamp(-2.5, 2.5),
+            );
+            for i in 0..n {
+                theta[i] += 3.0 * size * rnd();
+                rate[i] = 4.0 * rnd();
+            }
+            v = (v.0 + rnd(), v.1 + rnd());
+            listed.evaluate(&params, &theta, &rate, cm, v);
+            plain.evaluate(&params, &theta, &rate, cm, v);
+            evaluations += 1;
+            assert_eq!(listed.loads(), plain.loads(), "step {step}");
+            assert_eq!(listed.normal_force_sums(), plain.normal_force_sums());
+            assert_eq!(listed.max_penetration(), plain.max_penetration());
+            assert_eq!(listed.contact_power(), plain.contact_power());
+            // All pairs, at the same link states.
+            let (l, r) = (params.half_length, s.link_radius);
+            for (i, link) in listed.links[..n].iter().enumerate() {
+                let (mut fx, mut fy, mut tq) = (0.0, 0.0, 0.0);
+                for o in &s.obstacles {
+                    if let Some(c) = contact::peg_force(&s.contact, link, l, r, o.center, o.radius)
+                    {
+                        fx += c.force[0];
+                        fy += c.force[1];
+                        tq += c.torque;
+                        contacts += 1;
+                    }
+                }
+                let loads = listed.loads();
+                let scale = 1.0 + fx.abs() + fy.abs() + tq.abs();
+                assert!(
+                    (loads.fx[i] - fx).abs() <= 1e-12 * scale,
+                    "step {step} link {i}"
+                );
+                assert!((loads.fy[i] - fy).abs() <= 1e-12 * scale);
+                assert!((loads.torque[i] - tq).abs() <= 1e-12 * scale);
+            }
+        }
+        // The lists were reused (most evaluations built none) and rebuilt,
+        // and the walk touched pegs often.
+        let rebuilds = listed.candidate_list_rebuilds();
+        assert!(
+            rebuilds > 100 && rebuilds < evaluations * n as u64 / 4,
+            "{rebuilds}"
+        );
+        assert!(contacts > 1000, "{contacts}");
     }
 
     /// On a slope the Coulomb normal load is m g cos σ and every link feels
