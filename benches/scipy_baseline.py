@@ -60,6 +60,11 @@ class Snake:
         self.phase = np.arange(n) * p["beta"]
         self.nfev = 0
 
+    def loads(self, theta, s, c, dtheta, x, Xd, Yd):
+        """Extra (fx, fy, τ) per link from the world: none on the paper's
+        empty floor."""
+        return None
+
     def rhs(self, t, x):
         self.nfev += 1
         p, n = self.p, self.n
@@ -76,6 +81,11 @@ class Snake:
         fx = -((ct * c**2 + cn * s**2) * Xd + (ct - cn) * s * c * Yd)
         fy = -((ct - cn) * s * c * Xd + (ct * s**2 + cn * c**2) * Yd)
         tau = -cn * J * dtheta
+        extra = self.loads(theta, s, c, dtheta, x, Xd, Yd)
+        if extra is not None:
+            # A world's forces at the CMs and torques about them
+            # (benches/world_scipy.py), added to f_R and τ_R.
+            fx, fy, tau = fx + extra[0], fy + extra[1], tau + extra[2]
 
         # Gait: θ_ref,i = α sin(ωt + (i−1)β) + γ; φ_ref = Dθ_ref. PD control.
         theta_ref = p["alpha"] * np.sin(p["omega"] * t + self.phase) + p["gamma"]
