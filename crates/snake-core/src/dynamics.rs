@@ -890,8 +890,15 @@ impl SnakeModel {
     /// Fills φ, φ̇, φ_ref, φ̇_ref (and φ̈_ref) and u in the scratch space: the
     /// controller's torques, or for feedback linearisation the torques that
     /// realise its commanded accelerations, then the torque limit.
+    ///
+    /// The world is evaluated here only for feedback linearisation (whose
+    /// torques see its loads); the right-hand side and
+    /// [`observe`](Self::observe) evaluate it themselves, so that the
+    /// metrics' torques at their quadrature points do not.
     fn compute_torques(&mut self, t: f64, state: &[f64]) {
-        self.evaluate_world(state);
+        if self.controller.is_model_based() {
+            self.evaluate_world(state);
+        }
         let layout = self.layout();
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
@@ -1096,6 +1103,7 @@ impl SnakeModel {
     /// Everything a CSV row holds, at (t, state).
     pub fn observe(&mut self, t: f64, state: &[f64], out: &mut Observation) {
         let layout = self.layout();
+        self.evaluate_world(state);
         self.compute_torques(t, state);
         out.t = t;
         out.px = state[layout.px()];
@@ -1162,6 +1170,10 @@ impl OdeSystem for SnakeModel {
             // running integrator): reported as a non-finite derivative.
             dydt.fill(f64::NAN);
             return;
+        }
+        if !self.controller.is_model_based() {
+            // (Feedback linearisation's torques have evaluated it.)
+            self.evaluate_world(state);
         }
         self.compute_torques(t, state);
         match self.formulation {
