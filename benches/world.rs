@@ -4,7 +4,7 @@
 //! 0.01 s on the dense output, metrics), then the ratios:
 //!
 //! * `configs/peg_lattice.toml` (60 s, 5 links, isotropic ground, a
-//!   staggered lattice of 6,762 pegs) against the same scenario without
+//!   staggered lattice of 6,741 pegs) against the same scenario without
 //!   the lattice (target ≤ 3×);
 //! * 10 pegs beside the start against the same 10 plus 10,000 pegs 100 m
 //!   away (the broad phase: target ≤ 1.5×; the trajectories are the same,
@@ -88,7 +88,7 @@ fn main() {
     let mut auto = lattice.clone();
     auto.solver.method = MethodName::Auto;
     let cases = [
-        ("peg lattice (6,762 pegs)", &lattice),
+        ("peg lattice", &lattice),
         ("flat, no pegs", &flat),
         ("10 pegs", &near),
         ("10 + 10,000 far pegs", &far),

@@ -20,7 +20,7 @@ Two parts, both printed as `key value` lines:
   the best of --repeat runs; scipy's one run), and their ratio;
 * check: both sides at rtol 1e-10, atol 1e-12 over the first --check
   seconds (the lattice run is chaotic over 60 s: at rtol 1e-3 and 1e-10
-  our own final CMs differ by 0.5 m, so the end of the long run is no
+  our own final CMs are 1.8 m apart, so the end of the long run is no
   test), and the distance between their final CMs, which must be below
   --tolerance (default 1e-6 m, that of the issue's hidden references).
 

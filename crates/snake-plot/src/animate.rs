@@ -105,6 +105,10 @@ pub struct Scene<'a> {
     pub time: Option<f64>,
     /// A second line under the time stamp (e.g. "4× real time").
     pub note: Option<&'a str>,
+    /// The world drawn under everything else, as in `snake-cli plot
+    /// run`: friction patches tinted, walls, pegs to scale; `None` for
+    /// the empty floor.
+    pub world: Option<&'a snake_core::world::WorldSpec>,
 }
 
 /// The largest 1, 2 or 5 × 10^k not above `v`.
@@ -163,6 +167,9 @@ pub fn draw_frame(
     while gy <= wy1 {
         root.draw(&PathElement::new(vec![px(wx0, gy), px(wx1, gy)], grid))?;
         gy += bar;
+    }
+    if let Some(world) = scene.world {
+        draw_world_in_frame(&root, world, (wx0, wx1, wy0, wy1), &px, view.scale)?;
     }
     if let Some(points) = scene.waypoints {
         let line: Vec<(i32, i32)> = points.iter().map(|p| px(p[0], p[1])).collect();
@@ -430,10 +437,12 @@ pub fn animate(
     let target = Target::open(out, format)?;
     let data = simulate(&scenario, None, cancel)?;
     let waypoints = waypoints(&scenario).map(<[[f64; 2]]>::to_vec);
+    let world = scenario.world_spec();
     let report = write_frames(
         &data.obs,
         scenario.robot.half_length,
         waypoints.as_deref(),
+        world.as_ref(),
         opts,
         target,
         cancel,
@@ -480,10 +489,12 @@ pub fn animate_csv(
     check_frames(opts, opts.end.unwrap_or(last).min(last))?;
     let target = Target::open(out, format)?;
     let waypoints = scenario.and_then(waypoints).map(<[[f64; 2]]>::to_vec);
+    let world = scenario.and_then(Scenario::world_spec);
     write_frames(
         &obs,
         half_length,
         waypoints.as_deref(),
+        world.as_ref(),
         opts,
         target,
         cancel,
@@ -722,6 +733,7 @@ fn write_frames(
     obs: &[Observation],
     half_length: f64,
     waypoints: Option<&[[f64; 2]]>,
+    world: Option<&snake_core::world::WorldSpec>,
     opts: &AnimateOptions,
     target: Target,
     cancel: &AtomicBool,
@@ -760,6 +772,7 @@ fn write_frames(
                 waypoints,
                 time: Some(o.t),
                 note: Some(&note),
+                world,
             };
             draw_frame(rgb, w, h, &view, &pose, &scene)
                 .map_err(|e| Failure::runtime(format!("cannot draw frame {k}: {}", e.0)))

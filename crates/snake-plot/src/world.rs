@@ -6,7 +6,7 @@
 use super::*;
 
 /// Pegs: light grey, outlined.
-const PEG_FILL: RGBColor = RGBColor(190, 190, 190);
+pub(crate) const PEG_FILL: RGBColor = RGBColor(190, 190, 190);
 const PEG_EDGE: RGBColor = RGBColor(90, 90, 90);
 /// The solid side of a wall: hatched-looking grey.
 const WALL_FILL: RGBColor = RGBColor(120, 120, 120);
@@ -39,6 +39,18 @@ fn half_plane(point: [f64; 2], normal: [f64; 2]) -> Vec<(f64, f64)> {
     clip_by(&square, |p| {
         (p.0 - point[0]) * normal[0] + (p.1 - point[1]) * normal[1]
     })
+}
+
+/// A patch's region as a polygon (m; a half plane cut from a huge square).
+fn region_outline(region: &snake_core::world::Region) -> Vec<(f64, f64)> {
+    use snake_core::world::Region;
+    match *region {
+        Region::Rectangle { x, y } => {
+            vec![(x[0], y[0]), (x[1], y[0]), (x[1], y[1]), (x[0], y[1])]
+        }
+        Region::Circle { center, radius } => circle(center, radius),
+        Region::HalfPlane { point, normal } => half_plane(point, normal),
+    }
 }
 
 /// A patch's friction keys, as the note shows them ("coulomb, μt 0.02").
@@ -84,15 +96,8 @@ pub(crate) fn put_world_under(panel: &mut Panel, s: &Scenario) {
     let mut shapes = Vec::new();
     let mut legend = Vec::new();
     for (k, (p, entry)) in world.patches.iter().zip(&s.terrain.patch).enumerate() {
-        use snake_core::world::Region;
         let tint = PATCH_TINTS[k % PATCH_TINTS.len()];
-        let points = match p.region {
-            Region::Rectangle { x, y } => {
-                vec![(x[0], y[0]), (x[1], y[0]), (x[1], y[1]), (x[0], y[1])]
-            }
-            Region::Circle { center, radius } => circle(center, radius),
-            Region::HalfPlane { point, normal } => half_plane(point, normal),
-        };
+        let points = region_outline(&p.region);
         shapes.push(Shape {
             points,
             fill: tint.mix(0.45),
@@ -172,6 +177,69 @@ pub(crate) fn put_world_under(panel: &mut Panel, s: &Scenario) {
             None => extra,
         });
     }
+}
+
+/// Draws `world` into an animation frame ([`crate::animate::draw_frame`])
+/// as the run figures show it ([`put_world_under`]): patches tinted, the
+/// solid side of each wall grey, pegs to scale; only what the view's box
+/// `[x0, x1] × [y0, y1]` (m) shows. `px` maps metres to pixels and
+/// `scale` is pixels per metre.
+pub(crate) fn draw_world_in_frame<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    world: &snake_core::world::WorldSpec,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+    px: &impl Fn(f64, f64) -> (i32, i32),
+    scale: f64,
+) -> Result<(), PlotError>
+where
+    DB::ErrorType: 'static,
+{
+    let polygon = |points: Vec<(f64, f64)>| -> Vec<(i32, i32)> {
+        // A little beyond the view, so that no edge of the clip shows.
+        let (mx, my) = (0.05 * (x1 - x0), 0.05 * (y1 - y0));
+        clip_to_box(&points, x0 - mx, x1 + mx, y0 - my, y1 + my)
+            .into_iter()
+            .map(|(x, y)| px(x, y))
+            .collect()
+    };
+    // A filled polygon with its outline (nothing if clipped away).
+    let outlined = |shape: Vec<(i32, i32)>, fill: RGBAColor, edge: RGBColor| {
+        if shape.len() < 3 {
+            return Ok::<(), PlotError>(());
+        }
+        root.draw(&Polygon::new(shape.clone(), fill.filled()))?;
+        let mut ring = shape;
+        ring.push(ring[0]);
+        root.draw(&PathElement::new(
+            ring,
+            ShapeStyle::from(&edge).stroke_width(1),
+        ))?;
+        Ok(())
+    };
+    for (k, p) in world.patches.iter().enumerate() {
+        let tint = PATCH_TINTS[k % PATCH_TINTS.len()];
+        outlined(polygon(region_outline(&p.region)), tint.mix(0.45), tint)?;
+    }
+    for w in &world.walls {
+        let len = w.normal[0].hypot(w.normal[1]);
+        // The solid side is where the normal points away from.
+        let solid = half_plane(w.point, [-w.normal[0] / len, -w.normal[1] / len]);
+        outlined(polygon(solid), WALL_FILL.mix(0.55), BLACK)?;
+    }
+    for o in &world.obstacles {
+        let (c, r) = (o.center, o.radius);
+        if c[0] + r < x0 || c[0] - r > x1 || c[1] + r < y0 || c[1] - r > y1 {
+            continue;
+        }
+        let radius = (r * scale).round().max(1.0) as u32;
+        root.draw(&Circle::new(px(c[0], c[1]), radius, PEG_FILL.filled()))?;
+        root.draw(&Circle::new(
+            px(c[0], c[1]),
+            radius,
+            ShapeStyle::from(&PEG_EDGE).stroke_width(1),
+        ))?;
+    }
+    Ok(())
 }
 
 fn tint_name(k: usize) -> &'static str {

@@ -8,14 +8,18 @@ use pyo3::prelude::*;
 use snake_core::banded::chain_link_positions;
 use snake_plot::animate::{draw_frame, Pose, Scene, View};
 
+use crate::scenario::PyScenario;
+
 /// Draws the snake of `state` (θ_1..θ_n, px, py, θ̇_1..θ̇_n, ṗx, ṗy, the
 /// layout of `Simulator.state`) with links of half length `half_length`
 /// (m), its CM `trail` [(x, y), …] (m), the `waypoints` [[x, y], …] (m) of
 /// a path and a time stamp `time` (s), in a `width`×`height` image centred
-/// on the CM showing `span` metres across the smaller side. Returns an
-/// array (height, width, 3) of uint8 RGB. Non-finite input is a ValueError.
+/// on the CM showing `span` metres across the smaller side, over the
+/// world of `scenario` (its pegs, walls and friction patches, as `snake-cli
+/// animate` and `plot run` draw them), if given. Returns an array
+/// (height, width, 3) of uint8 RGB. Non-finite input is a ValueError.
 #[pyfunction]
-#[pyo3(signature = (state, half_length, trail, waypoints=None, time=None, width=480, height=480, span=4.0, center=None))]
+#[pyo3(signature = (state, half_length, trail, waypoints=None, time=None, width=480, height=480, span=4.0, center=None, scenario=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn _render_frame<'py>(
     py: Python<'py>,
@@ -28,6 +32,7 @@ pub fn _render_frame<'py>(
     height: u32,
     span: f64,
     center: Option<(f64, f64)>,
+    scenario: Option<PyRef<'py, PyScenario>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     if state.len() < 8 || !state.len().is_multiple_of(2) {
         return Err(PyValueError::new_err(format!(
@@ -77,11 +82,13 @@ pub fn _render_frame<'py>(
         theta,
         half_length,
     };
+    let world = scenario.as_ref().and_then(|s| s.inner.world_spec());
     let scene = Scene {
         trail: &trail,
         waypoints: waypoints.as_deref(),
         time,
         note: None,
+        world: world.as_ref(),
     };
     let mut pixels = vec![0u8; width as usize * height as usize * 3];
     py.detach(|| draw_frame(&mut pixels, width, height, &view, &pose, &scene))

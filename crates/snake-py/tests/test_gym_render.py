@@ -119,3 +119,43 @@ def test_render_frame_refuses_non_finite_input():
         snake_rs._native._render_frame(state[:-1] + [math.nan], 0.14, [])
     with pytest.raises(ValueError, match="2n"):
         snake_rs._native._render_frame([0.0] * 7, 0.14, [])
+
+
+PEG = (190, 190, 190)
+
+
+def test_a_frame_draws_the_pegs_and_walls_under_the_camera():
+    """A peg 0.8 m beside the start and a wall 1.5 m below it are inside the
+    4.2-m view: the frame has the pegs' colour at the peg's centre, a
+    grey solid side below the wall's edge and the white floor above it;
+    without the world the same pixels are the floor's."""
+    peg, wall_y = (0.3, 0.8), -1.5
+    env = SnakeEnv(
+        render_mode="rgb_array",
+        obstacles=[{"center": peg, "radius": 0.1}],
+        walls=[{"point": (0.0, wall_y), "normal": (0.0, 1.0)}],
+    )
+    env.reset(seed=0)
+    frame = env.render()
+    n = 5
+    state = env.state
+    scale = 480 / max(3 * 2 * n * 0.14, 2.0)
+
+    def pixel(x, y):
+        col = 240 + (x - state[n]) * scale
+        row = 240 - (y - state[n + 1]) * scale
+        return tuple(frame[int(round(row)), int(round(col))])
+
+    assert pixel(*peg) == PEG
+    # 2 px inside the peg's rim as well, and the floor just outside it.
+    assert pixel(peg[0] + 0.1 - 2 / scale, peg[1]) == PEG
+    assert pixel(peg[0] + 0.1 + 4 / scale, peg[1]) != PEG
+    below = pixel(-1.3, wall_y - 0.2)
+    assert below[0] == below[1] == below[2] and 150 < below[0] < 230, below
+    assert pixel(-1.3, wall_y + 0.2) == (255, 255, 255)
+    plain = SnakeEnv(render_mode="rgb_array")
+    plain.reset(seed=0)
+    bare = plain.render()
+    row = int(round(240 - (peg[1] - state[n + 1]) * scale))
+    col = int(round(240 + (peg[0] - state[n]) * scale))
+    assert tuple(bare[row, col]) == (255, 255, 255)

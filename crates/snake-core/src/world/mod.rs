@@ -14,7 +14,13 @@
 //!   locates on its dense output (contact onset and end per link, patch
 //!   boundary crossings per link and patch).
 //! * A broad phase ([`grid::Grid`]) so that the contact cost does not grow
-//!   with obstacles far from the snake.
+//!   with obstacles far from the snake, and on top of it a candidate list
+//!   per link kept across evaluations (a Verlet list with a skin,
+//!   re-queried only when the link has moved more than the skin allows:
+//!   the pegs found are exactly the grid query's, so the forces are the
+//!   same bits).
+//! * The links' sines and cosines of each evaluation, in [`LinkLoads`],
+//!   so that the dynamics need not compute them again.
 //!
 //! Nothing is allocated after [`World::new`].
 

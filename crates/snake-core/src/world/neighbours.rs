@@ -108,8 +108,10 @@ impl Neighbours {
         let [ax, ay, bx, by] = self.anchor[i];
         let moved_a = (a[0] - ax) * (a[0] - ax) + (a[1] - ay) * (a[1] - ay);
         let moved_b = (b[0] - bx) * (b[0] - bx) + (b[1] - by) * (b[1] - by);
-        // NaN (never built, or a NaN state) rebuilds.
-        if !(moved_a.max(moved_b) < self.reuse_limit_sq) {
+        // NaN (never built, or a NaN state) rebuilds: `max` would drop a
+        // NaN, so each end is compared by itself.
+        let holds = moved_a < self.reuse_limit_sq && moved_b < self.reuse_limit_sq;
+        if !holds {
             self.rebuild(i, link, l, r, a, b, grid, centers, radii);
         }
         let len = self.len[i];

@@ -311,11 +311,13 @@ RENDER_TRAIL = 5000
 class _Renderer:
     """Frames of one snake, drawn by ``snake-cli animate``'s code
     (``snake_rs._render_frame``): the body to scale, its CM trail, the
-    path or the goal, a time stamp and a scale bar. The view follows the
+    path or the goal, the world (pegs, walls and friction patches, as
+    ``snake-cli plot run`` draws them), a time stamp and a scale bar. The view follows the
     CM and shows ``span`` metres across (three robot lengths, at least
     2 m)."""
 
     def __init__(self, scenario: Scenario, size: Tuple[int, int] = RENDER_SIZE) -> None:
+        self.scenario = scenario
         self.half_length = float(scenario["robot.half_length"])
         self.links = int(scenario["robot.links"])
         self.span = max(3.0 * 2.0 * self.links * self.half_length, 2.0)
@@ -341,7 +343,7 @@ class _Renderer:
         width, height = self.size
         return _native._render_frame(
             [float(v) for v in state], self.half_length, self.trail, marks, None if time is None else float(time),
-            width, height, self.span,
+            width, height, self.span, scenario=self.scenario,
         )
 
     def show(self, frame: np.ndarray, fps: float) -> None:
