@@ -502,9 +502,22 @@ impl SnakeModel {
     /// The world's loads at `state` (friction per link, contact and
     /// gravity forces), into the world's work space.
     fn evaluate_world(&mut self, state: &[f64]) {
+        self.evaluate_world_in(state, true);
+    }
+
+    /// [`evaluate_world`](Self::evaluate_world), kept in the world's memo
+    /// only if `remember` ([`World::evaluate_transient`] otherwise: an
+    /// integrator's stages are not asked for again).
+    fn evaluate_world_in(&mut self, state: &[f64], remember: bool) {
         let layout = self.layout();
         if let Some(world) = self.world.as_deref_mut() {
-            world.evaluate(
+            let evaluate = if remember {
+                World::evaluate
+            } else {
+                World::evaluate_transient
+            };
+            evaluate(
+                world,
                 self.robot.params(),
                 &state[layout.theta()],
                 &state[layout.theta_rate()],
@@ -1172,8 +1185,10 @@ impl OdeSystem for SnakeModel {
             return;
         }
         if !self.controller.is_model_based() {
-            // (Feedback linearisation's torques have evaluated it.)
-            self.evaluate_world(state);
+            // (Feedback linearisation's torques evaluate it.) A stage's
+            // state is not asked for again, except the step's end (dopri5's
+            // last stage), which the metrics evaluate once more.
+            self.evaluate_world_in(state, false);
         }
         self.compute_torques(t, state);
         match self.formulation {

@@ -70,7 +70,7 @@ pub struct ContactForce {
 
 /// The contact force at a contact of penetration `delta` > 0 along the
 /// unit normal `nu`, the contact point being `q_c` on the link `link`.
-#[inline]
+#[inline(always)]
 pub fn force_at(
     law: &ContactLaw,
     link: &LinkState,
@@ -169,7 +169,7 @@ pub fn peg_penetration_above(
 }
 
 /// The force of a circular obstacle on a link, if they touch (δ > 0).
-#[inline]
+#[inline(always)]
 pub fn peg_force(
     law: &ContactLaw,
     link: &LinkState,

@@ -521,13 +521,12 @@ impl World {
     /// velocity. No allocation.
     ///
     /// The evaluation is a function of the state alone, and the run's
-    /// metrics ask for the same state several times (each quadrature
-    /// point of a step for its penetration, its extremes, its window
-    /// integrals and the torques there), so the last four
-    /// evaluations are kept with their states: a state equal bit for bit
-    /// to one of them is copied back, not recomputed (the same bits as a
-    /// recomputation). [`set_base_friction`](Self::set_base_friction)
-    /// forgets them.
+    /// metrics ask for the same state more than once (each quadrature
+    /// point of a step for its penetration and for its window integrals),
+    /// so the last four evaluations are kept with their states: a state
+    /// equal bit for bit to one of them is copied back, not recomputed
+    /// (the same bits as a recomputation).
+    /// [`set_base_friction`](Self::set_base_friction) forgets them.
     pub fn evaluate(
         &mut self,
         params: &RobotParams,
@@ -535,6 +534,32 @@ impl World {
         rate: &[f64],
         cm: (f64, f64),
         cm_velocity: (f64, f64),
+    ) {
+        self.evaluate_in(params, theta, rate, cm, cm_velocity, true);
+    }
+
+    /// [`evaluate`](Self::evaluate) at a state that will not be asked for
+    /// again (an integrator's stage): found in the memo if it is there,
+    /// but not kept in it.
+    pub fn evaluate_transient(
+        &mut self,
+        params: &RobotParams,
+        theta: &[f64],
+        rate: &[f64],
+        cm: (f64, f64),
+        cm_velocity: (f64, f64),
+    ) {
+        self.evaluate_in(params, theta, rate, cm, cm_velocity, false);
+    }
+
+    fn evaluate_in(
+        &mut self,
+        params: &RobotParams,
+        theta: &[f64],
+        rate: &[f64],
+        cm: (f64, f64),
+        cm_velocity: (f64, f64),
+        remember: bool,
     ) {
         let n = theta.len();
         let mass = params.mass;
@@ -557,6 +582,9 @@ impl World {
             return;
         }
         self.evaluate_with(params, theta, rate, cm, cm_velocity, |_| {});
+        if !remember {
+            return;
+        }
         let slot = &mut self.memo[self.memo_next];
         self.memo_next = (self.memo_next + 1) % MEMO_SLOTS;
         // Slots of n entries: truncate without freeing (the capacity of
