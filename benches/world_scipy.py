@@ -25,7 +25,7 @@ Two parts, both printed as `key value` lines:
   --tolerance (default 1e-6 m, that of the issue's hidden references).
 
     python3 benches/world_scipy.py                 # 60-s timing, 4-s check
-    python3 benches/world_scipy.py --smoke         # 2-s timing and check
+    python3 benches/world_scipy.py --smoke         # 2-s timing, 1-s check
 
 It needs numpy and scipy and a release build of the CLI
 (`cargo build --release -p snake-cli`; --cli names another binary).
@@ -228,10 +228,11 @@ def main():
     ap.add_argument("--check", type=float, default=4.0, help="tight-tolerance check (s)")
     ap.add_argument("--tolerance", type=float, default=1e-6, help="final CM agreement (m)")
     ap.add_argument("--repeat", type=int, default=3, help="CLI timing repeats")
-    ap.add_argument("--smoke", action="store_true", help="2-s timing and check")
+    ap.add_argument("--smoke", action="store_true", help="2-s timing, 1-s check")
     a = ap.parse_args()
     if a.smoke:
-        a.duration, a.check, a.repeat = 2.0, 2.0, 1
+        # 1 s holds 21 located contact events already.
+        a.duration, a.check, a.repeat = 2.0, 1.0, 1
     if not os.access(a.cli, os.X_OK):
         sys.exit(f"world_scipy.py: no CLI at {a.cli} (cargo build --release -p snake-cli)")
 
