@@ -502,9 +502,22 @@ impl SnakeModel {
     /// The world's loads at `state` (friction per link, contact and
     /// gravity forces), into the world's work space.
     fn evaluate_world(&mut self, state: &[f64]) {
+        self.evaluate_world_in(state, true);
+    }
+
+    /// [`evaluate_world`](Self::evaluate_world), kept in the world's memo
+    /// only if `remember` ([`World::evaluate_transient`] otherwise: an
+    /// integrator's stages are not asked for again).
+    fn evaluate_world_in(&mut self, state: &[f64], remember: bool) {
         let layout = self.layout();
         if let Some(world) = self.world.as_deref_mut() {
-            world.evaluate(
+            let evaluate = if remember {
+                World::evaluate
+            } else {
+                World::evaluate_transient
+            };
+            evaluate(
+                world,
                 self.robot.params(),
                 &state[layout.theta()],
                 &state[layout.theta_rate()],
@@ -890,8 +903,15 @@ impl SnakeModel {
     /// Fills φ, φ̇, φ_ref, φ̇_ref (and φ̈_ref) and u in the scratch space: the
     /// controller's torques, or for feedback linearisation the torques that
     /// realise its commanded accelerations, then the torque limit.
+    ///
+    /// The world is evaluated here only for feedback linearisation (whose
+    /// torques see its loads); the right-hand side and
+    /// [`observe`](Self::observe) evaluate it themselves, so that the
+    /// metrics' torques at their quadrature points do not.
     fn compute_torques(&mut self, t: f64, state: &[f64]) {
-        self.evaluate_world(state);
+        if self.controller.is_model_based() {
+            self.evaluate_world(state);
+        }
         let layout = self.layout();
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
@@ -1096,6 +1116,7 @@ impl SnakeModel {
     /// Everything a CSV row holds, at (t, state).
     pub fn observe(&mut self, t: f64, state: &[f64], out: &mut Observation) {
         let layout = self.layout();
+        self.evaluate_world(state);
         self.compute_torques(t, state);
         out.t = t;
         out.px = state[layout.px()];
@@ -1162,6 +1183,12 @@ impl OdeSystem for SnakeModel {
             // running integrator): reported as a non-finite derivative.
             dydt.fill(f64::NAN);
             return;
+        }
+        if !self.controller.is_model_based() {
+            // (Feedback linearisation's torques evaluate it.) A stage's
+            // state is not asked for again, except the step's end (dopri5's
+            // last stage), which the metrics evaluate once more.
+            self.evaluate_world_in(state, false);
         }
         self.compute_torques(t, state);
         match self.formulation {
@@ -1368,9 +1395,15 @@ impl SnakeModel {
         let theta = &state[layout.theta()];
         let rate = &state[layout.theta_rate()];
         let sc = &mut self.scratch;
+        let loads = self.world.as_deref().map(World::loads);
 
         for i in 0..n {
-            let (s, c) = theta[i].sin_cos();
+            // In a world, the sines and cosines its evaluation at this
+            // state computed (the same bits).
+            let (s, c) = match loads {
+                Some(w) if w.theta[i].to_bits() == theta[i].to_bits() => (w.sin[i], w.cos[i]),
+                _ => theta[i].sin_cos(),
+            };
             sc.sin[i] = s;
             sc.cos[i] = c;
             sc.sin_rate[i] = s * rate[i];
@@ -1386,7 +1419,6 @@ impl SnakeModel {
         sc.link_vy.gemv(-l, kt, &sc.cos_rate, 1.0);
         // Friction forces on every link.
         let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
-        let loads = self.world.as_deref().map(World::loads);
         for i in 0..n {
             let (fx, fy) = match loads {
                 Some(loads) => {

@@ -70,7 +70,7 @@ pub struct ContactForce {
 
 /// The contact force at a contact of penetration `delta` > 0 along the
 /// unit normal `nu`, the contact point being `q_c` on the link `link`.
-#[inline]
+#[inline(always)]
 pub fn force_at(
     law: &ContactLaw,
     link: &LinkState,
@@ -129,6 +129,12 @@ fn closest_point(link: &LinkState, l: f64, c: [f64; 2]) -> ([f64; 2], [f64; 2], 
     (q, dv, dv[0] * dv[0] + dv[1] * dv[1])
 }
 
+/// |q − c|² for the closest point q on the link's axis to `c` (m²).
+#[inline]
+pub fn axis_distance_sq(link: &LinkState, l: f64, c: [f64; 2]) -> f64 {
+    closest_point(link, l, c).2
+}
+
 #[inline]
 fn finish_peg(
     link: &LinkState,
@@ -163,7 +169,7 @@ pub fn peg_penetration_above(
 }
 
 /// The force of a circular obstacle on a link, if they touch (δ > 0).
-#[inline]
+#[inline(always)]
 pub fn peg_force(
     law: &ContactLaw,
     link: &LinkState,
