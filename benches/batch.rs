@@ -1,9 +1,12 @@
 //! The batched lanes (`snake_core::batch`) beside the scalar path in one
 //! run (issue 28): the paper's 60-s gait over a grid of amplitudes and
 //! phase shifts, one thread, CPU time of this thread (median of
-//! interleaved repeats), the ratio, the lane width and the time per lane
-//! step; then where one scalar run's time goes (RHS evaluations and their
-//! cost, the metrics, the stepper).
+//! interleaved repeats), the ratios, the lane width and the time per lane
+//! step, for the lanes with their right-hand side in the lanes (the
+//! default) and with each lane's scalar right-hand side
+//! (`BatchCase::with_scalar_rhs`, bit for bit with the scalar path); then
+//! where one scalar run's time goes (RHS evaluations and their cost, the
+//! metrics, the stepper).
 //!
 //!     cargo bench --bench batch            # 64 gaits, 3 repeats
 //!     cargo bench --bench batch -- 16 1    # smoke: 16 gaits, 1 repeat
@@ -14,7 +17,7 @@ use std::hint::black_box;
 
 use common::thread_cpu_seconds;
 
-use snake_core::batch::{lane_width, run_batch_with_width, BatchCase};
+use snake_core::batch::{lane_width, run_batch_with_width, BatchCase, LaneTrig};
 use snake_core::integrate::OdeSystem;
 use snake_core::{Scenario, Simulation, ValidScenario};
 
@@ -61,13 +64,31 @@ fn scalar(cases: &[ValidScenario]) -> (f64, u64, f64) {
     (thread_cpu_seconds() - t0, steps, black_box(sum))
 }
 
-/// Batched runs at `width`; returns (CPU s, lock-step iterations, lane
-/// attempts, distance checksum).
-fn batched(cases: &[ValidScenario], width: usize) -> (f64, u64, u64, f64) {
+/// Which right-hand side the lanes run.
+#[derive(Clone, Copy)]
+enum Rhs {
+    /// Each lane's own scalar `SnakeModel::rhs`.
+    Scalar,
+    /// The lane right-hand side with libm's sin and cos (the default).
+    Lanes,
+    /// The lane right-hand side with the polynomial sin and cos.
+    Polynomial,
+}
+
+/// Batched runs at `width` with the right-hand side `how`; returns (CPU s, lock-step iterations, lane attempts,
+/// distance checksum).
+fn batched(cases: &[ValidScenario], width: usize, how: Rhs) -> (f64, u64, u64, f64) {
     let t0 = thread_cpu_seconds();
     let mut queue = cases
         .iter()
-        .map(|s| BatchCase::from_scenario(s, Some(window(s))).unwrap())
+        .map(|s| {
+            let case = BatchCase::from_scenario(s, Some(window(s))).unwrap();
+            match how {
+                Rhs::Scalar => case.with_scalar_rhs(),
+                Rhs::Lanes => case,
+                Rhs::Polynomial => case.with_trig(LaneTrig::Polynomial),
+            }
+        })
         .enumerate();
     let mut sum = 0.0;
     let stats = run_batch_with_width(
@@ -100,21 +121,34 @@ fn main() {
     let cases = gaits(count);
     let width = lane_width();
     println!("{count} paper gaits (60 s each), 1 thread, lane width {width}, {repeats} repeats");
-    let (mut ts, mut tb, mut t4) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut ts, mut tb, mut tv, mut t4) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut tp, mut poly_rel) = (Vec::new(), 0.0);
     let (mut steps, mut iters, mut attempts) = (0, 0, 0);
+    let (mut v_iters, mut v_attempts) = (0, 0);
     for _ in 0..repeats {
         let (t, s, sum_s) = scalar(&cases);
         ts.push(t);
         steps = s;
-        let (t, it, at, sum_b) = batched(&cases, width);
+        let (t, it, at, sum_b) = batched(&cases, width, Rhs::Scalar);
         tb.push(t);
         (iters, attempts) = (it, at);
         assert_eq!(sum_s.to_bits(), sum_b.to_bits(), "lanes differ from scalar");
+        let (t, it, at, sum_v) = batched(&cases, width, Rhs::Lanes);
+        tv.push(t);
+        (v_iters, v_attempts) = (it, at);
+        assert_eq!(
+            sum_s.to_bits(),
+            sum_v.to_bits(),
+            "lane RHS differs from scalar"
+        );
+        let (t, _, _, sum_p) = batched(&cases, width, Rhs::Polynomial);
+        tp.push(t);
+        poly_rel = (sum_p - sum_s).abs() / sum_s.abs();
         if width != 4 {
-            t4.push(batched(&cases, 4).0);
+            t4.push(batched(&cases, 4, Rhs::Lanes).0);
         }
     }
-    let (ts, tb) = (median(ts), median(tb));
+    let (ts, tb, tv, tp) = (median(ts), median(tb), median(tv), median(tp));
     println!(
         "scalar : {:8.3} s CPU, {:.2} ms per gait, {steps} step attempts, {:.0} ns per attempt",
         ts,
@@ -122,16 +156,36 @@ fn main() {
         1e9 * ts / steps as f64
     );
     println!(
-        "batched: {:8.3} s CPU, {:.2} ms per gait, {iters} lock-step iterations × {width} lanes, occupancy {:.1} %, {:.0} ns per lane-step",
+        "batched, lane RHS: {:8.3} s CPU, {:.2} ms per gait, {v_iters} lock-step iterations × {width} lanes, occupancy {:.1} %, {:.0} ns per lane-step",
+        tv,
+        1e3 * tv / count as f64,
+        100.0 * v_attempts as f64 / (v_iters * width as u64) as f64,
+        1e9 * tv / v_attempts as f64
+    );
+    println!(
+        "batched, scalar RHS per lane: {:8.3} s CPU, {:.2} ms per gait, {iters} lock-step iterations × {width} lanes, occupancy {:.1} %, {:.0} ns per lane-step",
         tb,
         1e3 * tb / count as f64,
         100.0 * attempts as f64 / (iters * width as u64) as f64,
         1e9 * tb / attempts as f64
     );
     if !t4.is_empty() {
-        println!("batched, 4 lanes (AVX2): {:8.3} s CPU", median(t4));
+        println!(
+            "batched, lane RHS, 4 lanes (AVX2): {:8.3} s CPU",
+            median(t4)
+        );
     }
-    println!("ratio scalar / batched: {:.3}×", ts / tb);
+    println!(
+        "batched, lane RHS, polynomial sin/cos: {:8.3} s CPU, {:.2} ms per gait (distance sum off by {poly_rel:.1e} relative)",
+        tp,
+        1e3 * tp / count as f64
+    );
+    println!(
+        "ratio scalar / batched: {:.3}× (lane RHS), {:.3}× (polynomial sin/cos), {:.3}× (scalar RHS per lane)",
+        ts / tv,
+        ts / tp,
+        ts / tb
+    );
 
     // Where one scalar run's time goes.
     let s = &cases[0];

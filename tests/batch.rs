@@ -1,16 +1,20 @@
 //! The batched (lock-step lane) Dormand–Prince of `snake_core::batch`
-//! against the scalar path: every lane's statistics, final state, metrics
-//! and errors are those of `Simulation::run` of the same case, bit for bit,
-//! over random scenarios (2–12 links, gains, tolerances, friction models,
+//! against the scalar path. With each lane on its own scalar right-hand
+//! side (`BatchCase::with_scalar_rhs`), every lane's statistics, final
+//! state, metrics and errors are those of `Simulation::run` of the same
+//! case, bit for bit, over random scenarios (2–12 links, gains, tolerances, friction models,
 //! formulations, controllers, torque limits, ramps, step controllers), with
 //! lanes of different sizes and durations finishing at different times,
 //! lanes failing beside lanes that finish, every lane width, and a batch
-//! of one.
+//! of one. With the right-hand side in the lanes (the default where it
+//! covers the case: its sin and cos are a polynomial, not libm's bits),
+//! the same comparison holds to a measured relative tolerance, and the
+//! lanes it does not cover stay bit for bit beside it.
 
 use std::collections::BTreeMap;
 use std::sync::atomic::AtomicBool;
 
-use snake_core::batch::{run_batch_with_width, BatchCase, LaneResult, NotBatched};
+use snake_core::batch::{run_batch_with_width, BatchCase, BatchStats, LaneResult, NotBatched};
 use snake_core::integrate::SolverError;
 use snake_core::{Controller, RunError, RunReport, Scenario, Simulation};
 
@@ -116,7 +120,15 @@ fn scalar_run(mut sim: Simulation, valid: &snake_core::ValidScenario) -> Scalar 
     }
 }
 
+/// The case of `scenario` on the batched path, each lane on its own
+/// scalar right-hand side (bit for bit with the scalar path).
 fn batch_case(scenario: &Scenario) -> BatchCase {
+    lane_case(scenario).with_scalar_rhs()
+}
+
+/// The case of `scenario` on the batched path with the right-hand side in
+/// the lanes where it covers the case.
+fn lane_case(scenario: &Scenario) -> BatchCase {
     let valid = scenario.to_valid("batch").unwrap();
     let window = snake_core::run::metrics_window(&valid, 0.0, None).unwrap();
     BatchCase::from_scenario(&valid, Some(window)).unwrap()
@@ -125,6 +137,14 @@ fn batch_case(scenario: &Scenario) -> BatchCase {
 /// Runs `cases` in lanes of `width`; the results by case index, each
 /// reported exactly once.
 fn run_lanes(width: usize, cases: Vec<BatchCase>) -> BTreeMap<usize, LaneResult> {
+    run_lanes_with_stats(width, cases).0
+}
+
+/// [`run_lanes`] and the batch's statistics.
+fn run_lanes_with_stats(
+    width: usize,
+    cases: Vec<BatchCase>,
+) -> (BTreeMap<usize, LaneResult>, BatchStats) {
     let max_dim = cases.iter().map(BatchCase::dimension).max().unwrap_or(0);
     let total = cases.len();
     let mut queue = cases.into_iter().enumerate();
@@ -140,7 +160,7 @@ fn run_lanes(width: usize, cases: Vec<BatchCase>) -> BTreeMap<usize, LaneResult>
     );
     assert_eq!(results.len(), total);
     assert_eq!(stats.cases, total as u64);
-    results
+    (results, stats)
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -170,15 +190,22 @@ fn random_lanes_equal_the_scalar_path_bit_for_bit() {
     let mut rng = Rng(28);
     let scenarios: Vec<Scenario> = (0..24).map(|_| random_scenario(&mut rng)).collect();
     let expected: Vec<Scalar> = scenarios.iter().map(scalar).collect();
-    // Every lane width: 1 (a batch of one at a time) to 8.
+    // Every lane width: 1 (a batch of one at a time) to 8; each lane on
+    // its scalar right-hand side, and with the right-hand side in the
+    // lanes where it covers the case (libm's sin and cos).
     for width in [1, 2, 4, 8] {
-        let results = run_lanes(width, scenarios.iter().map(batch_case).collect());
-        for (i, s) in scenarios.iter().enumerate() {
-            assert_same(
-                &format!("width {width}, case {i}: {:?}", s.robot.links),
-                &results[&i],
-                &expected[i],
-            );
+        for (how, make) in [
+            ("scalar rhs", batch_case as fn(&Scenario) -> BatchCase),
+            ("lane rhs", lane_case),
+        ] {
+            let results = run_lanes(width, scenarios.iter().map(make).collect());
+            for (i, s) in scenarios.iter().enumerate() {
+                assert_same(
+                    &format!("{how}, width {width}, case {i}: {:?}", s.robot.links),
+                    &results[&i],
+                    &expected[i],
+                );
+            }
         }
     }
     // The test can fail: the cases differ from each other.
@@ -325,4 +352,237 @@ fn uncovered_cases_are_refused_and_cancellation_ends_every_lane() {
     );
     // Nothing was loaded before the flag was seen.
     assert!(ended.is_empty());
+}
+
+/// A random scenario the lane right-hand side covers: 2–12 links, random
+/// gait (both forms, both envelopes), PD gains (both PD laws), viscous
+/// friction with and without the link torque, tolerances, torque limits,
+/// step controllers and `max_step`, the banded form; `duration` s.
+fn random_covered(rng: &mut Rng, duration: f64) -> Scenario {
+    let links = 2 + rng.next() % 11;
+    let mut sets = vec![
+        format!("robot.links={links}"),
+        format!("gait.amplitude_deg={}", rng.uniform(10.0, 60.0)),
+        format!("gait.phase_shift_deg={}", rng.uniform(20.0, 120.0)),
+        format!("gait.angular_frequency={}", rng.uniform(1.0, 5.0)),
+        format!("gait.applied_to={}", rng.pick(&["links", "joints"])),
+        format!(
+            "gait.kind={}",
+            rng.pick(&["\"lateral_undulation\"", "\"eel_like\""])
+        ),
+        format!("gait.offset_deg={}", rng.uniform(-10.0, 10.0)),
+        format!(
+            "controller.kind={}",
+            rng.pick(&["\"pd\"", "\"pd_reference_rate\""])
+        ),
+        format!("controller.kp={}", rng.uniform(5.0, 150.0)),
+        format!("controller.kd={}", rng.uniform(0.5, 5.0)),
+        format!("friction.ct={}", rng.uniform(0.2, 1.0)),
+        format!("friction.cn={}", rng.uniform(2.0, 10.0)),
+        format!("friction.link_torque={}", rng.pick(&["true", "false"])),
+        format!("solver.rtol={}", 10f64.powf(rng.uniform(-8.0, -3.0))),
+        format!("solver.atol={}", 10f64.powf(rng.uniform(-10.0, -6.0))),
+        format!(
+            "solver.step_controller={}",
+            rng.pick(&["\"pi\"", "\"integral\""])
+        ),
+        format!("solver.dynamics={}", rng.pick(&["\"banded\"", "\"auto\""])),
+        format!("simulation.duration={duration}"),
+    ];
+    if rng.next().is_multiple_of(3) {
+        sets.push(format!("controller.max_torque={}", rng.uniform(0.1, 2.0)));
+    }
+    if rng.next().is_multiple_of(4) {
+        sets.push(format!("solver.max_step={}", rng.uniform(0.005, 0.05)));
+    }
+    let refs: Vec<&str> = sets.iter().map(String::as_str).collect();
+    Scenario::paper()
+        .with_overrides_str(&refs, "covered")
+        .unwrap_or_else(|e| panic!("{e}: {sets:?}"))
+}
+
+/// The numeric metrics of a report, by name.
+fn metric_values(report: &RunReport) -> Vec<(&'static str, f64)> {
+    let m = report.metrics.as_ref().expect("metrics");
+    let mut v = vec![
+        ("mean_forward_velocity", m.mean_forward_velocity),
+        ("distance", m.distance),
+        ("displacement_x", m.displacement_x),
+        ("final_heading", m.final_heading),
+        ("max_abs_py", m.max_abs_py),
+        ("mean_power", m.mean_power),
+        ("mean_absolute_power", m.mean_absolute_power),
+        ("energy", m.energy),
+        ("rms_torque", m.rms_torque),
+        ("peak_torque", m.peak_torque),
+        ("peak_torque_run", m.peak_torque_run),
+        ("peak_power_run", m.peak_power_run),
+        ("max_joint_angle_run", m.max_joint_angle_run),
+    ];
+    v.extend(
+        m.rms_tracking_error
+            .iter()
+            .map(|e| ("rms_tracking_error", *e)),
+    );
+    v.extend(m.cost_of_transport.map(|c| ("cost_of_transport", c)));
+    v
+}
+
+/// The largest relative difference of a lane's result from the scalar
+/// run's: the final state (max-norm, relative to the state's max-norm)
+/// and every metric (relative to its magnitude, floored at 1e-9 of the
+/// largest metric so that a metric that is zero in exact arithmetic does
+/// not divide by its rounding). The statistics must be equal.
+fn relative_divergence(what: &str, lane: &LaneResult, scalar: &Scalar) -> f64 {
+    let report = lane.outcome.as_ref().expect("lane finished");
+    let expected = scalar.outcome.as_ref().expect("scalar finished");
+    assert_eq!(lane.stats, scalar.stats, "{what}: steps differ");
+    assert_eq!(lane.time.to_bits(), scalar.time.to_bits(), "{what}");
+    let norm = scalar.state.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let diff = lane
+        .state
+        .iter()
+        .zip(&scalar.state)
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    let mut worst = diff / norm;
+    let mut at = "state";
+    let (a, b) = (metric_values(report), metric_values(expected));
+    assert_eq!(a.len(), b.len(), "{what}");
+    let scale = b.iter().fold(0.0f64, |s, (_, v)| s.max(v.abs()));
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        let rel = (x - y).abs() / y.abs().max(1e-9 * scale);
+        assert!(rel.is_finite(), "{what}: {name} {x} {y}");
+        if rel > worst {
+            (worst, at) = (rel, name);
+        }
+    }
+    eprintln!("{what}: {worst:e} ({at}; state {:e})", diff / norm);
+    worst
+}
+
+/// The right-hand side in the lanes (libm's sin and cos) against the
+/// scalar path: random covered scenarios (2–12 links mixed in one batch,
+/// both gait forms and envelopes, both PD laws, viscous friction with and
+/// without the link torque, torque limits, tolerances 1e-8–1e-3), at
+/// widths 2, 4 and 8, every lane bit for bit the scalar run, with every
+/// stage of every lane evaluated in the lanes; uncovered cases beside
+/// them (the reduced form, Coulomb friction, feedback linearisation, a
+/// ramp) on their own scalar right-hand side, also bit for bit.
+#[test]
+fn the_lane_rhs_equals_the_scalar_path_bit_for_bit() {
+    let mut rng = Rng(2028);
+    let covered: Vec<Scenario> = (0..20).map(|_| random_covered(&mut rng, 3.0)).collect();
+    let expected: Vec<Scalar> = covered.iter().map(scalar).collect();
+    for s in &covered {
+        assert_eq!(lane_case(s).lane_rhs(), Ok(()), "{s:?}");
+    }
+    for width in [2, 4, 8] {
+        let (results, stats) = run_lanes_with_stats(width, covered.iter().map(lane_case).collect());
+        // Every stage of every lane in the lanes (one pass per size).
+        assert_eq!(stats.lane_rhs_evaluations, 6 * stats.lane_attempts);
+        for (i, e) in expected.iter().enumerate() {
+            assert_same(&format!("width {width}, case {i}"), &results[&i], e);
+        }
+    }
+    let mut rng = Rng(5);
+    let mut cases = Vec::new();
+    let mut uncovered = Vec::new();
+    for (i, s) in covered.iter().take(8).enumerate() {
+        cases.push(lane_case(s));
+        let extra: &[&str] = if i % 2 == 0 {
+            &["solver.dynamics=\"reduced\"", "gait.ramp_time=0.5"]
+        } else {
+            &["solver.dynamics=\"reduced\""]
+        };
+        let u = random_scenario(&mut rng)
+            .with_overrides_str(extra, "uncovered")
+            .unwrap();
+        assert!(lane_case(&u).lane_rhs().is_err());
+        uncovered.push(scalar(&u));
+        cases.push(lane_case(&u));
+    }
+    let (results, stats) = run_lanes_with_stats(4, cases);
+    assert!(stats.lane_rhs_evaluations > 0);
+    for (i, e) in uncovered.iter().enumerate() {
+        assert_same(&format!("uncovered {i}"), &results[&(2 * i + 1)], e);
+        assert_same(&format!("covered {i}"), &results[&(2 * i)], &expected[i]);
+    }
+}
+
+/// Relative divergence from the scalar run of a run with the polynomial
+/// sin and cos (`LaneTrig::Polynomial`) whose step decisions agree with
+/// the scalar run's: set from the largest measured here (2.9e-12 on the
+/// paper gait, 2.0e-11 on the random cases: peak torques, maxima of
+/// kp·(φ_ref − φ) − kd·φ̇ whose cancellation magnifies the ~1e-16
+/// differences of sin and cos; final states 4e-13) with a margin of 2.5.
+const POLYNOMIAL_TOLERANCE: f64 = 5e-11;
+
+/// The right-hand side in the lanes with the polynomial sin and cos: the
+/// paper gait's 60-s run takes the scalar run's steps and is within
+/// [`POLYNOMIAL_TOLERANCE`] of it, as is every random run that took the
+/// same steps. An accept/reject decision can flip (an error norm within
+/// rounding of 1; 10 of 40 random runs here, at rtol down to 1e-8), after
+/// which the two runs are different solutions of the same accuracy: their
+/// final states are then bounded by the solver's tolerance (measured at
+/// most 29·rtol; bound 100·rtol), not by rounding.
+#[test]
+fn the_polynomial_trig_agrees_to_rounding_until_a_step_decision_flips() {
+    use snake_core::batch::LaneTrig;
+    let mut rng = Rng(2028);
+    let covered: Vec<Scenario> = (0..20).map(|_| random_covered(&mut rng, 3.0)).collect();
+    let expected: Vec<Scalar> = covered.iter().map(scalar).collect();
+    let poly = |s: &Scenario| lane_case(s).with_trig(LaneTrig::Polynomial);
+    let (mut worst, mut same_steps, mut worst_tol) = (0.0f64, 0, 0.0f64);
+    for width in [2, 8] {
+        let results = run_lanes(width, covered.iter().map(poly).collect());
+        for (i, e) in expected.iter().enumerate() {
+            let what = format!("width {width}, case {i}");
+            let r = &results[&i];
+            let norm = e.state.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let diff = r
+                .state
+                .iter()
+                .zip(&e.state)
+                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+            let in_rtol = diff / norm / covered[i].solver.rtol;
+            worst_tol = worst_tol.max(in_rtol);
+            assert!(in_rtol <= 100.0, "{what}: {in_rtol}·rtol");
+            // The two groups are far apart: rounding (≤ 2e-11) or a
+            // flipped decision (≥ 2e-8; equal counts of accepted and
+            // rejected steps do not exclude a rejection at another step).
+            if r.stats == e.stats && diff / norm < 1e-9 {
+                same_steps += 1;
+                worst = worst.max(relative_divergence(&what, r, e));
+            }
+        }
+    }
+    let paper = Scenario::paper();
+    let e = scalar(&paper);
+    let alone = run_lanes(8, vec![poly(&paper)]);
+    let d = relative_divergence("paper", &alone[&0], &e);
+    eprintln!(
+        "polynomial trig: paper {d:e}; {same_steps} of 40 random runs took the scalar steps, \
+         largest divergence {worst:e}; the others within {worst_tol:.1}·rtol"
+    );
+    assert!(worst.max(d) <= POLYNOMIAL_TOLERANCE, "{worst:e} {d:e}");
+    assert!(
+        d > 0.0,
+        "the polynomial is not libm: the runs cannot be equal"
+    );
+    assert!(same_steps >= 25, "{same_steps}");
+}
+
+/// The paper's 60-s gait with the lane right-hand side, alone and among
+/// seven other gaits of 60 s: the scalar run bit for bit.
+#[test]
+fn the_paper_gait_with_the_lane_rhs() {
+    let paper = Scenario::paper();
+    let expected = scalar(&paper);
+    let alone = run_lanes(8, vec![lane_case(&paper)]);
+    assert_same("alone", &alone[&0], &expected);
+    let mut rng = Rng(11);
+    let mut cases = vec![lane_case(&paper)];
+    cases.extend((0..7).map(|_| lane_case(&random_covered(&mut rng, 60.0))));
+    let many = run_lanes(8, cases);
+    assert_same("among others", &many[&0], &expected);
 }

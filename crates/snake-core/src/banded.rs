@@ -55,6 +55,7 @@
 //!
 //! All work space is allocated once, in [`BandedWorkspace::new`].
 
+use crate::batch::lanes::Real;
 use crate::friction::Friction;
 use crate::robot::RobotParams;
 use crate::world::LinkLoads;
@@ -342,13 +343,7 @@ impl BandedWorkspace {
         // b = Dᵀu − c_θ J θ̇ (Dᵀu = u_0 − 0, u_i − u_(i−1), 0 − u_(n−2)).
         let c_theta_j = friction.link_torque_coefficient() * j;
         let torque = &mut self.torque[..n];
-        let (first, rest) = torque.split_at_mut(1);
-        let (middle, last) = rest.split_at_mut(n - 2);
-        first[0] = (torques[0] - 0.0) - c_theta_j * rate[0];
-        for ((b, w), u) in middle.iter_mut().zip(&rate[1..]).zip(torques.windows(2)) {
-            *b = (u[1] - u[0]) - c_theta_j * w;
-        }
-        last[0] = (0.0 - torques[n - 2]) - c_theta_j * rate[n - 1];
+        link_torques(c_theta_j, rate, torques, torque);
         if let Some(loads) = loads {
             // Each link's own friction torque, and the world's torques.
             for i in 0..n {
@@ -428,7 +423,7 @@ impl BandedWorkspace {
         theta: &[f64],
         rate: &[f64],
         cm_velocity: (f64, f64),
-        mut force: impl FnMut(f64, f64, f64, f64) -> (f64, f64),
+        force: impl FnMut(f64, f64, f64, f64) -> (f64, f64),
     ) -> (f64, f64) {
         let n = self.sin.len();
         let l = params.half_length;
@@ -451,31 +446,15 @@ impl BandedWorkspace {
                 angle_bits[i] = bits;
             }
         }
-        // Link velocities along the chain (relative to link 1).
-        let (sin, cos) = (&*sin, &*cos);
-        let (mean_vx, mean_vy) = chain_walk(
+        link_velocities_and_forces(
             l,
-            n,
-            |i| (-sin[i] * rate[i], cos[i] * rate[i]),
-            link_vx,
-            link_vy,
-        );
-        let shift_x = cm_velocity.0 - mean_vx;
-        let shift_y = cm_velocity.1 - mean_vy;
-        let (mut sum_fx, mut sum_fy) = (0.0, 0.0);
-        for i in 0..n {
-            let (s, c) = (sin[i], cos[i]);
-            let vx = link_vx[i] + shift_x;
-            let vy = link_vy[i] + shift_y;
-            link_vx[i] = vx;
-            link_vy[i] = vy;
-            let (fx, fy) = force(s, c, vx, vy);
-            force_x[i] = fx;
-            force_y[i] = fy;
-            sum_fx += fx;
-            sum_fy += fy;
-        }
-        (sum_fx, sum_fy)
+            sin,
+            cos,
+            rate,
+            cm_velocity,
+            [link_vx, link_vy, force_x, force_y],
+            force,
+        )
     }
 
     /// The torques u (N·m, n − 1) that give the joint accelerations
@@ -685,100 +664,16 @@ impl BandedWorkspace {
         theta_dd: &mut [f64],
     ) {
         let n = self.sin.len();
-        let (l, m, j) = (params.half_length, params.mass, params.inertia);
-        // Assemble the block-tridiagonal system joint by joint and eliminate
-        // forward (block LDLᵀ). Joint k joins links k and k+1.
-        //
-        // The pivots form a serial chain D'_k = B_k − P D'⁻¹_(k−1) P, with
-        // the symmetric coupling P = block (k−1, k) = block (k, k−1). It is
-        // written with the adjugate, D'⁻¹ = adj(D')/det, so that the
-        // division by det runs alongside P adj P instead of before it: that
-        // shortens the latency per joint, which is what bounds the cost at
-        // small n (the paper run went from 11.3 to 9.9 ms).
-        let inv_m = 1.0 / m;
-        let q = l * l / j;
-        let l_over_j = l / j;
-        let joints = n - 1;
-        // Link k's and link k+1's values as slices of `joints` entries
-        // (`*0[k]` = link k, `*1[k]` = link k+1), and the joints' own:
-        // every index below is then within a known length.
-        let (sin0, sin1) = (&self.sin[..joints], &self.sin[1..][..joints]);
-        let (cos0, cos1) = (&self.cos[..joints], &self.cos[1..][..joints]);
-        let (rate0, rate1) = (&rate[..joints], &rate[1..][..joints]);
-        let (b0s, b1s) = (&self.torque[..joints], &self.torque[1..][..joints]);
-        let (fx0, fx1) = (&self.force_x[..joints], &self.force_x[1..][..joints]);
-        let (fy0, fy1) = (&self.force_y[..joints], &self.force_y[1..][..joints]);
-        let coupling = &mut self.coupling[..joints];
-        let pivot_inv = &mut self.pivot_inv[..joints];
-        let forces = &mut self.forces[..joints];
-        // Pivot of the previous joint, its 1/det, its eliminated rhs, and
-        // its coupling to this joint.
-        let mut prev = [0.0; 3];
-        let mut prev_rdet = 0.0;
-        let mut prev_y = [0.0; 2];
-        let mut p = [0.0; 3];
-        for k in 0..joints {
-            let (s0, c0, s1, c1) = (sin0[k], cos0[k], sin1[k], cos1[k]);
-            let (w0, w1) = (rate0[k] * rate0[k], rate1[k] * rate1[k]);
-            let (b0, b1) = (b0s[k], b1s[k]);
-            // Diagonal block B_k.
-            let mut d00 = 2.0 * inv_m + q * (s0 * s0 + s1 * s1);
-            let mut d01 = -q * (s0 * c0 + s1 * c1);
-            let mut d11 = 2.0 * inv_m + q * (c0 * c0 + c1 * c1);
-            // Right-hand side r_k.
-            let mut rx = l * (c0 * w0 + c1 * w1) + l_over_j * (s0 * b0 + s1 * b1)
-                - inv_m * (fx0[k] - fx1[k]);
-            let mut ry = l * (s0 * w0 + s1 * w1)
-                - l_over_j * (c0 * b0 + c1 * b1)
-                - inv_m * (fy0[k] - fy1[k]);
-            if k > 0 {
-                // Q = P adj(D'_(k−1)); D'_k = B_k − (Q P)/det;
-                // y_k = r_k − (Q y_(k−1))/det; P = coupling[k − 1].
-                let q00 = p[0] * prev[2] - p[1] * prev[1];
-                let q01 = p[1] * prev[0] - p[0] * prev[1];
-                let q10 = p[1] * prev[2] - p[2] * prev[1];
-                let q11 = p[2] * prev[0] - p[1] * prev[1];
-                d00 -= prev_rdet * (q00 * p[0] + q01 * p[1]);
-                d01 -= prev_rdet * (q00 * p[1] + q01 * p[2]);
-                d11 -= prev_rdet * (q10 * p[1] + q11 * p[2]);
-                rx -= prev_rdet * (q00 * prev_y[0] + q01 * prev_y[1]);
-                ry -= prev_rdet * (q10 * prev_y[0] + q11 * prev_y[1]);
-            }
-            // Coupling to the next joint: shares link k+1.
-            if k + 1 < joints {
-                p = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
-                coupling[k] = p;
-            }
-            let rdet = 1.0 / (d00 * d11 - d01 * d01);
-            pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
-            prev = [d00, d01, d11];
-            prev_rdet = rdet;
-            prev_y = [rx, ry];
-            forces[k] = prev_y;
-        }
-
-        // Back substitution, and θ̈ of link k+1 as soon as h_k and h_(k+1)
-        // are known: J θ̈_i = b_i − l sin θ_i (h_x,(i−1) + h_x,i)
-        //                              + l cos θ_i (h_y,(i−1) + h_y,i).
-        let inv_j = 1.0 / j;
-        let theta_dd1 = &mut theta_dd[1..][..joints];
-        let mut next = [0.0; 2]; // h_(k+1); zero past the last joint.
-        for k in (0..joints).rev() {
-            let mut y = forces[k];
-            if k + 1 < joints {
-                let p = coupling[k];
-                y[0] -= p[0] * next[0] + p[1] * next[1];
-                y[1] -= p[1] * next[0] + p[2] * next[1];
-            }
-            let inv = pivot_inv[k];
-            let h = [inv[0] * y[0] + inv[1] * y[1], inv[1] * y[0] + inv[2] * y[1]];
-            forces[k] = h;
-            theta_dd1[k] =
-                inv_j * (b1s[k] - l * sin1[k] * (h[0] + next[0]) + l * cos1[k] * (h[1] + next[1]));
-            next = h;
-        }
-        theta_dd[0] =
-            inv_j * (self.torque[0] - l * self.sin[0] * next[0] + l * self.cos[0] * next[1]);
+        eliminate_joint_forces(
+            params.half_length,
+            params.mass,
+            params.inertia,
+            [&self.sin[..n], &self.cos[..n], rate, &self.torque[..n]],
+            [&self.force_x[..n], &self.force_y[..n]],
+            [&mut self.coupling[..], &mut self.pivot_inv[..]],
+            &mut self.forces[..],
+            theta_dd,
+        );
     }
 
     /// θ̈ and the joint forces together, from the augmented system in
@@ -904,37 +799,214 @@ impl BandedWorkspace {
 /// `tests/second_formulation.rs`) but costs 2.5–3.7× as much.
 pub const JOINT_FORCE_MAX_INERTIA_RATIO: f64 = 100.0;
 
+/// b = Dᵀu − c_θ J θ̇ per link into `torque` (n entries) from the joint
+/// torques u (n − 1) and the link rates θ̇, with `c_theta_j` = c_θ J
+/// (Dᵀu = u_0 − 0, u_i − u_(i−1), 0 − u_(n−2)).
+#[inline(always)]
+pub(crate) fn link_torques<T: Real>(c_theta_j: T, rate: &[T], torques: &[T], torque: &mut [T]) {
+    let n = torque.len();
+    let (first, rest) = torque.split_at_mut(1);
+    let (middle, last) = rest.split_at_mut(n - 2);
+    first[0] = (torques[0] - T::splat(0.0)) - c_theta_j * rate[0];
+    for ((b, w), u) in middle.iter_mut().zip(&rate[1..]).zip(torques.windows(2)) {
+        *b = (u[1] - u[0]) - c_theta_j * *w;
+    }
+    last[0] = (T::splat(0.0) - torques[n - 2]) - c_theta_j * rate[n - 1];
+}
+
+/// The first phase once sin θ and cos θ are known: the link velocities
+/// along the chain (relative to link 1, then shifted onto the CM velocity)
+/// into `out[0]`, `out[1]`, and the friction force `force(sin, cos, vx,
+/// vy)` on every link into `out[2]`, `out[3]`; returns Σ f_R (N).
+#[inline(always)]
+pub(crate) fn link_velocities_and_forces<T: Real>(
+    l: T,
+    sin: &[T],
+    cos: &[T],
+    rate: &[T],
+    cm_velocity: (T, T),
+    out: [&mut [T]; 4],
+    mut force: impl FnMut(T, T, T, T) -> (T, T),
+) -> (T, T) {
+    let n = sin.len();
+    let (cos, rate) = (&cos[..n], &rate[..n]);
+    let [link_vx, link_vy, force_x, force_y] = out;
+    let (link_vx, link_vy) = (&mut link_vx[..n], &mut link_vy[..n]);
+    let (force_x, force_y) = (&mut force_x[..n], &mut force_y[..n]);
+    let (mean_vx, mean_vy) = chain_walk(
+        l,
+        n,
+        |i| (-sin[i] * rate[i], cos[i] * rate[i]),
+        link_vx,
+        link_vy,
+    );
+    let shift_x = cm_velocity.0 - mean_vx;
+    let shift_y = cm_velocity.1 - mean_vy;
+    let (mut sum_fx, mut sum_fy) = (T::splat(0.0), T::splat(0.0));
+    for i in 0..n {
+        let (s, c) = (sin[i], cos[i]);
+        let vx = link_vx[i] + shift_x;
+        let vy = link_vy[i] + shift_y;
+        link_vx[i] = vx;
+        link_vy[i] = vy;
+        let (fx, fy) = force(s, c, vx, vy);
+        force_x[i] = fx;
+        force_y[i] = fy;
+        sum_fx = sum_fx + fx;
+        sum_fy = sum_fy + fy;
+    }
+    (sum_fx, sum_fy)
+}
+
+/// θ̈ (into `theta_dd`) through the joint forces alone (left in `forces`):
+/// the block-tridiagonal SPD system of the module docs, eliminated joint by
+/// joint, for links of half length `l`, mass `m` and inertia `j`, from
+/// `[sin θ, cos θ, θ̇, b]` (n each) and the friction forces `[f_x, f_y]`;
+/// `work` = [coupling, pivot inverses] (n − 1 each). Written once over
+/// [`Real`]: the scalar model's instance is `f64`, the batched lanes'
+/// [`Lanes`](crate::batch::lanes::Lanes).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn eliminate_joint_forces<T: Real>(
+    l: T,
+    m: T,
+    j: T,
+    [sin, cos, rate, torque]: [&[T]; 4],
+    [force_x, force_y]: [&[T]; 2],
+    work: [&mut [[T; 3]]; 2],
+    forces: &mut [[T; 2]],
+    theta_dd: &mut [T],
+) {
+    let n = sin.len();
+    let [coupling, pivot_inv] = work;
+    // Assemble the block-tridiagonal system joint by joint and eliminate
+    // forward (block LDLᵀ). Joint k joins links k and k+1.
+    //
+    // The pivots form a serial chain D'_k = B_k − P D'⁻¹_(k−1) P, with
+    // the symmetric coupling P = block (k−1, k) = block (k, k−1). It is
+    // written with the adjugate, D'⁻¹ = adj(D')/det, so that the
+    // division by det runs alongside P adj P instead of before it: that
+    // shortens the latency per joint, which is what bounds the cost at
+    // small n (the paper run went from 11.3 to 9.9 ms).
+    let zero = T::splat(0.0);
+    let inv_m = T::splat(1.0) / m;
+    let q = l * l / j;
+    let l_over_j = l / j;
+    let joints = n - 1;
+    // Link k's and link k+1's values as slices of `joints` entries
+    // (`*0[k]` = link k, `*1[k]` = link k+1), and the joints' own:
+    // every index below is then within a known length.
+    let (sin0, sin1) = (&sin[..joints], &sin[1..][..joints]);
+    let (cos0, cos1) = (&cos[..joints], &cos[1..][..joints]);
+    let (rate0, rate1) = (&rate[..joints], &rate[1..][..joints]);
+    let (b0s, b1s) = (&torque[..joints], &torque[1..][..joints]);
+    let (fx0, fx1) = (&force_x[..joints], &force_x[1..][..joints]);
+    let (fy0, fy1) = (&force_y[..joints], &force_y[1..][..joints]);
+    let coupling = &mut coupling[..joints];
+    let pivot_inv = &mut pivot_inv[..joints];
+    let forces = &mut forces[..joints];
+    // Pivot of the previous joint, its 1/det, its eliminated rhs, and
+    // its coupling to this joint.
+    let mut prev = [zero; 3];
+    let mut prev_rdet = zero;
+    let mut prev_y = [zero; 2];
+    let mut p = [zero; 3];
+    let two_inv_m = T::splat(2.0) * inv_m;
+    for k in 0..joints {
+        let (s0, c0, s1, c1) = (sin0[k], cos0[k], sin1[k], cos1[k]);
+        let (w0, w1) = (rate0[k] * rate0[k], rate1[k] * rate1[k]);
+        let (b0, b1) = (b0s[k], b1s[k]);
+        // Diagonal block B_k.
+        let mut d00 = two_inv_m + q * (s0 * s0 + s1 * s1);
+        let mut d01 = -q * (s0 * c0 + s1 * c1);
+        let mut d11 = two_inv_m + q * (c0 * c0 + c1 * c1);
+        // Right-hand side r_k.
+        let mut rx =
+            l * (c0 * w0 + c1 * w1) + l_over_j * (s0 * b0 + s1 * b1) - inv_m * (fx0[k] - fx1[k]);
+        let mut ry =
+            l * (s0 * w0 + s1 * w1) - l_over_j * (c0 * b0 + c1 * b1) - inv_m * (fy0[k] - fy1[k]);
+        if k > 0 {
+            // Q = P adj(D'_(k−1)); D'_k = B_k − (Q P)/det;
+            // y_k = r_k − (Q y_(k−1))/det; P = coupling[k − 1].
+            let q00 = p[0] * prev[2] - p[1] * prev[1];
+            let q01 = p[1] * prev[0] - p[0] * prev[1];
+            let q10 = p[1] * prev[2] - p[2] * prev[1];
+            let q11 = p[2] * prev[0] - p[1] * prev[1];
+            d00 = d00 - prev_rdet * (q00 * p[0] + q01 * p[1]);
+            d01 = d01 - prev_rdet * (q00 * p[1] + q01 * p[2]);
+            d11 = d11 - prev_rdet * (q10 * p[1] + q11 * p[2]);
+            rx = rx - prev_rdet * (q00 * prev_y[0] + q01 * prev_y[1]);
+            ry = ry - prev_rdet * (q10 * prev_y[0] + q11 * prev_y[1]);
+        }
+        // Coupling to the next joint: shares link k+1.
+        if k + 1 < joints {
+            p = [-inv_m + q * s1 * s1, -q * s1 * c1, -inv_m + q * c1 * c1];
+            coupling[k] = p;
+        }
+        let rdet = T::splat(1.0) / (d00 * d11 - d01 * d01);
+        pivot_inv[k] = [d11 * rdet, -d01 * rdet, d00 * rdet];
+        prev = [d00, d01, d11];
+        prev_rdet = rdet;
+        prev_y = [rx, ry];
+        forces[k] = prev_y;
+    }
+
+    // Back substitution, and θ̈ of link k+1 as soon as h_k and h_(k+1)
+    // are known: J θ̈_i = b_i − l sin θ_i (h_x,(i−1) + h_x,i)
+    //                              + l cos θ_i (h_y,(i−1) + h_y,i).
+    let inv_j = T::splat(1.0) / j;
+    let theta_dd1 = &mut theta_dd[1..][..joints];
+    let mut next = [zero; 2]; // h_(k+1); zero past the last joint.
+    for k in (0..joints).rev() {
+        let mut y = forces[k];
+        if k + 1 < joints {
+            let p = coupling[k];
+            y[0] = y[0] - (p[0] * next[0] + p[1] * next[1]);
+            y[1] = y[1] - (p[1] * next[0] + p[2] * next[1]);
+        }
+        let inv = pivot_inv[k];
+        let h = [inv[0] * y[0] + inv[1] * y[1], inv[1] * y[0] + inv[2] * y[1]];
+        forces[k] = h;
+        theta_dd1[k] =
+            inv_j * (b1s[k] - l * sin1[k] * (h[0] + next[0]) + l * cos1[k] * (h[1] + next[1]));
+        next = h;
+    }
+    theta_dd[0] = inv_j * (torque[0] - l * sin[0] * next[0] + l * cos[0] * next[1]);
+}
+
 /// The walk along the chain shared by link positions and link velocities:
 /// r_0 = 0, r_(i+1) = r_i + l(a_i + a_(i+1)) with the per-link term
 /// a_i = `term(i)` (called once per link, in order), written to `x`, `y`;
 /// returns the mean of the r_i, so that callers can shift them onto the
 /// CM's position or velocity.
 #[inline(always)]
-fn chain_walk(
-    half_length: f64,
+fn chain_walk<T: Real>(
+    half_length: T,
     n: usize,
-    mut term: impl FnMut(usize) -> (f64, f64),
-    x: &mut [f64],
-    y: &mut [f64],
-) -> (f64, f64) {
+    mut term: impl FnMut(usize) -> (T, T),
+    x: &mut [T],
+    y: &mut [T],
+) -> (T, T) {
     let (x, y) = (&mut x[..n], &mut y[..n]);
-    let (mut rx, mut ry) = (0.0, 0.0);
-    let (mut sum_x, mut sum_y) = (0.0, 0.0);
-    let (mut prev_x, mut prev_y) = (0.0, 0.0);
+    let zero = T::splat(0.0);
+    let (mut rx, mut ry) = (zero, zero);
+    let (mut sum_x, mut sum_y) = (zero, zero);
+    let (mut prev_x, mut prev_y) = (zero, zero);
     for i in 0..n {
         let (ax, ay) = term(i);
         if i > 0 {
-            rx += half_length * (prev_x + ax);
-            ry += half_length * (prev_y + ay);
+            rx = rx + half_length * (prev_x + ax);
+            ry = ry + half_length * (prev_y + ay);
         }
         x[i] = rx;
         y[i] = ry;
-        sum_x += rx;
-        sum_y += ry;
+        sum_x = sum_x + rx;
+        sum_y = sum_y + ry;
         prev_x = ax;
         prev_y = ay;
     }
-    (sum_x / n as f64, sum_y / n as f64)
+    let count = T::splat(n as f64);
+    (sum_x / count, sum_y / count)
 }
 
 /// Link CM positions from the chain in O(n):

@@ -3,6 +3,8 @@
 //! for the model-based partial feedback linearisation, the commanded joint
 //! accelerations ū that the model turns into torques.
 
+use crate::batch::lanes::Real;
+
 /// The joint controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Controller {
@@ -67,12 +69,17 @@ impl Controller {
         match *self {
             Controller::Pd { kp, kd } => {
                 for i in 0..out.len() {
-                    out[i] = kp * (phi_ref[i] - phi[i]) - kd * phi_rate[i];
+                    out[i] = pd_torque(kp, kd, phi_ref[i], phi[i], phi_rate[i]);
                 }
             }
             Controller::PdReferenceRate { kp, kd } => {
                 for i in 0..out.len() {
-                    out[i] = kp * (phi_ref[i] - phi[i]) + kd * (phi_ref_rate[i] - phi_rate[i]);
+                    out[i] = pd_reference_rate_torque(
+                        kp,
+                        kd,
+                        [phi_ref[i], phi_ref_rate[i]],
+                        [phi[i], phi_rate[i]],
+                    );
                 }
             }
             Controller::External => out.copy_from_slice(external),
@@ -85,6 +92,25 @@ impl Controller {
             }
         }
     }
+}
+
+/// [`Controller::Pd`]'s torque kp (φ_ref − φ) − kd φ̇ (N·m), written once
+/// over [`Real`] (f64 for the scalar model, lanes for the batched one).
+#[inline(always)]
+pub(crate) fn pd_torque<T: Real>(kp: T, kd: T, phi_ref: T, phi: T, phi_rate: T) -> T {
+    kp * (phi_ref - phi) - kd * phi_rate
+}
+
+/// [`Controller::PdReferenceRate`]'s torque kp (φ_ref − φ) + kd (φ̇_ref −
+/// φ̇) (N·m) from [φ_ref, φ̇_ref] and [φ, φ̇], written once over [`Real`].
+#[inline(always)]
+pub(crate) fn pd_reference_rate_torque<T: Real>(
+    kp: T,
+    kd: T,
+    [phi_ref, phi_ref_rate]: [T; 2],
+    [phi, phi_rate]: [T; 2],
+) -> T {
+    kp * (phi_ref - phi) + kd * (phi_ref_rate - phi_rate)
 }
 
 /// The derivatives of a controller's torque u_i with respect to its own

@@ -9,6 +9,8 @@
 //! ([`Friction::force_derivative`]). Adding a model (say Stribeck) is one
 //! new type and one new arm here.
 
+use crate::batch::lanes::Real;
+
 /// One link's friction force f = (fx, fy) (N) and its partial
 /// derivatives with respect to the link's CM velocity (ẋ, ẏ) (N·s/m) and
 /// its angle θ (N/rad), all in the global frame: what the analytic
@@ -76,12 +78,7 @@ impl ViscousFriction {
     /// sin θ = `s`, cos θ = `c` moving with CM velocity (`vx`, `vy`) (m/s).
     #[inline]
     pub fn force(&self, s: f64, c: f64, vx: f64, vy: f64) -> (f64, f64) {
-        let (ct, cn) = (self.tangential, self.normal);
-        let cross = (ct - cn) * s * c;
-        (
-            -((ct * c * c + cn * s * s) * vx + cross * vy),
-            -(cross * vx + (ct * s * s + cn * c * c) * vy),
-        )
+        viscous_force(self.tangential, self.normal, s, c, vx, vy)
     }
 
     /// [`force`](Self::force) and its derivatives with respect to
@@ -117,6 +114,17 @@ impl ViscousFriction {
             0.0
         }
     }
+}
+
+/// [`ViscousFriction::force`] with ct = `ct`, cn = `cn`, written once over
+/// [`Real`] (f64 for the scalar model, lanes for the batched one).
+#[inline(always)]
+pub(crate) fn viscous_force<T: Real>(ct: T, cn: T, s: T, c: T, vx: T, vy: T) -> (T, T) {
+    let cross = (ct - cn) * s * c;
+    (
+        -((ct * c * c + cn * s * s) * vx + cross * vy),
+        -(cross * vx + (ct * s * s + cn * c * c) * vy),
+    )
 }
 
 /// Coulomb (dry) friction, the book's f_R,i = −m g R_i diag(μt, μn)

@@ -4,6 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::batch::lanes::Real;
+
 /// Where the serpenoid curve is applied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum GaitForm {
@@ -177,61 +179,96 @@ impl Serpenoid {
     fn fill(
         &self,
         t: f64,
-        (sb, cb): (f64, f64),
+        rotation: (f64, f64),
         envelope: impl Fn(usize) -> f64,
         phi_ref: &mut [f64],
         phi_ref_rate: &mut [f64],
         acceleration: Option<&mut [f64]>,
     ) {
-        // Every slice sized once (no bounds check per joint).
-        let joints = phi_ref.len();
-        let phi_ref_rate = &mut phi_ref_rate[..joints];
-        let mut acceleration = acceleration.map(|acc| &mut acc[..joints]);
-        let (alpha, omega) = (self.amplitude, self.angular_frequency);
-        let omega2 = omega * omega;
-        // sin and cos of ωt + iβ for i = 0, 1, …, by rotating by β (angle
-        // addition) instead of one libm call per link: the gait's trig was
-        // a fifth of the paper run's time. Re-seeded exactly every
-        // `RESEED` angles so the rounding error stays within a few ulps.
-        const RESEED: usize = 32;
-        let phase = |i: usize| omega * t + i as f64 * self.phase_shift;
-        let (mut s, mut c) = phase(0).sin_cos();
-        let advance = |i: usize, s: &mut f64, c: &mut f64| {
-            if i.is_multiple_of(RESEED) {
-                (*s, *c) = phase(i).sin_cos();
-            } else {
-                (*s, *c) = (*s * cb + *c * sb, *c * cb - *s * sb);
-            }
-        };
-        match self.form {
-            GaitForm::Joints => {
-                for i in 0..joints {
-                    if i > 0 {
-                        advance(i, &mut s, &mut c);
-                    }
-                    let a = alpha * envelope(i);
-                    phi_ref[i] = a * s + self.offset;
-                    phi_ref_rate[i] = a * omega * c;
-                    if let Some(acc) = acceleration.as_deref_mut() {
-                        acc[i] = -a * omega2 * s;
-                    }
+        serpenoid_references(
+            self.form,
+            [
+                self.amplitude,
+                self.angular_frequency,
+                self.phase_shift,
+                self.offset,
+            ],
+            t,
+            rotation,
+            envelope,
+            f64::sin_cos,
+            phi_ref,
+            phi_ref_rate,
+            acceleration,
+        );
+    }
+}
+
+/// The serpenoid references of the gait `[α, ω, β, γ]` in `form` at `t`
+/// with the envelope g(i) and (sin β, cos β) = `(sb, cb)`: φ_ref, φ̇_ref
+/// and (when given) φ̈_ref, one per joint. Written once over [`Real`]
+/// with its `sin_cos` (libm's for the scalar model, a vectorised one for
+/// the batched lanes).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn serpenoid_references<T: Real>(
+    form: GaitForm,
+    [alpha, omega, phase_shift, offset]: [T; 4],
+    t: T,
+    (sb, cb): (T, T),
+    envelope: impl Fn(usize) -> T,
+    sin_cos: impl Fn(T) -> (T, T),
+    phi_ref: &mut [T],
+    phi_ref_rate: &mut [T],
+    acceleration: Option<&mut [T]>,
+) {
+    // Every slice sized once (no bounds check per joint).
+    let joints = phi_ref.len();
+    let phi_ref_rate = &mut phi_ref_rate[..joints];
+    let mut acceleration = acceleration.map(|acc| &mut acc[..joints]);
+    let omega2 = omega * omega;
+    // sin and cos of ωt + iβ for i = 0, 1, …, by rotating by β (angle
+    // addition) instead of one libm call per link: the gait's trig was
+    // a fifth of the paper run's time. Re-seeded exactly every
+    // `RESEED` angles so the rounding error stays within a few ulps.
+    const RESEED: usize = 32;
+    let phase = |i: usize| omega * t + T::splat(i as f64) * phase_shift;
+    let (mut s, mut c) = sin_cos(phase(0));
+    let advance = |i: usize, s: &mut T, c: &mut T| {
+        if i.is_multiple_of(RESEED) {
+            (*s, *c) = sin_cos(phase(i));
+        } else {
+            (*s, *c) = (*s * cb + *c * sb, *c * cb - *s * sb);
+        }
+    };
+    match form {
+        GaitForm::Joints => {
+            for i in 0..joints {
+                if i > 0 {
+                    advance(i, &mut s, &mut c);
+                }
+                let a = alpha * envelope(i);
+                phi_ref[i] = a * s + offset;
+                phi_ref_rate[i] = a * omega * c;
+                if let Some(acc) = acceleration.as_deref_mut() {
+                    acc[i] = -a * omega2 * s;
                 }
             }
-            GaitForm::Links => {
-                // φ_i,ref = θ_i,ref − θ_(i+1),ref: the offset cancels exactly.
-                let mut g_prev = envelope(0);
-                for i in 0..joints {
-                    let (s_prev, c_prev) = (s, c);
-                    advance(i + 1, &mut s, &mut c);
-                    let g = envelope(i + 1);
-                    let (ds, dc) = (g_prev * s_prev - g * s, g_prev * c_prev - g * c);
-                    phi_ref[i] = alpha * ds;
-                    phi_ref_rate[i] = alpha * omega * dc;
-                    if let Some(acc) = acceleration.as_deref_mut() {
-                        acc[i] = -alpha * omega2 * ds;
-                    }
-                    g_prev = g;
+        }
+        GaitForm::Links => {
+            // φ_i,ref = θ_i,ref − θ_(i+1),ref: the offset cancels exactly.
+            let mut g_prev = envelope(0);
+            for i in 0..joints {
+                let (s_prev, c_prev) = (s, c);
+                advance(i + 1, &mut s, &mut c);
+                let g = envelope(i + 1);
+                let (ds, dc) = (g_prev * s_prev - g * s, g_prev * c_prev - g * c);
+                phi_ref[i] = alpha * ds;
+                phi_ref_rate[i] = alpha * omega * dc;
+                if let Some(acc) = acceleration.as_deref_mut() {
+                    acc[i] = -alpha * omega2 * ds;
                 }
+                g_prev = g;
             }
         }
     }

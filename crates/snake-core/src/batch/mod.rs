@@ -36,6 +36,10 @@
 //!
 //! [`Simulation::run`]: crate::Simulation::run
 
+mod lane_rhs;
+pub(crate) mod lanes;
+pub(crate) mod simd_math;
+
 use std::convert::Infallible;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -50,6 +54,8 @@ use crate::integrate::{
 use crate::metrics::{MetricsAccumulator, MetricsWindow, STANDARD_GRAVITY};
 use crate::scenario::ValidScenario;
 use crate::simulation::{RunError, RunReport, TimeGrid};
+pub use lane_rhs::LaneTrig;
+use lane_rhs::{LaneModel, LaneRhs};
 
 /// The widest lane count [`run_batch_with_width`] accepts.
 pub const MAX_LANES: usize = 8;
@@ -98,6 +104,8 @@ pub struct BatchCase {
     samples: u64,
     window: Option<MetricsWindow>,
     gravity: f64,
+    scalar_rhs: bool,
+    trig: LaneTrig,
 }
 
 impl BatchCase {
@@ -190,7 +198,40 @@ impl BatchCase {
             } else {
                 STANDARD_GRAVITY
             },
+            scalar_rhs: false,
+            trig: LaneTrig::Libm,
         })
+    }
+
+    /// The case with its lane evaluating its own scalar
+    /// [`SnakeModel::rhs`] even where the lane right-hand side covers it:
+    /// every lane operation is then the scalar run's, and the case's
+    /// results are [`Simulation::run`]'s bit for bit (the lane
+    /// right-hand side's sin and cos agree with libm to rounding only).
+    ///
+    /// [`Simulation::run`]: crate::Simulation::run
+    pub fn with_scalar_rhs(mut self) -> BatchCase {
+        self.scalar_rhs = true;
+        self
+    }
+
+    /// The case with the lane right-hand side's sin and cos from `trig`
+    /// ([`LaneTrig::Libm`] by default: bit for bit with the scalar path).
+    pub fn with_trig(mut self, trig: LaneTrig) -> BatchCase {
+        self.trig = trig;
+        self
+    }
+
+    /// Whether the batched path evaluates this case's right-hand side in
+    /// the lanes (the paper's gait, PD controllers, viscous friction, the
+    /// banded joint-force form: see docs/performance.md, "Batched lanes"),
+    /// or `Err` with the feature that keeps it on its own scalar
+    /// right-hand side.
+    pub fn lane_rhs(&self) -> Result<(), &'static str> {
+        if self.scalar_rhs {
+            return Err("with_scalar_rhs");
+        }
+        LaneModel::of(&self.model, self.trig).map(|_| ())
     }
 
     /// Length of the case's state vector.
@@ -230,6 +271,11 @@ pub struct BatchStats {
     pub lane_attempts: u64,
     /// Cases run.
     pub cases: u64,
+    /// Right-hand-side evaluations (one per lane and stage) done in the
+    /// lanes' own vectorised right-hand side; the others
+    /// (`6 · lane_attempts` minus these, plus each case's first one or
+    /// two) ran the lane's scalar [`SnakeModel::rhs`].
+    pub lane_rhs_evaluations: u64,
 }
 
 /// Runs every case that `next` hands out (`(id, case)`, `None` once the
@@ -359,6 +405,8 @@ struct Batch<const L: usize> {
     stats: BatchStats,
     /// The queue ran dry: no refills any more.
     drained: bool,
+    /// The right-hand side of the covered lanes, in the lanes.
+    rhs: LaneRhs<L>,
 }
 
 impl<const L: usize> Batch<L> {
@@ -380,6 +428,7 @@ impl<const L: usize> Batch<L> {
                 ..BatchStats::default()
             },
             drained: false,
+            rhs: LaneRhs::new(max_dim),
         }
     }
 
@@ -543,7 +592,11 @@ impl<const L: usize> Batch<L> {
             if let Some(acc) = lane.metrics.as_mut() {
                 acc.start(&mut lane.model, case.t0, &case.y0, &mut |_, _, _| {});
             }
+            let lane_model = (!case.scalar_rhs)
+                .then(|| LaneModel::of(&lane.model, case.trig).ok())
+                .flatten();
             self.lanes[l] = Some(lane);
+            self.rhs.set_lane(l, lane_model);
             if case.t0 >= case.t_end {
                 self.finish(l, Ok(()), done);
                 continue;
@@ -603,6 +656,7 @@ impl<const L: usize> Batch<L> {
         let Some(lane) = self.lanes[l].take() else {
             return;
         };
+        self.rhs.set_lane(l, None);
         let state: Vec<f64> = (0..lane.dim).map(|i| self.y[i][l]).collect();
         let outcome = match result {
             Ok(()) => {
@@ -656,29 +710,40 @@ impl<const L: usize> Batch<L> {
                 5 => stage_state::<L, 5>(y, done, &A[5], h, y_stage),
                 _ => stage_state::<L, 6>(y, done, &A[6], h, y_stage),
             }
+            // The covered lanes at once; stage 7 at t + h exactly (c₇ = 1).
+            let mut t_stage = [0.0; L];
+            for (l, slot) in self.lanes.iter().enumerate() {
+                if let Some(lane) = slot.as_ref() {
+                    let hl = lane.h_try;
+                    t_stage[l] = if stage == 6 {
+                        lane.t + hl
+                    } else {
+                        lane.t + C[stage] * hl
+                    };
+                }
+            }
+            self.rhs
+                .evaluate(&t_stage, &self.y_stage[..dim], &mut rest[0][..dim]);
             for (l, slot) in self.lanes.iter_mut().enumerate() {
                 let Some(lane) = slot.as_mut() else {
                     continue;
                 };
+                if self.rhs.covers(l) {
+                    continue;
+                }
                 let n = lane.dim;
                 let (ys, f) = (&mut self.col_y[..n], &mut self.col_f[..n]);
                 for (i, v) in ys.iter_mut().enumerate() {
                     *v = self.y_stage[i][l];
                 }
-                // Stage 7 evaluates at t + h exactly (c₇ = 1).
-                let hl = lane.h_try;
-                let t_stage = if stage == 6 {
-                    lane.t + hl
-                } else {
-                    lane.t + C[stage] * hl
-                };
-                lane.model.rhs(t_stage, ys, f);
+                lane.model.rhs(t_stage[l], ys, f);
                 let k = &mut rest[0];
                 for (i, v) in f.iter().enumerate() {
                     k[i][l] = *v;
                 }
             }
         }
+        self.stats.lane_rhs_evaluations += 6 * self.rhs.count();
         let mut sum = [0.0; L];
         let mut finite = [true; L];
         let mut atol = [0.0; L];
