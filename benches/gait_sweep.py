@@ -14,8 +14,10 @@ and checks that every case of every method is ``ok`` and that the methods'
 distances agree to the tolerance (rtol 1e-3 of the paper scenario).
 
 The entry ``dopri5-batched`` runs Dormand–Prince in the batched lanes of
-issue 28 (``SNAKE_RS_BATCH=1``): its summary must be byte for byte that of
-``dopri5`` (checked), and its ratio to it is the lanes' speed-up.
+issue 28 (``SNAKE_RS_BATCH=1``, the CLI's default; every other entry runs
+with ``SNAKE_RS_BATCH=0``, the scalar path): its summary must be byte for
+byte that of ``dopri5`` (checked), and its ratio to it is the lanes'
+speed-up.
 
     python3 benches/gait_sweep.py                        # 100 × 100, 1 round
     python3 benches/gait_sweep.py --count 20 --rounds 3  # a 20 × 20 grid

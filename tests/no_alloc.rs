@@ -267,6 +267,24 @@ fn a_stiff_step_does_not_allocate() {
 /// never per step: a run over 30 s allocates as often as one over 3 s,
 /// with path following and `stop_at_end` (the per-period history of the
 /// early-end rule) and without.
+/// The paper scenario with `sets` and the duration `duration` (s), and
+/// its metrics window over the last gait period.
+fn paper_with(
+    sets: &[&str],
+    duration: f64,
+) -> (snake_core::ValidScenario, snake_core::MetricsWindow) {
+    let mut all = sets.to_vec();
+    let d = format!("simulation.duration={duration}");
+    all.push(&d);
+    let s = Scenario::paper()
+        .with_overrides_str(&all, "test")
+        .unwrap()
+        .to_valid("test")
+        .unwrap();
+    let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
+    (s, window)
+}
+
 #[test]
 fn a_run_with_metrics_allocates_only_at_its_start() {
     struct Discard;
@@ -289,15 +307,7 @@ fn a_run_with_metrics_allocates_only_at_its_start() {
         ][..],
     ] {
         let count = |duration: f64| {
-            let mut all = sets.to_vec();
-            let d = format!("simulation.duration={duration}");
-            all.push(&d);
-            let s = Scenario::paper()
-                .with_overrides_str(&all, "test")
-                .unwrap()
-                .to_valid("test")
-                .unwrap();
-            let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
+            let (s, window) = paper_with(sets, duration);
             let times = s.output_times();
             let mut sim = Simulation::from_scenario(&s).unwrap();
             let (count, report) =
@@ -464,44 +474,57 @@ fn the_actuator_and_joint_options_do_not_allocate() {
 
 /// The batched stepper allocates per case (its lanes' models and
 /// accumulators, and each result), never per step: a batch of 3-s runs
-/// allocates as often as one of 30-s runs.
+/// allocates as often as one of 30-s runs. The batch mixes lanes on their
+/// own scalar right-hand side (the reduced form, Coulomb friction) with
+/// lanes on the lane right-hand side (libm's and the polynomial sin and
+/// cos, both PD laws, a torque limit).
 #[test]
 fn a_batch_step_does_not_allocate() {
-    use snake_core::batch::{run_batch_with_width, BatchCase};
+    use snake_core::batch::{run_batch_with_width, BatchCase, LaneTrig};
     let count = |duration: f64| {
-        let cases: Vec<BatchCase> = ["reduced", "banded"]
+        let case = |sets: &[&str], trig: LaneTrig| {
+            let (s, window) = paper_with(sets, duration);
+            BatchCase::from_scenario(&s, Some(window))
+                .unwrap()
+                .with_trig(trig)
+        };
+        let mut cases: Vec<BatchCase> = ["reduced", "banded"]
             .iter()
             .flat_map(|form| {
                 ["viscous", "viscous_coulomb"].map(|friction| {
-                    let s = Scenario::paper()
-                        .with_overrides_str(
-                            &[
-                                &format!("simulation.duration={duration}"),
-                                &format!("solver.dynamics=\"{form}\""),
-                                &format!("friction.model=\"{friction}\""),
-                            ],
-                            "test",
-                        )
-                        .unwrap()
-                        .to_valid("test")
-                        .unwrap();
-                    let window = snake_core::run::metrics_window(&s, 0.0, Some(1)).unwrap();
-                    BatchCase::from_scenario(&s, Some(window)).unwrap()
+                    case(
+                        &[
+                            &format!("solver.dynamics=\"{form}\""),
+                            &format!("friction.model=\"{friction}\""),
+                        ],
+                        LaneTrig::Libm,
+                    )
                 })
             })
             .collect();
+        cases.push(case(&["solver.dynamics=\"banded\""], LaneTrig::Polynomial));
+        cases.push(case(
+            &[
+                "controller.kind=\"pd_reference_rate\"",
+                "controller.max_torque=0.5",
+                "robot.links=7",
+            ],
+            LaneTrig::Polynomial,
+        ));
+        assert_eq!(cases.iter().filter(|c| c.lane_rhs().is_ok()).count(), 3);
         let mut queue = cases.into_iter().enumerate();
         let mut results = Vec::with_capacity(8);
-        let (count, _) = allocations_in(|| {
+        let (count, stats) = allocations_in(|| {
             run_batch_with_width(
                 4,
-                14,
+                18,
                 &mut || queue.next(),
                 &mut |_, r| results.push(r),
                 None,
             )
         });
         assert!(results.iter().all(|r| r.outcome.is_ok()));
+        assert!(stats.lane_rhs_evaluations > 0);
         count
     };
     assert_eq!(count(3.0), count(30.0));

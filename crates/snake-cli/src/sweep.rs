@@ -223,7 +223,7 @@ pub fn command(opts: &SweepOptions) -> Result<(), Failure> {
         target.display()
     );
     eprintln!(
-        "snake-cli: path: {batched} cases in batched lanes ({} f64 lanes per thread; SNAKE_RS_BATCH=1), {} on the scalar path",
+        "snake-cli: path: {batched} cases in batched lanes ({} f64 lanes per thread), {} on the scalar path (SNAKE_RS_BATCH=0: all)",
         snake_core::batch::lane_width(),
         total - batched
     );

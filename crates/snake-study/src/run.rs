@@ -306,15 +306,16 @@ pub enum CasePath {
 }
 
 impl CasePath {
-    /// The path of [`run_summary_only`]: [`CasePath::Batched`] when the
-    /// environment variable `SNAKE_RS_BATCH` is `1`, else
-    /// [`CasePath::Scalar`]. The results are the same bit for bit; the
-    /// scalar path is the default because the batched one does not run
-    /// faster yet (docs/performance.md, "Batched lanes").
+    /// The path of [`run_summary_only`]: [`CasePath::Batched`] by
+    /// default, [`CasePath::Scalar`] when the environment variable
+    /// `SNAKE_RS_BATCH` is `0`. The results are the same bit for bit; the
+    /// lanes are the default because, with the right-hand side in the
+    /// lanes, they run the paper's gaits 1.3× as fast per CPU second
+    /// (docs/performance.md, "Batched lanes").
     pub fn from_env() -> CasePath {
         match std::env::var_os("SNAKE_RS_BATCH") {
-            Some(v) if v == "1" => CasePath::Batched,
-            _ => CasePath::Scalar,
+            Some(v) if v == "0" => CasePath::Scalar,
+            _ => CasePath::Batched,
         }
     }
 }

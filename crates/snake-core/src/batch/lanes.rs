@@ -68,7 +68,7 @@ macro_rules! lane_op {
             fn $method(self, rhs: Self) -> Self {
                 let mut out = self.0;
                 for l in 0..L {
-                    out[l] = out[l] $op rhs.0[l];
+                    out[l] $op rhs.0[l];
                 }
                 Lanes(out)
             }
@@ -76,10 +76,10 @@ macro_rules! lane_op {
     };
 }
 
-lane_op!(Add, add, +);
-lane_op!(Sub, sub, -);
-lane_op!(Mul, mul, *);
-lane_op!(Div, div, /);
+lane_op!(Add, add, +=);
+lane_op!(Sub, sub, -=);
+lane_op!(Mul, mul, *=);
+lane_op!(Div, div, /=);
 
 impl<const L: usize> Neg for Lanes<L> {
     type Output = Self;

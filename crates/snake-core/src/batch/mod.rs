@@ -18,14 +18,20 @@
 //! (no fused multiply–add, sums taken in the same order; padding lanes of
 //! a smaller system hold exact zeros, which add nothing): a lane's steps,
 //! statistics, state and metrics are those of [`Simulation::run`]
-//! bit for bit (`tests/batch.rs`).
+//! bit for bit (`tests/batch.rs`), unless the case asked for the
+//! polynomial sin and cos.
 //!
-//! The physics is not written twice: each lane's right-hand side is its
-//! own [`SnakeModel`]'s ([`OdeSystem::rhs`], gathered from and scattered
-//! to the lane's column), and each lane's metrics are its own
-//! [`MetricsAccumulator`]. What the lanes vectorise is therefore the
-//! integrator's own arithmetic; docs/performance.md ("Batched lanes")
-//! measures what that wins and what bounds it.
+//! The physics is not written twice. Where it covers the case, the
+//! right-hand side runs in the lanes (`lane_rhs`): the banded
+//! elimination, friction, PD laws and gait are the scalar model's own
+//! code, written once over [`lanes::Real`] whose `f64` instance is the
+//! scalar path, with libm's sin and cos by default ([`LaneTrig::Libm`]:
+//! bit for bit) or a vectorised polynomial ([`LaneTrig::Polynomial`]: to
+//! rounding while the step decisions agree). Every other lane's
+//! right-hand side is its own [`SnakeModel`]'s ([`OdeSystem::rhs`],
+//! gathered from and scattered to the lane's column), and each lane's
+//! metrics are its own [`MetricsAccumulator`]. docs/performance.md
+//! ("Batched lanes") measures what that wins and what bounds it.
 //!
 //! Coverage ([`BatchCase::from_scenario`]): the method `dopri5` on a model
 //! without event functions (no guidance, no joint stops, no obstacles,
@@ -37,8 +43,8 @@
 //! [`Simulation::run`]: crate::Simulation::run
 
 mod lane_rhs;
-pub(crate) mod lanes;
-pub(crate) mod simd_math;
+pub mod lanes;
+pub mod simd_math;
 
 use std::convert::Infallible;
 use std::sync::atomic::{AtomicBool, Ordering};

@@ -12,11 +12,15 @@
 //! computed by libm instead, so the result is defined everywhere.
 //!
 //! Accuracy, measured against libm (`tests::agrees_with_libm`, 4·10⁶
-//! arguments in [−400, 400] plus the neighbourhoods of k·π/4): at most 1
-//! unit of 2⁻⁵³ away from libm's value in absolute terms, i.e. within
-//! 1.1e-16 (the test's bound; see docs/performance.md, "Batched lanes").
+//! arguments in [−400, 400] plus the neighbourhoods of k·π/4 there):
+//! within 1.2e-16 of libm's value in absolute terms, about one unit of
+//! 2⁻⁵³ (see docs/performance.md, "Batched lanes").
 //! The result is therefore not libm's bits: the batched right-hand side
 //! agrees with the scalar one to rounding, not bit for bit.
+
+// The constants are fdlibm's, digit for digit (each rounds to the f64 it
+// names).
+#![allow(clippy::excessive_precision)]
 
 use super::lanes::Lanes;
 
@@ -51,13 +55,12 @@ pub fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     let x = x.0;
     let mut s_out = [0.0; L];
     let mut c_out = [0.0; L];
-    let mut outside = false;
-    for l in 0..L {
-        outside |= !(x[l].abs() <= POLY_RANGE);
-    }
+    // In range: |x| ≤ POLY_RANGE (false for NaN).
+    let inside: [bool; L] = std::array::from_fn(|l| x[l].abs() <= POLY_RANGE);
+    let outside = inside.iter().any(|&i| !i);
     for l in 0..L {
         // Lanes outside the range reduce a harmless 0 (libm below).
-        let xv = if x[l].abs() <= POLY_RANGE { x[l] } else { 0.0 };
+        let xv = if inside[l] { x[l] } else { 0.0 };
         let t = xv * TWO_OVER_PI + ROUNDER;
         let k = t - ROUNDER;
         let q = t.to_bits();
@@ -77,7 +80,7 @@ pub fn sin_cos<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     }
     if outside {
         for l in 0..L {
-            if !(x[l].abs() <= POLY_RANGE) {
+            if !inside[l] {
                 (s_out[l], c_out[l]) = x[l].sin_cos();
             }
         }
