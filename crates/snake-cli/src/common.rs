@@ -95,25 +95,10 @@ fn load_scenario_quietly(path: &Path, overrides: &[String]) -> Result<Scenario, 
 
 /// The CSV columns `run` writes: those of `--columns LIST`, or all.
 pub fn select_columns(scenario: &Scenario, list: Option<&str>) -> Result<ColumnSelection, Failure> {
-    let links = scenario.robot.links as usize;
-    let guidance = scenario.guidance_columns();
-    let selection = match list {
-        None => ColumnSelection::all(links, guidance),
-        Some(list) => ColumnSelection::parse(list, links, guidance)
-            .map_err(|e| Failure::input(format!("--columns: {e}")))?,
-    };
-    // Obstacles or walls: the `contact_fn_*` columns after the others;
-    // joint stops: the `stop_torque_*` columns after those.
-    let selection = if scenario.has_contacts() {
-        selection.with_contact_columns(links, list.is_none())
-    } else {
-        selection
-    };
-    Ok(if scenario.joints.max_angle_deg.is_some() {
-        selection.with_stop_columns(links, list.is_none())
-    } else {
-        selection
-    })
+    // The guidance, contact (`contact_fn_*`) and stop (`stop_torque_*`)
+    // columns as every writer of a trajectory has them.
+    snake_study::trajectory_columns(scenario, list)
+        .map_err(|e| Failure::input(format!("--columns: {e}")))
 }
 
 /// A CSV estimated above this many bytes gets a warning before the run.

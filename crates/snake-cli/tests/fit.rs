@@ -8,7 +8,7 @@ mod common;
 
 use common::{run_in as snake, scratch, stderr};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// A copy of the example in a fresh directory.
 fn example(name: &str) -> PathBuf {
@@ -18,16 +18,6 @@ fn example(name: &str) -> PathBuf {
         fs::copy(src.join(f), dir.join(f)).unwrap();
     }
     dir
-}
-
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let header = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
 }
 
 /// The example's fit recovers the truth within 3 standard errors, writes
@@ -42,7 +32,7 @@ fn the_example_recovers_its_friction_within_the_reported_errors() {
         &dir,
     );
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_csv(&dir.join("est.csv"));
+    let (header, rows) = common::read_csv(&dir.join("est.csv"));
     assert_eq!(&header[..3], ["key", "estimate", "std_error"]);
     assert_eq!(rows.len(), 2);
     for (row, truth) in rows.iter().zip([0.35, 4.2]) {

@@ -26,16 +26,6 @@ fn write_opt(dir: &Path, name: &str, body: &str) -> PathBuf {
 const SHORT: &str =
     "[set]\nsimulation.duration = 8.0\nsimulation.output_interval = 0.1\nmetrics.periods = 2\n";
 
-fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let header = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
 fn col(header: &[String], name: &str) -> usize {
     header
         .iter()
@@ -88,7 +78,7 @@ fn history_best_file_and_rerun_agree() {
     assert!(out.status.success(), "{err}");
     assert!(err.contains("generation 1 "), "{err}");
     assert!(err.contains("σ = "), "{err}");
-    let (header, rows) = read_csv(&dir.join("h.csv"));
+    let (header, rows) = common::read_csv(&dir.join("h.csv"));
     assert!(rows.len() >= 30);
     for name in [
         "generation",
@@ -143,7 +133,7 @@ fn history_best_file_and_rerun_agree() {
     .unwrap();
     let sweep = snake(&["sweep", "again.toml", "-o", "again.csv"], &dir);
     assert!(sweep.status.success(), "{}", stderr(&sweep));
-    let (sh, sr) = read_csv(&dir.join("again.csv"));
+    let (sh, sr) = common::read_csv(&dir.join("again.csv"));
     for m in [
         "mean_forward_velocity",
         "energy",
@@ -186,7 +176,7 @@ fn same_seed_same_bytes_on_one_and_two_threads() {
     let a = fs::read(dir.join("a.csv")).unwrap();
     assert_eq!(a, fs::read(dir.join("b.csv")).unwrap());
     // Every evaluated point in its box.
-    let (h, rows) = read_csv(&dir.join("a.csv"));
+    let (h, rows) = common::read_csv(&dir.join("a.csv"));
     for r in &rows {
         let w: f64 = r[col(&h, "gait.angular_frequency")].parse().unwrap();
         let alpha: f64 = r[col(&h, "gait.amplitude_deg")].parse().unwrap();

@@ -21,17 +21,6 @@ fn write_base(dir: &Path) -> PathBuf {
     path
 }
 
-/// The summary as header and rows.
-fn read_summary(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut r = csv::Reader::from_path(path).unwrap();
-    let header = r.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = r
-        .records()
-        .map(|rec| rec.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
 fn cell<'a>(header: &[String], row: &'a [String], name: &str) -> &'a str {
     let i = header
         .iter()
@@ -63,7 +52,7 @@ fn sweep_row_equals_a_single_run_of_the_same_case() {
     let text = "base = \"base.toml\"\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [2, 5]\n";
     let (out, summary) = sweep(&dir, text, &["--keep", "kept"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     assert_eq!(rows.len(), 2);
 
     // The same case through `snake-cli run`: the trajectory is byte for byte
@@ -133,7 +122,7 @@ fn isotropic_friction_gives_zero_velocity() {
     let text = "base = \"base.toml\"\n[set]\nfriction.ct = 1.0\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [1.0]\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     let v = num(&header, &rows[0], "mean_forward_velocity");
     let d = num(&header, &rows[0], "distance");
     assert!(v.abs() < 1e-12, "cn = ct gave v = {v} m/s");
@@ -146,7 +135,7 @@ fn velocity_rises_with_the_friction_anisotropy() {
     let text = "base = \"base.toml\"\n[set]\nfriction.ct = 1.0\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [1, 2, 4, 8, 16]\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     let v: Vec<f64> = rows
         .iter()
         .map(|r| num(&header, r, "mean_forward_velocity"))
@@ -168,7 +157,7 @@ fn a_grid_has_rows_times_columns_cases_in_row_major_order() {
         [[parameter]]\nkey = \"robot.links\"\nstart = 4\nstop = 6\ncount = 2\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     assert_eq!(rows.len(), 3 * 2);
     assert_eq!(
         &header[..4],
@@ -204,7 +193,7 @@ fn a_failing_case_does_not_stop_the_others_and_sets_the_exit_code() {
         "{}",
         stderr(&out)
     );
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     assert_eq!(rows.len(), 3);
     assert_eq!(cell(&header, &rows[0], "status"), "failed");
     assert!(cell(&header, &rows[0], "message").contains("step budget"));
@@ -245,7 +234,7 @@ fn spaced_values_are_exact_and_typed_as_the_key() {
         [[parameter]]\nkey = \"friction.cn\"\nstart = 1\nstop = 20\ncount = 20\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (_, rows) = read_summary(&summary);
+    let (_, rows) = common::read_csv(&summary);
     let values: Vec<&str> = rows.iter().map(|r| r[1].as_str()).collect();
     let expected: Vec<String> = (1..=20).map(|i| format!("{i}.0")).collect();
     assert_eq!(values, expected);
@@ -254,7 +243,7 @@ fn spaced_values_are_exact_and_typed_as_the_key() {
         [[parameter]]\nkey = \"solver.rtol\"\nstart = 1e-6\nstop = 1e-3\ncount = 4\nspacing = \"log\"\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (_, rows) = read_summary(&summary);
+    let (_, rows) = common::read_csv(&summary);
     let values: Vec<f64> = rows.iter().map(|r| r[1].parse().unwrap()).collect();
     assert_eq!(values[0], 1e-6);
     assert_eq!(values[3], 1e-3);
@@ -267,14 +256,14 @@ fn periods_sets_the_metrics_window() {
     let text = "base = \"base.toml\"\n[[parameter]]\nkey = \"friction.cn\"\nvalues = [3]\n[metrics]\nperiods = 2\n";
     let (out, summary) = sweep(&dir, text, &[]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     assert_eq!(cell(&header, &rows[0], "window_periods"), "2");
     let period = 2.0 * std::f64::consts::PI / 3.0;
     assert!((num(&header, &rows[0], "window_start") - (10.0 - 2.0 * period)).abs() < 1e-12);
     // The command line overrides the file.
     let (out, summary) = sweep(&dir, text, &["--periods", "1"]);
     assert!(out.status.success(), "{}", stderr(&out));
-    let (header, rows) = read_summary(&summary);
+    let (header, rows) = common::read_csv(&summary);
     assert_eq!(cell(&header, &rows[0], "window_periods"), "1");
 }
 

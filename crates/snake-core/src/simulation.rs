@@ -289,6 +289,9 @@ pub struct Simulation {
     /// time (s). Latched: stepping again is [`SolverError::Stopped`] until
     /// the state or the guidance is replaced.
     stopped: Option<f64>,
+    /// The work of steppers replaced by [`apply_scenario`](Self::apply_scenario)
+    /// with another `solver.method` (added into [`stats`](Self::stats)).
+    earlier_stats: SolverStats,
 }
 
 impl Simulation {
@@ -326,6 +329,7 @@ impl Simulation {
             gravity: STANDARD_GRAVITY,
             law_torques: vec![0.0; n - 1],
             stopped: None,
+            earlier_stats: SolverStats::default(),
             model,
             stepper,
         })
@@ -400,7 +404,7 @@ impl Simulation {
 
     /// Integrator work so far.
     pub fn stats(&self) -> SolverStats {
-        self.stepper.stats()
+        self.earlier_stats + self.stepper.stats()
     }
 
     /// Replaces the solver options.
@@ -454,9 +458,12 @@ impl Simulation {
     }
 
     /// Applies a changed scenario to the running simulation without
-    /// restarting it: friction, gait, controller and solver options take
-    /// effect from the current time (so does `solver.dynamics`, which
-    /// changes nothing but the speed). The robot (`[robot]`) and the
+    /// restarting it: friction, gait, controller, actuator, joint stops,
+    /// world, guidance and solver options take effect from the current
+    /// time (so does `solver.dynamics`, which changes nothing but the
+    /// speed; another `solver.method` starts a stepper of that method at
+    /// the current state, as a fresh simulation would, and
+    /// [`stats`](Self::stats) keeps counting across it). The robot (`[robot]`) and the
     /// state's layout (the actuator's lag on or off, ILOS on or off) cannot
     /// change under a running simulation: if they differ, nothing is applied and
     /// `Ok(false)` says that a restart (e.g. [`Simulation::from_scenario`])
@@ -495,6 +502,24 @@ impl Simulation {
         }
         if law.as_ref() != self.model.guidance() {
             self.set_guidance(law);
+        }
+        // Another method: a new stepper of that method from the current
+        // time and state (as a fresh simulation of the scenario would
+        // start), its predecessor's work kept in `stats`.
+        if scenario.method() != self.stepper.inner().method() {
+            let (t, y) = (self.time(), self.state().to_vec());
+            let stepper = WithEvents::new(
+                Integrator::new(
+                    scenario.method(),
+                    &self.model,
+                    t,
+                    &y,
+                    scenario.solver_options(),
+                )?,
+                &self.model,
+            );
+            self.earlier_stats = self.stats();
+            self.stepper = stepper;
         }
         Ok(true)
     }

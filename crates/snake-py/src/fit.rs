@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use snake_study::{fitted_scenario_toml, format_number, run_fit, FitProgress, FitResult, FitSpec};
 
-use crate::keywords::{run_reporting, StudyText};
+use crate::keywords::{file_or_keywords, run_reporting, StudyText};
 use crate::optimize::toml_any;
 use crate::scenario::PyScenario;
 use crate::sweep::{mapping_items, study_error};
@@ -370,9 +370,6 @@ pub fn fit(
     threads: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyFitResult> {
-    if threads == Some(0) {
-        return Err(PyValueError::new_err("threads = 0: must be at least 1"));
-    }
     let named = [
         ("columns", columns),
         ("noise", noise),
@@ -387,14 +384,14 @@ pub fn fit(
         .iter()
         .chain(named.iter().map(|(_, v)| v))
         .any(|k| k.is_some_and(|k| !k.is_none()));
-    let spec = match (path, any_keyword) {
-        (Some(_), true) => {
-            return Err(PyTypeError::new_err(
-                "give a fit file (path) or its content as keywords (base=, data=, columns=, parameters=, …), not both",
-            ))
-        }
-        (Some(path), false) => py.detach(|| FitSpec::from_file(&path)).map_err(study_error)?,
-        (None, _) => {
+    let spec = file_or_keywords(
+        py,
+        threads,
+        path,
+        any_keyword,
+        ("a fit file", "base=, data=, columns=, parameters=, …"),
+        FitSpec::from_file,
+        || {
             let (Some(base), Some(data), Some(parameters)) = (
                 base.filter(|b| !b.is_none()),
                 data.filter(|d| !d.is_none()),
@@ -404,9 +401,9 @@ pub fn fit(
                     "give a fit file (path) or at least base=, data=, columns= and parameters=",
                 ));
             };
-            spec_from_keywords(py, &named, base, data, parameters, set)?
-        }
-    };
+            spec_from_keywords(py, &named, base, data, parameters, set)
+        },
+    )?;
     let names = spec.names();
     let pool = snake_study::thread_pool(threads).map_err(study_error)?;
     let result = run_reporting(py, progress, "step", |reporter, cancel| {

@@ -8,6 +8,8 @@
 //!   tables, the temporary files (removed once parsed) and the parse
 //!   errors (a TOML error quotes the generated text; the user wrote
 //!   keywords, so only what it says is kept);
+//! * their two forms ([`file_or_keywords`]): a study file or its content
+//!   as keywords, never both, and a thread count of at least one;
 //! * their runs ([`run_reporting`]): the study engine on its pool with the
 //!   interpreter lock released, a Python progress callback, Ctrl-C.
 
@@ -119,6 +121,33 @@ impl StudyText {
             }
             study_error(e)
         })
+    }
+}
+
+/// The spec of a study given either as a file (`path`, read by
+/// `from_file` with the interpreter lock released) or as keywords
+/// (`from_keywords`, when `any_keyword` says some were given), never both:
+/// TypeError says so, naming the file (`file`: "a fit file") and the
+/// keywords (`keywords`: "base=, parameters=, …"). `threads = 0` is a
+/// ValueError.
+pub(crate) fn file_or_keywords<T: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    path: Option<PathBuf>,
+    any_keyword: bool,
+    (file, keywords): (&str, &str),
+    from_file: impl FnOnce(&Path) -> Result<T, snake_study::Error> + Send,
+    from_keywords: impl FnOnce() -> PyResult<T>,
+) -> PyResult<T> {
+    if threads == Some(0) {
+        return Err(PyValueError::new_err("threads = 0: must be at least 1"));
+    }
+    match (path, any_keyword) {
+        (Some(_), true) => Err(PyTypeError::new_err(format!(
+            "give {file} (path) or its content as keywords ({keywords}), not both"
+        ))),
+        (Some(path), false) => py.detach(|| from_file(&path)).map_err(study_error),
+        (None, _) => from_keywords(),
     }
 }
 

@@ -22,7 +22,7 @@ use snake_study::{
     TRAILING_COLUMNS,
 };
 
-use crate::keywords::{run_reporting, StudyText};
+use crate::keywords::{file_or_keywords, run_reporting, StudyText};
 use crate::scenario::{resolve, PyScenario};
 use crate::sweep::{
     kinds_for, mapping_items, run_interruptible, study_error, toml_value, ColumnKind, PySweepResult,
@@ -652,9 +652,6 @@ pub fn optimize(
     threads: Option<usize>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyOptimizationResult> {
-    if threads == Some(0) {
-        return Err(PyValueError::new_err("threads = 0: must be at least 1"));
-    }
     let keywords = [
         base,
         parameters,
@@ -667,16 +664,14 @@ pub fn optimize(
     .iter()
     .any(|k| k.is_some_and(|k| !k.is_none()))
         || title.is_some();
-    let spec = match (path, keywords) {
-        (Some(_), true) => {
-            return Err(PyTypeError::new_err(
-                "give an optimisation file (path) or its content as keywords (base=, parameters=, …), not both",
-            ))
-        }
-        (Some(path), false) => {
-            py.detach(|| OptimizeSpec::from_file(&path)).map_err(study_error)?
-        }
-        (None, _) => {
+    let spec = file_or_keywords(
+        py,
+        threads,
+        path,
+        keywords,
+        ("an optimisation file", "base=, parameters=, …"),
+        OptimizeSpec::from_file,
+        || {
             let (Some(base), Some(parameters)) = (
                 base.filter(|b| !b.is_none()),
                 parameters.filter(|p| !p.is_none()),
@@ -694,9 +689,9 @@ pub fn optimize(
                 set,
                 cmaes,
                 title,
-            )?
-        }
-    };
+            )
+        },
+    )?;
     let keys = spec.keys();
     let pool = snake_study::thread_pool(threads).map_err(study_error)?;
     let history = run_reporting(py, progress, "generation", |reporter, cancel| {

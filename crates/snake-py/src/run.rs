@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyTuple};
 use snake_core::guidance::GuidanceOutput;
 use snake_core::output::OutputFile;
-use snake_core::record::{column_names_with, ColumnSelection, CsvWriter, GuidanceColumns};
+use snake_core::record::{CsvWriter, GuidanceColumns};
 use snake_core::run::{run_scenario, RunOptions};
 use snake_core::{EarlyEnd, Metrics, Observation, RunError, SampleSink, SolverStats};
 
@@ -41,24 +41,31 @@ fn group_len(per_link: bool, links: usize) -> usize {
 /// Σ f_n on each link, N), present when the scenario has obstacles or walls.
 const CONTACT_GROUP: &str = "contact_fn";
 
-/// The columns of a result of `scenario`: the CSV's, with the
-/// `contact_fn_*` columns last when the scenario has obstacles or walls
-/// (as `snake-cli run` writes them).
-pub(crate) fn result_columns(
-    scenario: &snake_core::Scenario,
-    guidance: GuidanceColumns,
-) -> Vec<String> {
-    let links = scenario.robot.links as usize;
-    let mut columns = column_names_with(links, guidance);
-    if scenario.has_contacts() {
-        columns.extend((1..=links).map(|i| format!("{CONTACT_GROUP}_{i}")));
-    }
-    columns
+/// The name of the group of joint-stop columns (`stop_torque_1 …
+/// stop_torque_(n-1)`, the stops' torques τ_s, N·m), present when the
+/// scenario has `[joints]` stops.
+const STOP_GROUP: &str = "stop_torque";
+
+/// Whether a scenario's table ends with the stop-torque columns.
+fn has_stops(scenario: &snake_core::Scenario) -> bool {
+    scenario.joints.max_angle_deg.is_some()
+}
+
+/// The columns of a result of `scenario`: the CSV's that `snake-cli run`
+/// writes (`snake_study::trajectory_columns`: the guidance columns, then
+/// `contact_fn_*` with obstacles or walls, then `stop_torque_*` with joint
+/// stops).
+pub(crate) fn result_columns(scenario: &snake_core::Scenario) -> Vec<String> {
+    snake_study::trajectory_columns(scenario, None)
+        .expect("the whole table is always a valid selection")
+        .names()
+        .to_vec()
 }
 
 /// The inverse of `Observation::append_row` (and of the contact columns
 /// after it, if the row has them): refills `obs` from one row.
-fn fill_observation(row: &[f64], guidance: GuidanceColumns, obs: &mut Observation) {
+fn fill_observation(row: &[f64], guidance: GuidanceColumns, stops: bool, obs: &mut Observation) {
+    obs.joint_stops = stops;
     let (scalars, mut rest) = row.split_at(SCALARS.len());
     obs.t = scalars[0];
     obs.px = scalars[1];
@@ -109,9 +116,21 @@ fn fill_observation(row: &[f64], guidance: GuidanceColumns, obs: &mut Observatio
             })
         }
     };
-    // The contact columns, when the scenario has obstacles or walls.
+    // The contact columns, when the scenario has obstacles or walls, then
+    // the stop torques, when it has joint stops.
+    let (contact, stops) = contact.split_at(
+        contact.len()
+            - if obs.joint_stops {
+                obs.stop_torques.len()
+            } else {
+                0
+            },
+    );
     obs.contact_normal.clear();
     obs.contact_normal.extend_from_slice(contact);
+    if obs.joint_stops {
+        obs.stop_torques.copy_from_slice(stops);
+    }
 }
 
 /// How often a long run looks for Ctrl-C (it re-attaches to the interpreter
@@ -124,6 +143,8 @@ pub(crate) struct TableSink {
     pub(crate) data: Vec<f64>,
     /// Whether each row also gets the contact columns (Σ f_n per link).
     contacts: bool,
+    /// Whether each row also gets the stop-torque columns (joint stops).
+    stops: bool,
     last_check: Instant,
 }
 
@@ -134,6 +155,9 @@ impl SampleSink for TableSink {
         observation.append_row(&mut self.data);
         if self.contacts {
             self.data.extend_from_slice(&observation.contact_normal);
+        }
+        if self.stops {
+            self.data.extend_from_slice(&observation.stop_torques);
         }
         Ok(())
     }
@@ -166,12 +190,11 @@ fn simulate(
 /// A table collector for `rows` expected samples of `scenario` (with the
 /// contact columns when it has obstacles or walls).
 pub(crate) fn table_sink(rows: u64, scenario: &snake_core::Scenario) -> TableSink {
-    let links = scenario.robot.links as usize;
-    let contacts = scenario.has_contacts();
-    let columns = snake_core::record::column_count(links) + if contacts { links } else { 0 };
+    let columns = result_columns(scenario).len();
     TableSink {
         data: Vec::with_capacity((rows as usize).saturating_mul(columns).min(1 << 27)),
-        contacts,
+        contacts: scenario.has_contacts(),
+        stops: has_stops(scenario),
         last_check: Instant::now(),
     }
 }
@@ -208,7 +231,7 @@ impl PyRunResult {
         guidance: GuidanceColumns,
     ) -> PyResult<PyRunResult> {
         let links = scenario.inner.robot.links as usize;
-        let columns = result_columns(&scenario.inner, guidance);
+        let columns = result_columns(&scenario.inner);
         let rows = data.len() / columns.len();
         debug_assert_eq!(rows as u64, report.samples);
         let metrics = report.metrics.as_ref().map(PyMetrics::from);
@@ -298,11 +321,14 @@ pub fn run(
 ///
 /// Indexing by a CSV column name gives that column as a 1-D numpy array
 /// (`result["px"]`, `result["theta_1"]`); indexing by a group name
-/// (`theta`, `dtheta`, `phi`, `phi_ref`, `u`, `x`, `y`, and `contact_fn`
-/// with obstacles or walls) gives a (samples × n) or (samples × (n − 1))
-/// array. Every array is a fresh copy. With obstacles or walls the table
-/// ends with `contact_fn_1 … contact_fn_n`: the sum of the normal contact
-/// forces f_n on each link (N), the columns of `snake-cli run`'s CSV.
+/// (`theta`, `dtheta`, `phi`, `phi_ref`, `u`, `x`, `y`, `contact_fn`
+/// with obstacles or walls, `stop_torque` with joint stops) gives a
+/// (samples × n) or (samples × (n − 1)) array. Every array is a fresh
+/// copy. With obstacles or walls the table ends with `contact_fn_1 …
+/// contact_fn_n`: the sum of the normal contact forces f_n on each link
+/// (N); with `[joints]` stops, then with `stop_torque_1 …
+/// stop_torque_(n-1)` (the stops' torques, N·m): the columns of
+/// `snake-cli run`'s CSV.
 /// `metrics` and `stats` hold the summary metrics and the solver's work;
 /// `to_csv` writes the CLI's exact CSV.
 #[pyclass(name = "Result", module = "snake_rs", frozen)]
@@ -345,31 +371,48 @@ impl PyRunResult {
             }
             start += len;
         }
-        if name == CONTACT_GROUP && self.scenario.inner.has_contacts() {
-            return Some((self.width() - self.links, self.links));
+        // The trailing groups: `contact_fn` (n) then `stop_torque` (n − 1),
+        // each present or not.
+        let stops = if has_stops(&self.scenario.inner) {
+            self.links - 1
+        } else {
+            0
+        };
+        let contacts = if self.scenario.inner.has_contacts() {
+            self.links
+        } else {
+            0
+        };
+        if name == CONTACT_GROUP && contacts > 0 {
+            return Some((self.width() - stops - contacts, contacts));
+        }
+        if name == STOP_GROUP && stops > 0 {
+            return Some((self.width() - stops, stops));
         }
         None
     }
 
-    /// The group names, `contact_fn` last when the table has contact
-    /// columns.
+    /// The group names, then `contact_fn` when the table has contact
+    /// columns and `stop_torque` when it has joint-stop columns.
     fn group_names(&self) -> Vec<String> {
         let mut names: Vec<String> = GROUPS.iter().map(|(g, _)| g.to_string()).collect();
         if self.scenario.inner.has_contacts() {
             names.push(CONTACT_GROUP.to_string());
         }
+        if has_stops(&self.scenario.inner) {
+            names.push(STOP_GROUP.to_string());
+        }
         names
     }
 
     fn write_csv<W: Write>(&self, out: W) -> std::io::Result<W> {
-        let mut columns = ColumnSelection::all(self.links, self.guidance);
-        if self.scenario.inner.has_contacts() {
-            columns = columns.with_contact_columns(self.links, true);
-        }
+        let columns = snake_study::trajectory_columns(&self.scenario.inner, None)
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
         let mut writer = CsvWriter::with_columns(out, &columns)?;
         let mut obs = Observation::new(self.links);
+        let stops = has_stops(&self.scenario.inner);
         for row in self.data.chunks_exact(self.width()) {
-            fill_observation(row, self.guidance, &mut obs);
+            fill_observation(row, self.guidance, stops, &mut obs);
             writer.write(&obs)?;
         }
         writer.finish()
@@ -412,9 +455,10 @@ impl PyRunResult {
     /// The CSV column names, in order (`t, px, py, vx, vy, vt, heading,
     /// theta_1..theta_n, dtheta_1..dtheta_n, phi_1.., phi_ref_1.., u_1..,
     /// x_1..x_n, y_1..y_n, power`, the guidance columns if the run had
-    /// guidance, and `contact_fn_1..contact_fn_n` (Σ f_n on each link, N)
-    /// if the scenario has obstacles or walls, as `snake-cli run` writes
-    /// them).
+    /// guidance, `contact_fn_1..contact_fn_n` (Σ f_n on each link, N) if
+    /// the scenario has obstacles or walls, and
+    /// `stop_torque_1..stop_torque_(n-1)` (N·m) if it has joint stops, as
+    /// `snake-cli run` writes them).
     #[getter]
     fn columns(&self) -> Vec<String> {
         self.columns.clone()
@@ -590,7 +634,7 @@ impl PyRunResult {
         // The guidance columns are the scenario's.
         let guidance = scenario.inner.guidance_columns();
         let links = scenario.inner.robot.links as usize;
-        let columns = result_columns(&scenario.inner, guidance);
+        let columns = result_columns(&scenario.inner);
         let expected = rows
             .checked_mul(columns.len())
             .and_then(|v| v.checked_mul(8))
@@ -1250,7 +1294,7 @@ mod tests {
         // Values were numbered in CSV order, so the row counts up.
         assert!(row.iter().enumerate().all(|(i, &v)| v == (i + 1) as f64));
         let mut back = Observation::new(links);
-        fill_observation(&row, GuidanceColumns::None, &mut back);
+        fill_observation(&row, GuidanceColumns::None, false, &mut back);
         assert_eq!(back, obs);
 
         // The CSV writer puts them in the same order.
@@ -1274,7 +1318,7 @@ mod tests {
         let mut row = Vec::new();
         obs.append_row(&mut row);
         let mut back = Observation::new(obs.theta.len());
-        fill_observation(&row, GuidanceColumns::None, &mut back);
+        fill_observation(&row, GuidanceColumns::None, false, &mut back);
         assert_eq!(back, obs);
     }
 }

@@ -473,7 +473,9 @@ impl PySimulator {
 
     /// The CSV row of the current state as a dict: scalars `t, px, py, vx,
     /// vy, vt, heading` (floats) and arrays `theta, dtheta, phi, phi_ref, u,
-    /// x, y` (the names of `Result`).
+    /// x, y` (the names of `Result`), with `contact_fn` (Σ f_n per link, N)
+    /// with obstacles or walls and `stop_torque` (the joint stops' torques,
+    /// N·m) with `[joints]` stops.
     fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let obs = self.sim.observe();
         let dict = PyDict::new(py);
@@ -498,6 +500,9 @@ impl PySimulator {
         }
         if self.scenario.inner.has_contacts() {
             dict.set_item("contact_fn", PyArray1::from_slice(py, &obs.contact_normal))?;
+        }
+        if obs.joint_stops {
+            dict.set_item("stop_torque", PyArray1::from_slice(py, &obs.stop_torques))?;
         }
         Ok(dict)
     }
@@ -527,10 +532,16 @@ impl PySimulator {
         out
     }
 
-    /// Applies a changed scenario without restarting: friction, gait,
-    /// controller and solver options take effect from now. Returns False
-    /// (and changes nothing) if the robot differs, which needs a new
-    /// Simulator. `[simulation]` is not used.
+    /// Applies a changed scenario without restarting: friction (and its
+    /// g), gait, controller, actuator, joint stops, world, guidance and
+    /// solver (tolerances, step controller, dynamics; another
+    /// `solver.method` starts a stepper of that method at the current
+    /// state) take effect from now; applied at t = 0 it gives exactly a
+    /// fresh Simulator of the changed scenario. Returns False (and changes
+    /// nothing) if `[robot]` differs or the state's layout would change
+    /// (`actuator.time_constant` set or unset, `integral_path` guidance
+    /// entered or left), which needs a new Simulator. `[simulation]` and
+    /// `[initial]` are not used.
     fn apply_scenario(
         &mut self,
         py: Python<'_>,

@@ -299,3 +299,139 @@ def test_env_steppers():
         call(snake_rs.VecEnvStepper, paper, options, num_envs)
     for steps in [0, -1, 2**64, NAN]:
         call(snake_rs.VecEnvStepper, paper, options, 2, steps)
+
+
+#: A scenario with one of each world entry, to reach their nested keys.
+WORLD_TOML = """
+[robot]
+radius = 0.03
+[[obstacle]]
+center = [0.8, 0.5]
+radius = 0.05
+[obstacles.lattice]
+spacing = 0.3
+radius = 0.05
+x = [-1.0, 3.0]
+y = [0.3, 0.9]
+[[wall]]
+point = [0.0, -0.12]
+normal = [0.0, 1.0]
+[[terrain.patch]]
+shape = "rectangle"
+x = [1.5, 2.5]
+y = [-10.0, 10.0]
+model = "coulomb"
+mu_t = 0.02
+mu_n = 0.1
+"""
+
+NESTED_KEYS = [
+    "obstacle.0.center", "obstacle.0.radius",
+    "obstacles.lattice.spacing", "obstacles.lattice.radius", "obstacles.lattice.x",
+    "obstacles.lattice.y", "obstacles.lattice.stagger",
+    "wall.0.point", "wall.0.normal",
+    "terrain.patch.0.x", "terrain.patch.0.y", "terrain.patch.0.ct", "terrain.patch.0.cn",
+    "terrain.patch.0.mu_t", "terrain.patch.0.mu_n", "terrain.patch.0.smoothing_velocity",
+    "terrain.patch.0.model", "terrain.patch.0.shape",
+]
+
+#: Pairs for the [x, y] / [min, max] keys.
+PAIRS = [[NAN, 0.0], [0.0, INF], [-INF, INF], [1e308, 1e308], [-1e308, 1e308], [1e-300, 1e-300], [0.0, 0.0]]
+
+
+def _check_accepted(scenario):
+    """An accepted scenario runs (short) to finite numbers, or refuses with
+    an ordinary error; it never gives NaN."""
+    kind, cut = call(short, scenario)
+    if kind != "ok":
+        return
+    kind, result = call(snake_rs.run, cut)
+    if kind == "ok":
+        assert np.isfinite(result.to_numpy()).all()
+        if result.has_metrics:
+            for k, v in result.metrics.to_dict().items():
+                assert not isinstance(v, float) or math.isfinite(v), (k, v)
+
+
+@pytest.mark.parametrize("key", NESTED_KEYS)
+def test_every_world_key_with_adversarial_values(key):
+    base = Scenario.from_str(WORLD_TOML)
+    for value in ADVERSARIAL + PAIRS:
+        kind, result = call(base.with_overrides, {key: value})
+        if kind == "error":
+            if isinstance(result, snake_rs.ScenarioError):
+                # The key, or its entry (a start inside an obstacle names
+                # the obstacle by its centre).
+                entry = key.rsplit(".", 1)[0]
+                assert entry in str(result), f"{key} = {value!r}: {result}"
+            continue
+        _check_accepted(result)
+
+
+@pytest.mark.parametrize(
+    "key, value, rule",
+    [
+        ("contact.damping", 1e300, "at most 1000"),
+        ("contact.friction", 1e6, "at most 10"),
+        ("friction.mu_n", 1e6, "at most 10"),
+        ("terrain.patch.0.mu_t", 1e300, "at most 10"),
+        ("actuator.time_constant", 1e-300, "1e-4"),
+        ("actuator.time_constant", 1e-8, "1e-4"),
+        ("obstacles.lattice.spacing", 1e-300, "at most"),
+    ],
+)
+def test_absurd_but_finite_values_fail_fast_by_name(key, value, rule):
+    """Values that would only crawl (a 1e-300 s torque lag spends the step
+    budget over hours) or diverge (1e300 contact damping) are refused by
+    name, before anything runs."""
+    base = Scenario.from_str(WORLD_TOML)
+    with pytest.raises(snake_rs.ScenarioError) as e:
+        base.with_overrides({key: value})
+    assert key in str(e.value) and rule in str(e.value), str(e.value)
+
+
+def test_with_world_entries_with_adversarial_values():
+    paper = Scenario.paper().with_overrides({"robot.radius": 0.03})
+    entries = []
+    for v in ADVERSARIAL + PAIRS:
+        entries += [
+            {"obstacles": [{"center": v, "radius": 0.05}]},
+            {"obstacles": [{"center": (0.8, 0.5), "radius": v}]},
+            {"obstacles": {"spacing": v, "radius": 0.05, "x": (-1.0, 3.0), "y": (0.3, 0.9)}},
+            {"obstacles": {"spacing": 0.3, "radius": 0.05, "x": v, "y": (0.3, 0.9)}},
+            {"walls": [{"point": v, "normal": (0.0, 1.0)}]},
+            {"walls": [{"point": (0.0, -0.12), "normal": v}]},
+        ]
+    entries += [{"obstacles": v} for v in ADVERSARIAL] + [{"walls": v} for v in ADVERSARIAL]
+    for kwargs in entries:
+        kind, result = call(paper.with_world, **kwargs)
+        if kind == "ok":
+            _check_accepted(result)
+
+
+def test_gym_world_and_actuator_options_with_adversarial_values():
+    gym = pytest.importorskip("snake_rs.gym")
+    options = []
+    for v in ADVERSARIAL + PAIRS:
+        options += [
+            {"obstacles": [{"center": v, "radius": 0.05}]},
+            {"walls": [{"point": (0.0, -0.12), "normal": v}]},
+            {"actuator": {"actuator.time_constant": v}},
+            {"actuator": {"actuator.stall_torque": v}},
+            {"joint_limit_deg": v},
+            {"overrides": {"contact.damping": v}},
+        ]
+    options += [{"actuator": {"actuator.time_constant": 1e-300}}, {"joint_limit_deg": 1e300}]
+    for kwargs in options:
+        kind, env = call(gym.SnakeEnv, **kwargs)
+        if kind == "error":
+            continue
+        kind, reset = call(env.reset, seed=0)
+        if kind != "ok":
+            continue
+        assert np.isfinite(reset[0]).all()
+        for _ in range(3):
+            kind, out = call(env.step, env.action_space.sample())
+            if kind != "ok":
+                break
+            assert np.isfinite(out[0]).all() and math.isfinite(out[1])

@@ -34,6 +34,7 @@
 //! # Ok::<(), snake_study::Error>(())
 //! ```
 
+mod columns;
 pub mod design;
 mod error;
 mod evaluate;
@@ -46,6 +47,7 @@ mod run;
 mod summary;
 mod sweep;
 
+pub use columns::trajectory_columns;
 pub use design::Design;
 pub use error::{Error, ErrorKind};
 pub use evaluate::{evaluate_points, PointKeys, PointResult, PointStatus};

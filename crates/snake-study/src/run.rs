@@ -167,7 +167,10 @@ fn run_keeping(
     let (output, file) = OutputFile::create(path).map_err(|e| e.to_string())?;
     let out = BufWriter::with_capacity(1 << 16, file);
     let writing = |e: io::Error| format!("{}: writing output: {e}", path.display());
-    let writer = CsvWriter::new(out, scenario.robot.links as usize).map_err(writing)?;
+    // The table of `snake-cli run` for this scenario (guidance, contact
+    // and stop columns included).
+    let columns = crate::trajectory_columns(scenario, None).map_err(|e| e.to_string())?;
+    let writer = CsvWriter::with_columns(out, &columns).map_err(writing)?;
     let mut sink = CsvSink { writer, cancel };
     let report = sim
         .run(&scenario.output_times(), Some(window), &mut sink)

@@ -98,6 +98,21 @@ fn write_data(
     std::fs::write(path, text).unwrap();
 }
 
+/// Writes `obs`'s CM (`px`, `py`) without noise, every sample, as
+/// `dir/data.csv`.
+fn write_clean_cm(dir: &Path, obs: &[Observation]) {
+    write_data(
+        &dir.join("data.csv"),
+        obs,
+        &["px", "py"],
+        &[0.0; 2],
+        &[1.0; 2],
+        1,
+        1,
+        None,
+    );
+}
+
 /// Writes the base scenario (the paper robot, ct and cn at a start away
 /// from the truth) and the fit file.
 fn write_fit(dir: &Path, duration: f64, body: &str) -> PathBuf {
@@ -232,16 +247,7 @@ fn noisy_data_truth_within_three_standard_errors_and_errors_shrink_as_one_over_r
 fn bad_fit_files_name_the_key_or_column() {
     let d = dir("bad");
     let obs = truth(2.0, 0.05, &[]);
-    write_data(
-        &d.join("data.csv"),
-        &obs,
-        &["px", "py"],
-        &[0.0; 2],
-        &[1.0; 2],
-        1,
-        1,
-        None,
-    );
+    write_clean_cm(&d, &obs);
     let good = format!("columns = [\"t\", \"px\", \"py\"]\n{FRICTION}");
     let cases: Vec<(String, &str)> = vec![
         (good.replace("\"py\"]", "\"pz\"]"), "`pz`"),
@@ -353,16 +359,7 @@ fn an_estimated_time_offset_is_recovered() {
 fn the_cmaes_stage_runs_first_and_the_fit_still_converges() {
     let d = dir("cmaes");
     let obs = truth(3.0, 0.05, &[("friction.ct", 0.15), ("friction.cn", 9.0)]);
-    write_data(
-        &d.join("data.csv"),
-        &obs,
-        &["px", "py"],
-        &[0.0; 2],
-        &[1.0; 2],
-        1,
-        1,
-        None,
-    );
+    write_clean_cm(&d, &obs);
     let path = write_fit(
         &d,
         3.0,
@@ -402,16 +399,7 @@ fn the_cmaes_stage_runs_first_and_the_fit_still_converges() {
 fn run_settings_empty_columns_and_wrong_lengths_are_errors() {
     let d = dir("bad2");
     let obs = truth(2.0, 0.05, &[]);
-    write_data(
-        &d.join("data.csv"),
-        &obs,
-        &["px", "py"],
-        &[0.0; 2],
-        &[1.0; 2],
-        1,
-        1,
-        None,
-    );
+    write_clean_cm(&d, &obs);
     let good = format!("columns = [\"t\", \"px\", \"py\"]\n{FRICTION}");
     let path = write_fit(
         &d,
@@ -448,16 +436,7 @@ fn run_settings_empty_columns_and_wrong_lengths_are_errors() {
         "{}",
         e.message
     );
-    write_data(
-        &d.join("data.csv"),
-        &obs,
-        &["px", "py"],
-        &[0.0; 2],
-        &[1.0; 2],
-        1,
-        1,
-        None,
-    );
+    write_clean_cm(&d, &obs);
     let spec = FitSpec::from_file(&write_fit(&d, 2.0, &good)).unwrap();
     assert!(spec.scenario_at(&[0.5]).is_err());
     assert!(snake_study::simulate_columns(&spec, &[], &[0.1]).is_err());

@@ -530,16 +530,9 @@ impl Stepper for AutoSwitch {
         self.stiff.invalidate_derivative();
     }
     fn stats(&self) -> SolverStats {
-        let (a, b) = (self.explicit.stats(), self.stiff.stats());
         SolverStats {
-            accepted_steps: a.accepted_steps + b.accepted_steps,
-            rejected_steps: a.rejected_steps + b.rejected_steps,
-            rhs_evaluations: a.rhs_evaluations + b.rhs_evaluations,
-            jacobian_evaluations: a.jacobian_evaluations + b.jacobian_evaluations,
-            lu_decompositions: a.lu_decompositions + b.lu_decompositions,
-            events: a.events + b.events,
             method_switches: self.switches,
-            stiff_time: a.stiff_time + b.stiff_time,
+            ..self.explicit.stats() + self.stiff.stats()
         }
     }
     fn next_step_size(&self) -> f64 {

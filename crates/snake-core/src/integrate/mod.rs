@@ -743,6 +743,24 @@ pub struct SolverStats {
     pub stiff_time: f64,
 }
 
+/// The work of two steppers together (every counter and the stiff time
+/// summed), e.g. the two methods of [`Method::Auto`].
+impl std::ops::Add for SolverStats {
+    type Output = SolverStats;
+    fn add(self, b: SolverStats) -> SolverStats {
+        SolverStats {
+            accepted_steps: self.accepted_steps + b.accepted_steps,
+            rejected_steps: self.rejected_steps + b.rejected_steps,
+            rhs_evaluations: self.rhs_evaluations + b.rhs_evaluations,
+            jacobian_evaluations: self.jacobian_evaluations + b.jacobian_evaluations,
+            lu_decompositions: self.lu_decompositions + b.lu_decompositions,
+            events: self.events + b.events,
+            method_switches: self.method_switches + b.method_switches,
+            stiff_time: self.stiff_time + b.stiff_time,
+        }
+    }
+}
+
 /// What to do when `method` exhausted its step budget.
 fn budget_hint(method: Method) -> &'static str {
     match method {

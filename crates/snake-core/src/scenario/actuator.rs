@@ -35,6 +35,12 @@ pub struct ActuatorSection {
 /// or ramp is a typo, not a motor.
 pub const MAX_TIME_SECONDS: f64 = 86_400.0;
 
+/// The shortest torque lag τ_m accepted (s): 0.1 ms, below the electrical
+/// time constant of any servo motor. The explicit method's steps are
+/// about τ_m long, so a shorter lag (1e-8 s, 1e-300 s) would spend the
+/// step budget over hours instead of failing.
+pub const MIN_TIME_CONSTANT: f64 = 1e-4;
+
 impl ActuatorSection {
     /// The actuator ([`Actuator::UNLIMITED`] for an empty section; a
     /// section that does not validate also gives that).
@@ -49,6 +55,22 @@ impl ActuatorSection {
 
     /// Checks the section's keys.
     pub(super) fn validate(&self, check: &Check) -> Result<(), ScenarioError> {
+        if let Some(tau) = self.time_constant {
+            if !(MIN_TIME_CONSTANT..=MAX_TIME_SECONDS).contains(&tau) {
+                return Err(check.invalid(
+                    "actuator.time_constant",
+                    fmt_f64(tau),
+                    format!(
+                        "must be a number ≥ {MIN_TIME_CONSTANT:e} and at most {MAX_TIME_SECONDS} (s){}",
+                        if tau < MIN_TIME_CONSTANT {
+                            ": a shorter lag than any motor's only forces steps that short"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
+        }
         self.build().map_err(|e| {
             check.invalid(
                 &format!("actuator.{}", e.name),
@@ -56,15 +78,6 @@ impl ActuatorSection {
                 e.rule.to_string(),
             )
         })?;
-        if let Some(tau) = self.time_constant {
-            if tau > MAX_TIME_SECONDS {
-                return Err(check.invalid(
-                    "actuator.time_constant",
-                    fmt_f64(tau),
-                    format!("must be a number > 0 and at most {MAX_TIME_SECONDS} (s)"),
-                ));
-            }
-        }
         Ok(())
     }
 
@@ -74,7 +87,7 @@ impl ActuatorSection {
             "stall_torque" => "a finite number > 0 (N·m; absent: unlimited)",
             "no_load_speed" => "a finite number > 0 (rad/s; needs actuator.stall_torque)",
             "max_power" => "a finite number > 0 (W; absent: unlimited)",
-            "time_constant" => "a number > 0 and at most 86400 (s; absent: no lag)",
+            "time_constant" => "a number ≥ 1e-4 and at most 86400 (s; absent: no lag)",
             _ => return None,
         })
     }

@@ -54,13 +54,19 @@ impl Default for FrictionSection {
     }
 }
 
+/// The largest Coulomb coefficient μ accepted (ground, friction patches,
+/// obstacles): measured dry-friction coefficients stay below about 2, and
+/// a larger one only makes the smoothed law μ m g tanh(v/ε) stiffer (the
+/// run slows to a crawl rather than fail).
+pub const MAX_FRICTION_COEFFICIENT: f64 = 10.0;
+
 impl FrictionSection {
     /// Checks the section's keys.
     pub(super) fn validate(&self, check: &Check) -> Result<(), ScenarioError> {
         check.non_negative("friction.ct", self.ct)?;
         check.non_negative("friction.cn", self.cn)?;
-        check.non_negative("friction.mu_t", self.mu_t)?;
-        check.non_negative("friction.mu_n", self.mu_n)?;
+        check.at_most("friction.mu_t", self.mu_t, MAX_FRICTION_COEFFICIENT, "")?;
+        check.at_most("friction.mu_n", self.mu_n, MAX_FRICTION_COEFFICIENT, "")?;
         check.positive("friction.gravity", self.gravity)?;
         check.positive("friction.smoothing_velocity", self.smoothing_velocity)
     }
@@ -69,7 +75,8 @@ impl FrictionSection {
     pub(super) fn allowed(field: &str) -> Option<&'static str> {
         Some(match field {
             "model" => "\"viscous\", \"coulomb\" or \"viscous_coulomb\"",
-            "ct" | "cn" | "mu_t" | "mu_n" => "a finite number ≥ 0",
+            "ct" | "cn" => "a finite number ≥ 0",
+            "mu_t" | "mu_n" => "a number ≥ 0 and at most 10",
             "gravity" | "smoothing_velocity" => "a finite number > 0",
             "link_torque" => "true or false",
             _ => return None,

@@ -58,6 +58,11 @@ const POSITIVE: Allowed = Allowed::Number {
     min: Some((0.0, false)),
     max: None,
 };
+/// A Coulomb coefficient: 0 ≤ μ ≤ 10 ([`super::friction::MAX_FRICTION_COEFFICIENT`]).
+const FRICTION_COEFFICIENT: Allowed = Allowed::Number {
+    min: Some((0.0, true)),
+    max: Some((super::friction::MAX_FRICTION_COEFFICIENT, true)),
+};
 /// A finite number ≥ 0.
 const NON_NEGATIVE: Allowed = Allowed::Number {
     min: Some((0.0, true)),
@@ -188,8 +193,8 @@ pub const KEY_DOCS: &[KeyDoc] = &[
     ),
     KeyDoc::new("friction.ct", "viscous tangential coefficient c_t", "N·s/m", NON_NEGATIVE),
     KeyDoc::new("friction.cn", "viscous normal coefficient c_n", "N·s/m", NON_NEGATIVE),
-    KeyDoc::new("friction.mu_t", "Coulomb coefficient along a link μ_t", "", NON_NEGATIVE),
-    KeyDoc::new("friction.mu_n", "Coulomb coefficient across a link μ_n", "", NON_NEGATIVE),
+    KeyDoc::new("friction.mu_t", "Coulomb coefficient along a link μ_t", "", FRICTION_COEFFICIENT),
+    KeyDoc::new("friction.mu_n", "Coulomb coefficient across a link μ_n", "", FRICTION_COEFFICIENT),
     KeyDoc::new(
         "friction.gravity",
         "gravitational acceleration g; also the g of the cost of transport",
@@ -378,12 +383,20 @@ pub const KEY_DOCS: &[KeyDoc] = &[
             max: Some((MAX_STIFFNESS, true)),
         },
     ),
-    KeyDoc::new("contact.damping", "contact damping c in f_n = max(0, kδ(1 + cδ̇))", "s/m", NON_NEGATIVE),
+    KeyDoc::new(
+        "contact.damping",
+        "contact damping c in f_n = max(0, kδ(1 + cδ̇))",
+        "s/m",
+        Allowed::Number {
+            min: Some((0.0, true)),
+            max: Some((super::world::MAX_CONTACT_DAMPING, true)),
+        },
+    ),
     KeyDoc::new(
         "contact.friction",
         "obstacle friction μ_o: f_t = −μ_o f_n tanh(v_s/ε); 0: frictionless obstacles",
         "",
-        NON_NEGATIVE,
+        FRICTION_COEFFICIENT,
     ),
     KeyDoc::new(
         "terrain.slope_deg",
@@ -429,7 +442,7 @@ pub const KEY_DOCS: &[KeyDoc] = &[
         "first-order torque lag τ_m (n − 1 extra ODE states); a PD loop needs τ_m < kd/kp",
         "s",
         Allowed::Number {
-            min: Some((0.0, false)),
+            min: Some((super::actuator::MIN_TIME_CONSTANT, true)),
             max: Some((MAX_TIME_SECONDS, true)),
         },
     )

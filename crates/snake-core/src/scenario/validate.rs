@@ -36,6 +36,31 @@ impl Check<'_> {
         }
     }
 
+    /// `v` must be finite, ≥ 0 and at most `max` (`unit` in the message:
+    /// "s/m", or "" for a coefficient).
+    pub(super) fn at_most(
+        &self,
+        key: &str,
+        v: f64,
+        max: f64,
+        unit: &str,
+    ) -> Result<(), ScenarioError> {
+        if v.is_finite() && (0.0..=max).contains(&v) {
+            Ok(())
+        } else {
+            let unit = if unit.is_empty() {
+                String::new()
+            } else {
+                format!(" ({unit})")
+            };
+            Err(self.invalid(
+                key,
+                fmt_f64(v),
+                format!("must be a number ≥ 0 and at most {max}{unit}"),
+            ))
+        }
+    }
+
     /// `v` must be finite.
     pub(super) fn finite(&self, key: &str, v: f64) -> Result<(), ScenarioError> {
         if v.is_finite() {

@@ -21,6 +21,11 @@ pub const MAX_OBSTACLES: u64 = 1_000_000;
 /// millions of steps.
 pub const MAX_STIFFNESS: f64 = 1e9;
 
+/// The largest contact damping c (s/m) accepted: with c δ̇ ≫ 1 the
+/// Hunt–Crossley force kδ(1 + cδ̇) is a wall of damping that only
+/// diverges (the same bound as `joints.stop_damping`).
+pub const MAX_CONTACT_DAMPING: f64 = 1000.0;
+
 /// Most walls or patches a scenario may have (each is checked against
 /// every link at every evaluation).
 pub const MAX_WALLS_OR_PATCHES: usize = 1000;
@@ -311,7 +316,8 @@ pub(super) fn nested_allowed(key: &str) -> Option<&'static str> {
         ("wall", "normal") | ("terrain", "normal") => "[nx, ny] of finite numbers, not both 0",
         ("terrain", "shape") => "\"rectangle\", \"circle\" or \"half_plane\"",
         ("terrain", "model") => "\"viscous\", \"coulomb\" or \"viscous_coulomb\"",
-        ("terrain", "ct" | "cn" | "mu_t" | "mu_n") => "a finite number ≥ 0",
+        ("terrain", "ct" | "cn") => "a finite number ≥ 0",
+        ("terrain", "mu_t" | "mu_n") => "a number ≥ 0 and at most 10",
         ("terrain", "smoothing_velocity") => "a finite number > 0",
         _ => return None,
     })
@@ -322,8 +328,8 @@ pub(super) fn allowed(key: &str) -> Option<&'static str> {
     Some(match key {
         "robot.radius" => "a finite number > 0, below robot.half_length (m)",
         "contact.stiffness" => "a finite number > 0, at most 1e9 (N/m)",
-        "contact.damping" => "a finite number ≥ 0 (s/m)",
-        "contact.friction" => "a finite number ≥ 0",
+        "contact.damping" => "a number ≥ 0 and at most 1000 (s/m)",
+        "contact.friction" => "a number ≥ 0 and at most 10",
         "terrain.slope_deg" => "a number ≥ 0 and < 90 (degrees)",
         "terrain.downhill_deg" => "a finite number (degrees)",
         _ => return nested_allowed(key),
@@ -640,8 +646,13 @@ impl Scenario {
                 format!("must be a finite number > 0 and at most {MAX_STIFFNESS:e} (N/m)"),
             ));
         }
-        check.non_negative("contact.damping", c.damping)?;
-        check.non_negative("contact.friction", c.friction)?;
+        check.at_most("contact.damping", c.damping, MAX_CONTACT_DAMPING, "s/m")?;
+        check.at_most(
+            "contact.friction",
+            c.friction,
+            super::friction::MAX_FRICTION_COEFFICIENT,
+            "",
+        )?;
         let t = &self.terrain;
         if !(t.slope_deg.is_finite() && (0.0..90.0).contains(&t.slope_deg)) {
             return Err(check.invalid(
@@ -653,14 +664,14 @@ impl Scenario {
         check.finite("terrain.downhill_deg", t.downhill_deg)?;
         for (i, p) in t.patch.iter().enumerate() {
             let key = |f: &str| format!("terrain.patch.{i}.{f}");
-            for (f, v) in [
-                ("ct", p.ct),
-                ("cn", p.cn),
-                ("mu_t", p.mu_t),
-                ("mu_n", p.mu_n),
-            ] {
+            for (f, v) in [("ct", p.ct), ("cn", p.cn)] {
                 if let Some(v) = v {
                     check.non_negative(&key(f), v)?;
+                }
+            }
+            for (f, v) in [("mu_t", p.mu_t), ("mu_n", p.mu_n)] {
+                if let Some(v) = v {
+                    check.at_most(&key(f), v, super::friction::MAX_FRICTION_COEFFICIENT, "")?;
                 }
             }
             if let Some(v) = p.smoothing_velocity {

@@ -318,8 +318,10 @@ class Result:
     """The trajectory and summary of one run.
 
     ``result["px"]`` is a column (1-D); ``result["theta"]`` (and ``dtheta``,
-    ``phi``, ``phi_ref``, ``u``, ``x``, ``y``) a (samples × n) or
-    (samples × (n − 1)) array. Every array is a fresh copy.
+    ``phi``, ``phi_ref``, ``u``, ``x``, ``y``; ``contact_fn`` with
+    obstacles or walls, ``stop_torque`` with joint stops) a (samples × n)
+    or (samples × (n − 1)) array. Every array is a fresh copy. The columns
+    are those of ``snake-cli run``'s CSV for the scenario.
 
     Picklable as what it holds (scenario, table, metrics, statistics): a
     result of ``Simulator.record``, of a ``torque_fn`` or of held torques
@@ -504,16 +506,27 @@ class Simulator:
         """Kinetic energy of all links (J) now."""
     def observe(self) -> dict[str, Union[float, _Array]]:
         """The CSV row of the current state as a dict (``Result``'s names;
-        ``contact_fn``, Σ f_n per link in N, with obstacles or walls)."""
+        ``contact_fn``, Σ f_n per link in N, with obstacles or walls;
+        ``stop_torque``, the joint stops' torques in N·m, with ``[joints]``
+        stops)."""
     def contacts(self) -> list["Contact"]:
         """Every active contact with an obstacle or a wall at the current
         state (empty without obstacles or walls): link, what it touches,
         point, normal, penetration, f_n, f_t, force, torque (m, N, N·m),
         the core's contact law at this state."""
     def apply_scenario(self, scenario: Scenario) -> bool:
-        """Applies friction, gait, controller and solver changes from now.
+        """Applies a changed scenario from now: friction (and its g),
+        gait, controller, actuator, joint stops, world (obstacles, walls,
+        contact, slope, patches), guidance and solver (tolerances, step
+        controller, dynamics; another ``solver.method`` starts a stepper of
+        that method at the current state). Applied at t = 0 it gives
+        exactly a fresh ``Simulator`` of the changed scenario.
 
-        Returns False (and changes nothing) if the robot differs.
+        Returns False (and changes nothing) if ``[robot]`` differs or the
+        state's layout would change (``actuator.time_constant`` set or
+        unset, ``guidance.kind = "integral_path"`` entered or left): those
+        need a new ``Simulator``. ``[simulation]`` and ``[initial]`` are not
+        used.
         """
     @property
     def stats(self) -> SolverStats:
