@@ -527,3 +527,35 @@ def test_torque_fn_through_run_and_simulator_agree():
     assert by_run.stats == rec.stats
     for field in ("peak_torque_run", "peak_power_run", "max_joint_angle_run", "max_abs_py"):
         assert getattr(by_run.metrics, field) == getattr(rec.metrics, field), field
+
+
+#: The metrics averaged or integrated over the window (the rest are of the
+#: whole run: distance, displacement, the *_run extremes, max |py|,
+#: time at the torque limit, max penetration, final values).
+WINDOW_METRICS = [
+    "mean_forward_velocity", "mean_power", "mean_absolute_power", "energy", "cost_of_transport",
+    "rms_torque", "peak_torque", "cross_track_error_rms", "contact_impulse", "contact_time_fraction",
+    "work_against_gravity", "stop_loss",
+]
+
+
+@pytest.mark.parametrize("name", ["paper", "corridor", "actuated", "los_course"])
+def test_window_metrics_by_record_equal_the_runs(name):
+    """`Simulator.advance_to(t_a)` then `record` over the run's own window
+    [t_a, t_b] gives the run's window metrics: one definition of every
+    metric (the CoT from the window's own end points, ...), reached on
+    another step sequence, so equal to the tolerance (rtol 1e-8 here),
+    not bit for bit."""
+    _, file, overrides = next(c for c in CASES if c[0] == name)
+    scenario = _scenario(file, {**overrides, "solver.rtol": 1e-8, "solver.atol": 1e-10})
+    m = snake_rs.run(scenario).metrics
+    sim = snake_rs.Simulator(scenario)
+    sim.advance_to(m.window_start)
+    rec = sim.record(np.linspace(m.window_start, m.window_end, 40)).metrics
+    assert (rec.window_start, rec.window_end) == (m.window_start, m.window_end)
+    for k in WINDOW_METRICS:
+        a, b = getattr(m, k), getattr(rec, k)
+        assert (a is None) == (b is None), (k, a, b)
+        if a is not None:
+            assert math.isclose(a, b, rel_tol=1e-4, abs_tol=1e-9), f"{name}: {k} {a} (run) vs {b} (record)"
+    assert np.allclose(m.rms_tracking_error, rec.rms_tracking_error, rtol=1e-4, atol=1e-9)
