@@ -296,6 +296,21 @@ impl StudyOutputs {
         })
     }
 
+    /// The worker pool of `threads` (None: one per core); on a failure the
+    /// outputs are given up first.
+    pub fn pool(
+        self,
+        threads: Option<u64>,
+    ) -> Result<(StudyOutputs, snake_study::ThreadPool), Failure> {
+        match snake_study::thread_pool(threads.map(|n| n as usize)) {
+            Ok(pool) => Ok((self, pool)),
+            Err(e) => {
+                self.discard();
+                Err(e.into())
+            }
+        }
+    }
+
     /// Whether a best (fitted) scenario file is wanted.
     pub fn wants_best(&self) -> bool {
         self.best.is_some()

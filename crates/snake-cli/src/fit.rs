@@ -41,19 +41,13 @@ pub fn main(args: &FitArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let spec = FitSpec::from_file(&args.file).map_err(|e| wrong_file(e, &args.file))?;
     // Open both outputs now: a bad path fails before any simulating.
-    let outputs = StudyOutputs::open(
+    let (outputs, pool) = StudyOutputs::open(
         &args.file,
         args.output.as_deref(),
         "fit",
         args.best.as_deref(),
-    )?;
-    let pool = match snake_study::thread_pool(args.threads.map(|n| n as usize)) {
-        Ok(pool) => pool,
-        Err(e) => {
-            outputs.discard();
-            return Err(e.into());
-        }
-    };
+    )?
+    .pool(args.threads)?;
     let names = spec.names();
     let over = parameter_ranges(&spec.parameters);
     let columns: Vec<&str> = spec.columns.iter().map(|c| c.name.as_str()).collect();

@@ -127,19 +127,13 @@ pub fn main(args: &OptimizeArgs) -> Result<(), Failure> {
     let started = Instant::now();
     let spec = OptimizeSpec::from_file(&args.file).map_err(|e| wrong_file(e, &args.file))?;
     // Open both outputs now: a bad path fails before any simulating.
-    let outputs = StudyOutputs::open(
+    let (outputs, pool) = StudyOutputs::open(
         &args.file,
         args.output.as_deref(),
         "history",
         args.best.as_deref(),
-    )?;
-    let pool = match snake_study::thread_pool(args.threads.map(|n| n as usize)) {
-        Ok(pool) => pool,
-        Err(e) => {
-            outputs.discard();
-            return Err(e.into());
-        }
-    };
+    )?
+    .pool(args.threads)?;
     let threads = pool.current_num_threads();
     let keys = spec.keys();
     let over = parameter_ranges(&spec.parameters);

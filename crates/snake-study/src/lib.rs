@@ -60,6 +60,8 @@ pub use optimize::{
     MAX_EVALUATIONS, MAX_OPT_POPULATION,
 };
 pub use optimize_history::{spearman, HistoryTable};
+/// The worker pool [`thread_pool`] builds (rayon's), for callers that hold one.
+pub use rayon::ThreadPool;
 pub use run::{
     metrics_window, run_all, run_case, run_cases, run_chunk, run_scenarios, run_summary_only,
     run_summary_only_on, thread_pool, CasePath, CaseResult, Progress,
