@@ -73,7 +73,7 @@ fn summary_body(text: &str) -> Vec<String> {
 fn number_after(text: &str, label: &str) -> Option<f64> {
     let rest = &text[text.find(label)? + label.len()..];
     let end = rest
-        .find(|c: char| c == ' ' || c == ',' || c == ')' || c == '\n')
+        .find([' ', ',', ')', '\n'])
         .unwrap_or(rest.len());
     rest[..end].parse().ok()
 }
