@@ -72,9 +72,7 @@ fn summary_body(text: &str) -> Vec<String> {
 /// parenthesis).
 fn number_after(text: &str, label: &str) -> Option<f64> {
     let rest = &text[text.find(label)? + label.len()..];
-    let end = rest
-        .find([' ', ',', ')', '\n'])
-        .unwrap_or(rest.len());
+    let end = rest.find([' ', ',', ')', '\n']).unwrap_or(rest.len());
     rest[..end].parse().ok()
 }
 
