@@ -278,6 +278,9 @@ pub struct Simulation {
     /// time (s). Latched: stepping again is [`SolverError::Stopped`] until
     /// the state or the guidance is replaced.
     stopped: Option<f64>,
+    /// The work of steppers replaced by [`apply_scenario`](Self::apply_scenario)
+    /// with another `solver.method` (added into [`stats`](Self::stats)).
+    earlier_stats: SolverStats,
 }
 
 impl Simulation {
@@ -315,6 +318,7 @@ impl Simulation {
             gravity: STANDARD_GRAVITY,
             law_torques: vec![0.0; n - 1],
             stopped: None,
+            earlier_stats: SolverStats::default(),
             model,
             stepper,
         })
@@ -371,7 +375,7 @@ impl Simulation {
 
     /// Integrator work so far.
     pub fn stats(&self) -> SolverStats {
-        self.stepper.stats()
+        self.earlier_stats + self.stepper.stats()
     }
 
     /// Replaces the solver options.
@@ -422,6 +426,25 @@ impl Simulation {
             }
         }
         outcome
+    }
+
+    /// Switches to another integration method from the current time and
+    /// state, as a fresh simulation of the same model would start there; the
+    /// work of the steppers before is kept in [`stats`](Self::stats). The
+    /// same method is a no-op (its options are set as by
+    /// [`set_solver_options`](Self::set_solver_options)).
+    pub fn set_method(&mut self, method: Method, options: SolverOptions) -> Result<(), SolverError> {
+        if method == self.stepper.inner().method() {
+            return self.set_solver_options(options);
+        }
+        let (t, y) = (self.time(), self.state().to_vec());
+        let stepper = WithEvents::new(
+            Integrator::new(method, &self.model, t, &y, options)?,
+            &self.model,
+        );
+        self.earlier_stats = self.stats();
+        self.stepper = stepper;
+        Ok(())
     }
 
     /// Sets the guidance (heading control or path following; `None` turns

@@ -66,9 +66,12 @@ impl FromScenario for Simulation {
 /// A changed scenario applied to a running simulation.
 pub trait ApplyScenario {
     /// Applies a changed scenario to the running simulation without
-    /// restarting it: friction, gait, controller and solver options take
-    /// effect from the current time (so does `solver.dynamics`, which
-    /// changes nothing but the speed). The robot (`[robot]`) and the
+    /// restarting it: friction, gait, controller, actuator, joint stops,
+    /// world, guidance and solver options take effect from the current
+    /// time (so does `solver.dynamics`, which changes nothing but the
+    /// speed; another `solver.method` starts a stepper of that method at
+    /// the current state, as a fresh simulation would, and
+    /// [`Simulation::stats`] keeps counting across it). The robot (`[robot]`) and the
     /// state's layout (the actuator's lag on or off, ILOS on or off) cannot
     /// change under a running simulation: if they differ, nothing is applied and
     /// `Ok(false)` says that a restart (e.g. [`FromScenario::from_scenario`])
@@ -112,6 +115,7 @@ impl ApplyScenario for Simulation {
         if law.as_ref() != self.model().guidance() {
             self.set_guidance(law);
         }
+        self.set_method(scenario.method(), scenario.solver_options())?;
         Ok(true)
     }
 }
