@@ -1,28 +1,37 @@
 //! A CSV sink that does its work on other threads: the simulation hands
-//! over batches of raw samples (t and the state, 2n + 5 numbers) and goes
-//! on stepping, while formatting workers build each row (link positions,
-//! torques … with their own copies of the model) and format it, batch k on
-//! worker k mod W, and a writer thread writes their text in batch order.
-//! Number formatting costs about as much as the integration at the default
-//! output grid; this overlaps the two, and once the integration is done
-//! the workers share the cores. The bytes written are exactly those of
-//! [`CsvWriter`] fed with [`SnakeModel::observe`] (each worker formats
-//! with one, into memory).
+//! over batches of raw samples (t, the path segment and the state) and
+//! goes on stepping, while formatting workers build each row (link
+//! positions, torques … with their own copies of the model), format it
+//! into their own reused text (batch k on worker k mod W) and write it
+//! themselves, in batch order (a worker waits for its turn). Number
+//! formatting costs about half as much as the integration at the default
+//! output grid; this overlaps the two. The queues are long enough for the
+//! simulation never to wait for the workers on ordinary outputs (bounded
+//! by [`RAW_IN_FLIGHT`] bytes of samples), so a worker that gets a core
+//! late (a loaded machine) does not hold the integration up. The bytes
+//! written are exactly those of [`CsvWriter`] fed with
+//! [`SnakeModel::observe`].
+//!
+//! [`CsvWriter`]: snake_core::record::CsvWriter
 
 use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 
 use snake_core::record::{
-    column_count_with, ColumnSelection, CsvWriter, GuidanceColumns, CSV_BYTES_PER_VALUE,
+    column_count_with, ColumnSelection, CsvFormatter, CsvText, GuidanceColumns,
 };
 use snake_core::{Observation, SampleSink, SnakeModel};
 
-/// Samples per batch handed to a worker.
+/// Samples per batch handed to a worker, at most.
 const BATCH_SAMPLES: usize = 256;
-/// Batches in flight per worker (waiting to be formatted, and formatted
-/// but not yet written) before the simulation waits.
-const QUEUE: usize = 2;
+/// About this many bytes of text per batch, at most (fewer samples per
+/// batch for wide tables).
+const BATCH_TEXT_BYTES: usize = 256 << 10;
+/// Bytes of raw samples that may wait for the workers before the
+/// simulation waits (at least two batches per worker).
+pub const RAW_IN_FLIGHT: usize = 32 << 20;
 /// At most this many formatting workers.
 const MAX_WORKERS: usize = 4;
 
@@ -34,28 +43,57 @@ fn worker_count() -> usize {
         .clamp(1, MAX_WORKERS)
 }
 
-/// One worker's formatted text for one batch, or why it failed.
-type Text = io::Result<Vec<u8>>;
+/// The output and whose turn it is to write to it.
+struct Turn {
+    state: Mutex<TurnState>,
+    changed: Condvar,
+}
+
+struct TurnState {
+    /// The batch to be written next.
+    next: usize,
+    out: Box<dyn Write + Send>,
+    /// The first error (in batch order), or an abandoned run: nothing
+    /// more is written.
+    stopped: Option<io::Error>,
+}
+
+impl Turn {
+    fn lock(&self) -> MutexGuard<'_, TurnState> {
+        // A worker that panicked holding the lock wrote nothing
+        // half-way that matters: the run fails on the panic anyway.
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Stops the writing with `error` (unless already stopped).
+    fn stop(&self, error: io::Error) {
+        let mut state = self.lock();
+        state.stopped.get_or_insert(error);
+        self.changed.notify_all();
+    }
+}
 
 /// See the [module docs](self).
 pub struct ThreadedCsvSink {
     /// Numbers per sample: t, the path segment and the state.
     record: usize,
+    /// Samples per batch.
+    batch_samples: usize,
     batch: Vec<f64>,
     /// Each worker's queue; batch k goes to worker k mod W.
     to_workers: Vec<SyncSender<Vec<f64>>>,
     /// Batches sent so far.
     sent: usize,
-    /// Emptied batches coming back for reuse (no allocation per batch).
+    /// Emptied batches coming back for reuse.
     spare: Receiver<Vec<f64>>,
     workers: Vec<JoinHandle<()>>,
-    writer: Option<JoinHandle<io::Result<()>>>,
+    turn: Arc<Turn>,
 }
 
 impl ThreadedCsvSink {
     /// Writes the header of `columns` (a selection of the model's table)
     /// at once, then starts the workers with copies of `model` (whose
-    /// parameters must not change during the run) and the writer.
+    /// parameters must not change during the run).
     pub fn new(
         out: Box<dyn Write + Send>,
         model: &SnakeModel,
@@ -87,84 +125,70 @@ impl ThreadedCsvSink {
         }
         // t, the active path segment (discrete state), the state.
         let record = 2 + model.layout().dimension();
-        // The header, from a writer of the same selection.
-        let header = CsvWriter::with_columns(Vec::new(), columns)?.finish()?;
-        out.write_all(&header)?;
+        let formatter = CsvFormatter::new(columns);
+        out.write_all(formatter.header().as_bytes())?;
+        let row_bytes = formatter.max_row_bytes() + 1;
+        let batch_samples = (BATCH_TEXT_BYTES / row_bytes).clamp(1, BATCH_SAMPLES);
+        let workers = workers.max(1);
+        let queue = (RAW_IN_FLIGHT / (8 * record * batch_samples * workers)).max(2);
+        let turn = Arc::new(Turn {
+            state: Mutex::new(TurnState {
+                next: 0,
+                out,
+                stopped: None,
+            }),
+            changed: Condvar::new(),
+        });
         let (give_back, spare) = mpsc::channel::<Vec<f64>>();
         let mut to_workers = Vec::new();
-        let mut texts = Vec::new();
         let mut handles = Vec::new();
-        for w in 0..workers.max(1) {
-            let (to_worker, batches) = mpsc::sync_channel::<Vec<f64>>(QUEUE);
-            let (to_writer, text) = mpsc::sync_channel::<Text>(QUEUE);
-            // Written text coming back to its worker for reuse.
-            let (text_back, spare_text) = mpsc::channel::<Vec<u8>>();
-            // Room for a batch of rows at the usual bytes per number, so
-            // that the text is not regrown (and copied) batch by batch.
-            let capacity = BATCH_SAMPLES * (columns.len() + 1) * CSV_BYTES_PER_VALUE as usize;
-            let mut csv = CsvWriter::with_columns(Vec::with_capacity(capacity), columns)?;
-            csv.get_mut().clear(); // the header is the writer's
-            let mut model = model.clone();
+        for w in 0..workers {
+            let (to_worker, batches) = mpsc::sync_channel::<Vec<f64>>(queue);
+            let mut worker = Worker {
+                model: model.clone(),
+                formatter: formatter.clone(),
+                observation: Observation::new(links),
+                // Room for a batch of rows at their longest: never regrown.
+                text: CsvText::with_capacity(batch_samples * row_bytes),
+                record,
+                turn: Arc::clone(&turn),
+            };
             let give_back = give_back.clone();
-            let handle = std::thread::Builder::new()
+            let spawned = std::thread::Builder::new()
                 .name(format!("csv-format-{w}"))
                 .spawn(move || {
-                    let mut observation = Observation::new(links);
-                    for mut batch in batches {
-                        let mut formatted = Ok(());
-                        for sample in batch.chunks_exact(record) {
-                            model.set_guidance_segment(sample[1] as usize);
-                            model.observe(sample[0], &sample[2..], &mut observation);
-                            formatted = csv.write(&observation);
-                            if formatted.is_err() {
-                                break;
-                            }
-                        }
-                        batch.clear();
-                        let _ = give_back.send(batch);
-                        let next = spare_text
-                            .try_recv()
-                            .unwrap_or_else(|_| Vec::with_capacity(capacity));
-                        let text = formatted.map(|()| std::mem::replace(csv.get_mut(), next));
-                        let failed = text.is_err();
-                        if to_writer.send(text).is_err() || failed {
-                            // The writer stopped (its error says why), or
-                            // this batch failed: nothing more to do.
+                    for (batch, mut samples) in (w..).step_by(workers).zip(batches) {
+                        let formatted = worker.format(&samples);
+                        samples.clear();
+                        let _ = give_back.send(samples);
+                        if !worker.write(batch, formatted) {
                             return;
                         }
                     }
-                })?;
-            to_workers.push(to_worker);
-            texts.push((text, text_back));
-            handles.push(handle);
-        }
-        let writer = std::thread::Builder::new()
-            .name("csv-writer".into())
-            .spawn(move || -> io::Result<()> {
-                // Batch k from worker k mod W; a worker that hung up has
-                // no more batches, and neither have those after it.
-                for (text, text_back) in texts.iter().cycle() {
-                    match text.recv() {
-                        Ok(Ok(bytes)) => {
-                            out.write_all(&bytes)?;
-                            let mut bytes = bytes;
-                            bytes.clear();
-                            let _ = text_back.send(bytes);
-                        }
-                        Ok(Err(e)) => return Err(e),
-                        Err(_) => break,
+                });
+            match spawned {
+                Ok(handle) => handles.push(handle),
+                Err(e) => {
+                    // Stop the workers started so far.
+                    turn.stop(io::Error::other("abandoned"));
+                    drop(to_workers);
+                    for handle in handles {
+                        let _ = handle.join();
                     }
+                    return Err(e);
                 }
-                out.flush()
-            })?;
+            }
+            to_workers.push(to_worker);
+        }
         Ok(ThreadedCsvSink {
             record,
-            batch: Vec::with_capacity(BATCH_SAMPLES * record),
+            batch_samples,
+            batch: Vec::with_capacity(batch_samples * record),
             to_workers,
             sent: 0,
             spare,
             workers: handles,
-            writer: Some(writer),
+            turn,
         })
     }
 
@@ -173,7 +197,7 @@ impl ThreadedCsvSink {
         let next = self
             .spare
             .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(BATCH_SAMPLES * self.record));
+            .unwrap_or_else(|_| Vec::with_capacity(self.batch_samples * self.record));
         let full = std::mem::replace(&mut self.batch, next);
         let worker = self.sent % self.to_workers.len().max(1);
         self.sent += 1;
@@ -182,12 +206,11 @@ impl ThreadedCsvSink {
             None => false,
         };
         if !sent {
-            // A worker or the writer stopped early: the writer's error
-            // says why.
+            // A worker stopped early: the error it left says why.
             return Err(self
-                .join()
+                .join(false)
                 .err()
-                .unwrap_or_else(|| io::Error::other("the CSV writer thread stopped")));
+                .unwrap_or_else(|| io::Error::other("a CSV formatting thread stopped")));
         }
         Ok(())
     }
@@ -201,30 +224,34 @@ impl ThreadedCsvSink {
         self.batch.push(t);
         self.batch.push(segment.unwrap_or(0) as f64);
         self.batch.extend(state);
-        if self.batch.len() >= BATCH_SAMPLES * self.record {
+        if self.batch.len() >= self.batch_samples * self.record {
             self.send()?;
         }
         Ok(())
     }
 
-    /// Stops the workers, waits for them and the writer, and returns the
-    /// writer's result.
-    fn join(&mut self) -> io::Result<()> {
+    /// Stops the workers (at once if `abandon`, else once they have
+    /// written every batch sent), waits for them, and returns the first
+    /// error, or flushes the output.
+    fn join(&mut self, abandon: bool) -> io::Result<()> {
+        if abandon {
+            self.turn.stop(io::Error::other("abandoned"));
+        }
         self.to_workers.clear();
         let mut panicked = false;
         for worker in self.workers.drain(..) {
             panicked |= worker.join().is_err();
         }
-        let written = match self.writer.take() {
-            Some(handle) => handle
-                .join()
-                .unwrap_or_else(|_| Err(io::Error::other("the CSV writer thread panicked"))),
-            None => Ok(()),
-        };
-        match written {
-            Ok(()) if panicked => Err(io::Error::other("a CSV formatting thread panicked")),
-            other => other,
+        let mut state = self.turn.lock();
+        if let Some(e) = state.stopped.take() {
+            state.stopped = Some(io::Error::other("the CSV output stopped"));
+            return Err(e);
         }
+        if panicked {
+            state.stopped = Some(io::Error::other("the CSV output stopped"));
+            return Err(io::Error::other("a CSV formatting thread panicked"));
+        }
+        state.out.flush()
     }
 
     /// Writes what is left, waits for the threads and flushes.
@@ -232,7 +259,58 @@ impl ThreadedCsvSink {
         if !self.batch.is_empty() {
             self.send()?;
         }
-        self.join()
+        self.join(false)
+    }
+}
+
+/// A formatting worker's own state.
+struct Worker {
+    model: SnakeModel,
+    formatter: CsvFormatter,
+    observation: Observation,
+    text: CsvText,
+    record: usize,
+    turn: Arc<Turn>,
+}
+
+impl Worker {
+    /// Formats the rows of `samples` into the text.
+    fn format(&mut self, samples: &[f64]) -> io::Result<()> {
+        self.text.clear();
+        for sample in samples.chunks_exact(self.record) {
+            self.model.set_guidance_segment(sample[1] as usize);
+            self.model
+                .observe(sample[0], &sample[2..], &mut self.observation);
+            self.formatter.append(&self.observation, &mut self.text)?;
+        }
+        Ok(())
+    }
+
+    /// Waits for the turn of batch `batch` and writes its text (or, if
+    /// formatting it failed, stops the output with that error: every
+    /// earlier batch was fine, so it is the first error of the run).
+    /// Whether to go on.
+    fn write(&mut self, batch: usize, formatted: io::Result<()>) -> bool {
+        let mut state = self.turn.lock();
+        while state.next != batch && state.stopped.is_none() {
+            state = self
+                .turn
+                .changed
+                .wait(state)
+                .unwrap_or_else(|p| p.into_inner());
+        }
+        if state.stopped.is_some() {
+            return false;
+        }
+        let written = formatted.and_then(|()| state.out.write_all(self.text.as_bytes()));
+        match written {
+            Ok(()) => state.next += 1,
+            Err(e) => {
+                state.stopped = Some(e);
+            }
+        }
+        self.turn.changed.notify_all();
+        state.stopped.is_none()
     }
 }
 
@@ -275,13 +353,16 @@ impl Drop for ThreadedCsvSink {
     fn drop(&mut self) {
         // On an early return (failure, interruption) stop the threads and
         // wait for them, so the caller can remove the temporary file safely.
-        let _ = self.join();
+        if !self.workers.is_empty() {
+            let _ = self.join(true);
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use snake_core::record::CsvWriter;
     use snake_core::{Scenario, Simulation, ValidScenario};
 
     fn scenario() -> ValidScenario {
@@ -365,6 +446,43 @@ mod tests {
         }
         assert_eq!(texts[0], texts[1]);
         assert_eq!(String::from_utf8_lossy(&texts[0]).lines().count(), 102);
+    }
+
+    /// With several workers, non-finite values in two batches on two
+    /// workers fail the run with the first one in time (the one a single
+    /// writer would have met), whichever worker gets to it first; nothing
+    /// after the last good batch is written.
+    #[test]
+    fn the_first_bad_batch_in_order_is_the_error() {
+        let s = scenario();
+        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut observations = Vec::new();
+        sim.run(&s.output_times(), None, &mut observations).unwrap();
+        let columns = ColumnSelection::all(5, GuidanceColumns::None);
+        let batch = ThreadedCsvSink::new(Box::new(std::io::sink()), sim.model(), &columns)
+            .unwrap()
+            .batch_samples;
+        // Batch 1 (worker 1) goes bad late, batch 2 (worker 0) early.
+        let first = 2 * batch - 3;
+        let second = 2 * batch + 1;
+        assert!(observations.len() > second + 1);
+        observations[first].px = f64::NAN;
+        observations[second].vx = f64::INFINITY;
+        for round in 0..10 {
+            let path = temp(&format!("bad-{round}.csv"));
+            let file = Box::new(std::fs::File::create(&path).unwrap());
+            let mut sink = ThreadedCsvSink::with_workers(file, sim.model(), &columns, 2).unwrap();
+            let fed = observations.iter().try_for_each(|o| sink.sample(o));
+            let e = fed.and_then(|()| sink.finish()).unwrap_err();
+            let t = observations[first].t;
+            assert!(
+                e.to_string().contains(&format!("column `px` at t = {t} s")),
+                "{e}"
+            );
+            let written = std::fs::read(&path).unwrap();
+            let _ = std::fs::remove_file(&path);
+            assert_eq!(String::from_utf8_lossy(&written).lines().count(), 1 + batch);
+        }
     }
 
     /// With joint stops the threaded sink writes the `stop_torque_*`

@@ -365,20 +365,70 @@ pub fn estimated_csv_bytes(rows: u64, columns: usize) -> u64 {
         .saturating_add(header)
 }
 
-/// Writes observations as CSV rows. Numbers use the shortest
-/// representation that reads back to the same f64 (zmij, a Schubfach
-/// algorithm; byte-for-byte the same text as Ryū, and faster). A non-finite value
-/// is refused with an error naming its column and time, so NaN never
-/// reaches a file silently.
-pub struct CsvWriter<W: Write> {
-    out: W,
+/// CSV text being formatted: a byte buffer that rows are written into in
+/// place. It only grows, and [`clear`](Self::clear) keeps its bytes, so
+/// formatting batch after batch into one `CsvText` neither allocates nor
+/// clears memory nor copies a row once more (as appending to a `Vec<u8>`
+/// would: a row is formatted at its longest possible length first).
+#[derive(Debug, Clone, Default)]
+pub struct CsvText {
+    /// Always initialised; the text is `bytes[..len]`.
+    bytes: Vec<u8>,
+    len: usize,
+}
+
+impl CsvText {
+    /// An empty text with room for `bytes` bytes.
+    pub fn with_capacity(bytes: usize) -> CsvText {
+        CsvText {
+            bytes: vec![0; bytes],
+            len: 0,
+        }
+    }
+
+    /// The text written so far.
+    pub fn as_bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
+    }
+
+    /// Bytes written so far.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether nothing is written.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Forgets the text, keeping the room.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// At least `n` bytes of room after the text (grown, doubling, if
+    /// there are fewer).
+    fn room(&mut self, n: usize) -> &mut [u8] {
+        let needed = self.len + n;
+        if self.bytes.len() < needed {
+            self.bytes.resize(needed.max(2 * self.bytes.len()), 0);
+        }
+        &mut self.bytes[self.len..]
+    }
+}
+
+/// Formats observations as CSV rows into a [`CsvText`]: the rows of
+/// [`CsvWriter`], without the output (for formatting in one place and
+/// writing in another, e.g. on formatting threads). Numbers use the
+/// shortest representation that reads back to the same f64 (zmij, a
+/// Schubfach algorithm; byte-for-byte the same text as Ryū, and faster).
+/// A non-finite value is refused with an error naming its column and
+/// time, so NaN never reaches a file silently; a refused row leaves the
+/// text as it was.
+pub struct CsvFormatter {
     /// The written columns' names.
     names: Vec<String>,
     number: zmij::Buffer,
-    /// The row being formatted, long enough for the longest possible row
-    /// (every number at its longest, [`MAX_NUMBER_BYTES`], plus a
-    /// separator): one write to `out` per row.
-    line: Vec<u8>,
     /// With a selection of columns: their positions in the full row, and
     /// the full row's values (reused: no allocation per row).
     selection: Option<(Vec<usize>, Vec<f64>)>,
@@ -389,6 +439,232 @@ pub struct CsvWriter<W: Write> {
 /// The longest text zmij writes for an f64 (e.g. `-2.2250738585072014e-308`
 /// is 24 bytes); its buffer is this long.
 const MAX_NUMBER_BYTES: usize = 24;
+
+impl Clone for CsvFormatter {
+    fn clone(&self) -> CsvFormatter {
+        CsvFormatter {
+            names: self.names.clone(),
+            number: zmij::Buffer::new(),
+            selection: self.selection.clone(),
+            width: self.width,
+        }
+    }
+}
+
+impl std::fmt::Debug for CsvFormatter {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CsvFormatter")
+            .field("names", &self.names)
+            .field("width", &self.width)
+            .finish_non_exhaustive()
+    }
+}
+
+impl CsvFormatter {
+    /// Formats the rows of the selected columns (every row then has those
+    /// columns, in the selection's order, each the same text as in the
+    /// full table). The rows given are still full rows.
+    pub fn new(columns: &ColumnSelection) -> CsvFormatter {
+        let selection = (!columns.is_all()).then(|| {
+            (
+                columns.indices().to_vec(),
+                Vec::with_capacity(columns.width),
+            )
+        });
+        CsvFormatter {
+            names: columns.names().to_vec(),
+            number: zmij::Buffer::new(),
+            selection,
+            width: columns.width,
+        }
+    }
+
+    /// The header row (the names, comma-separated, and a newline).
+    pub fn header(&self) -> String {
+        let mut header = self.names.join(",");
+        header.push('\n');
+        header
+    }
+
+    /// The longest a row can be (every number at its longest, each with
+    /// its separator).
+    pub fn max_row_bytes(&self) -> usize {
+        self.names.len().max(1) * (MAX_NUMBER_BYTES + 1)
+    }
+
+    /// Appends the row of `obs` to `text`.
+    pub fn append(&mut self, obs: &Observation, text: &mut CsvText) -> io::Result<()> {
+        let head = [
+            obs.t,
+            obs.px,
+            obs.py,
+            obs.vx,
+            obs.vy,
+            obs.forward_velocity,
+            obs.heading,
+        ];
+        let (guidance, count) = obs.guidance_array();
+        // The contact columns (none without obstacles or walls), then the
+        // stop torques (none without joint stops), last.
+        let stops = if obs.joint_stops {
+            &obs.stop_torques[..]
+        } else {
+            &[]
+        };
+        self.append_parts(
+            &[
+                &head,
+                &obs.theta,
+                &obs.theta_rate,
+                &obs.phi,
+                &obs.phi_ref,
+                &obs.torques,
+                &obs.x,
+                &obs.y,
+                &[obs.power],
+                &guidance[..count],
+                &obs.contact_normal,
+                stops,
+            ],
+            text,
+        )
+    }
+
+    /// Appends one row given as its values in column order (as
+    /// [`Observation::append_row`] lays them out); the first is the time.
+    ///
+    /// # Panics
+    /// If `values` does not have one value per column.
+    pub fn append_row(&mut self, values: &[f64], text: &mut CsvText) -> io::Result<()> {
+        assert_eq!(values.len(), self.width, "one value per column");
+        self.append_parts(&[values], text)
+    }
+
+    /// Appends the row whose values are `parts`, one after the other.
+    fn append_parts(&mut self, parts: &[&[f64]], text: &mut CsvText) -> io::Result<()> {
+        let count: usize = parts.iter().map(|p| p.len()).sum();
+        if count > self.width {
+            return Err(self.too_long());
+        }
+        if count < self.width {
+            return Err(self.too_short(count));
+        }
+        let t = parts.iter().find_map(|p| p.first()).copied().unwrap_or(0.0);
+        let room = self.max_row_bytes() + 1;
+        let line = text.room(room);
+        let end = match self.selection.take() {
+            None => {
+                let mut end = 0;
+                let mut column = 0;
+                for part in parts {
+                    end = self.put_all(line, end, column, part, t)?;
+                    column += part.len();
+                }
+                Ok(end)
+            }
+            Some((indices, mut row)) => {
+                row.clear();
+                for part in parts {
+                    row.extend_from_slice(part);
+                }
+                let mut end = 0;
+                let mut written = Ok(());
+                for (column, &i) in indices.iter().enumerate() {
+                    match self.put_all(line, end, column, &row[i..=i], t) {
+                        Ok(e) => end = e,
+                        Err(e) => {
+                            written = Err(e);
+                            break;
+                        }
+                    }
+                }
+                self.selection = Some((indices, row));
+                written.map(|()| end)
+            }
+        }?;
+        // Each number is followed by a separator: the last one's is the
+        // newline.
+        let end = if end == 0 {
+            line[0] = b'\n';
+            1
+        } else {
+            line[end - 1] = b'\n';
+            end
+        };
+        text.len += end;
+        Ok(())
+    }
+
+    /// Formats `values`, the values of written columns `column…` at time
+    /// `t`, each followed by a comma, at `end` of `line`, and returns the
+    /// new end. `line` has room for every column's longest number and
+    /// separator.
+    #[inline(always)]
+    fn put_all(
+        &mut self,
+        line: &mut [u8],
+        mut end: usize,
+        column: usize,
+        values: &[f64],
+        t: f64,
+    ) -> io::Result<usize> {
+        for (k, &v) in values.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(self.non_finite(column + k, v, t));
+            }
+            let number = self.number.format_finite(v).as_bytes();
+            copy_short(&mut line[end..end + MAX_NUMBER_BYTES], number);
+            end += number.len();
+            line[end] = b',';
+            end += 1;
+        }
+        Ok(end)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn non_finite(&self, column: usize, v: f64, t: f64) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "non-finite value {v} in column `{}` at t = {} s",
+                self.names[column],
+                Compact(t)
+            ),
+        )
+    }
+
+    #[cold]
+    fn too_long(&self) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "a row of more than the table's {} columns (a guidance run needs CsvWriter::with_guidance)",
+                self.width
+            ),
+        )
+    }
+
+    #[cold]
+    fn too_short(&self, written: usize) -> io::Error {
+        io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!(
+                "a row of {written} values for the table's {} columns",
+                self.width
+            ),
+        )
+    }
+}
+
+/// Writes observations as CSV rows: a [`CsvFormatter`]'s rows, one write
+/// to the output per row.
+pub struct CsvWriter<W: Write> {
+    out: W,
+    format: CsvFormatter,
+    /// The row being formatted.
+    line: CsvText,
+}
 
 impl<W: Write> CsvWriter<W> {
     /// Writes the header row for `links` links without guidance. Wrap
@@ -409,39 +685,20 @@ impl<W: Write> CsvWriter<W> {
     /// [`Observation`] of the selection's table, or [`write_row`](Self::write_row)
     /// with every column).
     pub fn with_columns(mut out: W, columns: &ColumnSelection) -> io::Result<Self> {
-        let names = columns.names().to_vec();
-        out.write_all(names.join(",").as_bytes())?;
-        out.write_all(b"\n")?;
-        let selection = (!columns.is_all()).then(|| {
-            (
-                columns.indices().to_vec(),
-                Vec::with_capacity(columns.width),
-            )
-        });
+        let format = CsvFormatter::new(columns);
+        out.write_all(format.header().as_bytes())?;
         Ok(CsvWriter {
             out,
-            line: vec![0; names.len().max(1) * (MAX_NUMBER_BYTES + 1)],
-            names,
-            number: zmij::Buffer::new(),
-            selection,
-            width: columns.width,
+            line: CsvText::with_capacity(format.max_row_bytes() + 1),
+            format,
         })
     }
 
     /// Appends one row.
     pub fn write(&mut self, obs: &Observation) -> io::Result<()> {
-        // The contact columns (none without obstacles or walls), then the
-        // stop torques (none without joint stops), last.
-        let stops = if obs.joint_stops {
-            &obs.stop_torques[..]
-        } else {
-            &[]
-        };
-        self.write_values(
-            obs.row_values()
-                .chain(obs.contact_normal.iter().copied())
-                .chain(stops.iter().copied()),
-        )
+        self.line.clear();
+        self.format.append(obs, &mut self.line)?;
+        self.out.write_all(self.line.as_bytes())
     }
 
     /// Appends one row given as its values in column order (as
@@ -450,138 +707,12 @@ impl<W: Write> CsvWriter<W> {
     /// # Panics
     /// If `values` does not have one value per column.
     pub fn write_row(&mut self, values: &[f64]) -> io::Result<()> {
-        assert_eq!(values.len(), self.width, "one value per column");
-        match self.selection.take() {
-            None => self.write_values(values.iter().copied()),
-            Some(selection) => {
-                let written = self.write_selected(&selection.0, values);
-                self.selection = Some(selection);
-                written
-            }
-        }
+        self.line.clear();
+        self.format.append_row(values, &mut self.line)?;
+        self.out.write_all(self.line.as_bytes())
     }
 
-    fn write_values(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
-        if self.selection.is_none() {
-            return self.write_full(values);
-        }
-        if let Some((indices, mut row)) = self.selection.take() {
-            row.clear();
-            let mut too_long = false;
-            for v in values {
-                if row.len() == self.width {
-                    too_long = true;
-                    break;
-                }
-                row.push(v);
-            }
-            let written = if too_long {
-                Err(self.too_long())
-            } else if row.len() < self.width {
-                Err(self.too_short(row.len()))
-            } else {
-                self.write_selected(&indices, &row)
-            };
-            self.selection = Some((indices, row));
-            return written;
-        }
-        Ok(())
-    }
-
-    /// Writes a row of every column. (Kept out of line: inlined into the
-    /// caller, its row iterator is no longer inlined, 6 % slower.)
-    #[inline(never)]
-    fn write_full(&mut self, values: impl Iterator<Item = f64>) -> io::Result<()> {
-        let mut end = 0;
-        let mut written = 0;
-        let mut t = 0.0;
-        for (column, v) in values.enumerate() {
-            if column >= self.names.len() {
-                return Err(self.too_long());
-            }
-            written = column + 1;
-            if column == 0 {
-                t = v;
-            }
-            end = self.put(end, column, v, t)?;
-        }
-        if written < self.names.len() {
-            return Err(self.too_short(written));
-        }
-        self.end_line(end)
-    }
-
-    /// Writes the columns `indices` of the full row `row`.
-    fn write_selected(&mut self, indices: &[usize], row: &[f64]) -> io::Result<()> {
-        let t = row[0];
-        let mut end = 0;
-        for (column, &i) in indices.iter().enumerate() {
-            end = self.put(end, column, row[i], t)?;
-        }
-        self.end_line(end)
-    }
-
-    /// Formats `v`, the value of written column `column` at time `t`, at
-    /// `end` of the line (after a separator unless it is the first) and
-    /// returns the new end.
-    #[inline(always)]
-    fn put(&mut self, mut end: usize, column: usize, v: f64, t: f64) -> io::Result<usize> {
-        if !v.is_finite() {
-            return Err(self.non_finite(column, v, t));
-        }
-        if column > 0 {
-            self.line[end] = b',';
-            end += 1;
-        }
-        let text = self.number.format_finite(v).as_bytes();
-        copy_short(&mut self.line[end..end + MAX_NUMBER_BYTES], text);
-        Ok(end + text.len())
-    }
-
-    #[cold]
-    #[inline(never)]
-    fn non_finite(&self, column: usize, v: f64, t: f64) -> io::Error {
-        io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!(
-                "non-finite value {v} in column `{}` at t = {} s",
-                self.names[column],
-                Compact(t)
-            ),
-        )
-    }
-
-    /// Ends the line at `end` and writes it.
-    fn end_line(&mut self, end: usize) -> io::Result<()> {
-        // Each column has room for its number and one separator: the
-        // last column's is the newline.
-        self.line[end] = b'\n';
-        self.out.write_all(&self.line[..=end])
-    }
-
-    fn too_long(&self) -> io::Error {
-        io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!(
-                "a row of more than the table's {} columns (a guidance run needs CsvWriter::with_guidance)",
-                self.width
-            ),
-        )
-    }
-
-    fn too_short(&self, written: usize) -> io::Error {
-        io::Error::new(
-            io::ErrorKind::InvalidData,
-            format!(
-                "a row of {written} values for the table's {} columns",
-                self.width
-            ),
-        )
-    }
-
-    /// The underlying writer (e.g. to take the rows written so far out of
-    /// a `Vec<u8>`: formatting workers hand over their text batch by
-    /// batch).
+    /// The underlying writer.
     pub fn get_mut(&mut self) -> &mut W {
         &mut self.out
     }
@@ -644,7 +775,13 @@ impl Observation {
     /// The guidance columns' values (see [`GuidanceColumns`]): none
     /// without guidance.
     fn guidance_values(&self) -> impl Iterator<Item = f64> {
-        let (values, count) = match self.guidance {
+        let (values, count) = self.guidance_array();
+        values.into_iter().take(count)
+    }
+
+    /// The guidance columns' values: the first `count` of the array.
+    fn guidance_array(&self) -> ([f64; 5], usize) {
+        match self.guidance {
             None => ([0.0; 5], 0),
             Some(g) => (
                 [
@@ -660,8 +797,7 @@ impl Observation {
                     _ => 2,
                 },
             ),
-        };
-        values.into_iter().take(count)
+        }
     }
 
     /// Appends the row's values (in the order of [`column_names`]) to a
@@ -742,13 +878,17 @@ mod tests {
             }
             assert_eq!(selection.names(), expected);
             let mut by_slice = CsvWriter::with_columns(Vec::new(), &selection).unwrap();
-            let mut by_values = CsvWriter::with_columns(Vec::new(), &selection).unwrap();
+            // The formatter alone, into one text grown from nothing.
+            let mut formatter = CsvFormatter::new(&selection);
+            let mut text = CsvText::default();
             for row in &rows {
                 by_slice.write_row(row).unwrap();
-                by_values.write_values(row.iter().copied()).unwrap();
+                formatter.append_row(row, &mut text).unwrap();
             }
             let by_slice = by_slice.finish().unwrap();
-            assert_eq!(by_slice, by_values.finish().unwrap());
+            let header = formatter.header();
+            assert_eq!(by_slice[..header.len()], *header.as_bytes());
+            assert_eq!(by_slice[header.len()..], *text.as_bytes());
             let picked = fields(&by_slice);
             assert_eq!(picked.len(), full.len());
             assert_eq!(picked[0], expected);
@@ -848,6 +988,39 @@ mod tests {
         let e = csv.write_row(&row).unwrap_err();
         assert!(e.to_string().contains("column `u_2` at t = 0.5 s"), "{e}");
         assert_eq!(csv.finish().unwrap(), b"t,u_2\n0.5,0.5\n");
+    }
+
+    /// A refused row (a non-finite value late in the row, a row of the
+    /// wrong length) leaves the text as it was, and the next row goes on
+    /// after the last good one; a cleared text is written from its start
+    /// again, over the old bytes, without growing.
+    #[test]
+    fn a_refused_row_leaves_the_text_unchanged() {
+        let links = 2;
+        let width = column_count(links);
+        let mut formatter = CsvFormatter::new(&ColumnSelection::all(links, GuidanceColumns::None));
+        let mut text = CsvText::with_capacity(8); // grown by the first row
+        let good: Vec<f64> = (0..width).map(|i| i as f64 * 0.25).collect();
+        formatter.append_row(&good, &mut text).unwrap();
+        let one_row = text.as_bytes().to_vec();
+        let expected: Vec<String> = good.iter().map(|v| format!("{v:?}")).collect();
+        assert_eq!(one_row, format!("{}\n", expected.join(",")).into_bytes());
+        let mut bad = good.clone();
+        bad[width - 1] = f64::NEG_INFINITY;
+        let e = formatter.append_row(&bad, &mut text).unwrap_err();
+        assert!(e.to_string().contains("column `power` at t = 0 s"), "{e}");
+        assert_eq!(text.as_bytes(), one_row);
+        let short = Observation::new(links + 1); // a row too long for the table
+        assert!(formatter.append(&short, &mut text).is_err());
+        assert_eq!(text.as_bytes(), one_row);
+        formatter.append_row(&good, &mut text).unwrap();
+        assert_eq!(text.as_bytes(), [&one_row[..], &one_row[..]].concat());
+        let room = text.bytes.len();
+        text.clear();
+        assert!(text.is_empty());
+        formatter.append_row(&good, &mut text).unwrap();
+        assert_eq!(text.as_bytes(), one_row);
+        assert_eq!(text.bytes.len(), room);
     }
 
     /// The size estimate is within 10 % of the paper run's real CSV (and
