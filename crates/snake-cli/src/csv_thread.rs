@@ -36,11 +36,14 @@ pub const RAW_IN_FLIGHT: usize = 32 << 20;
 const MAX_WORKERS: usize = 4;
 
 /// The number of formatting workers: one per core the process may use
-/// (at most [`MAX_WORKERS`]).
+/// besides the simulation's (at least one, at most [`MAX_WORKERS`]). On
+/// the paper run one worker formats and writes in about half the time the
+/// integration takes, so one keeps up; a second one on a 2-core machine
+/// only adds hand-overs (measured: 17.9 against 17.6 ms CPU, the same
+/// wall time; docs/performance.md).
 fn worker_count() -> usize {
-    std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, MAX_WORKERS)
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    (cores - 1).clamp(1, MAX_WORKERS)
 }
 
 /// The output and whose turn it is to write to it.

@@ -1,7 +1,7 @@
 //! No heap allocation per CSV row, with or without a column selection
 //! (`run --columns`), counted by a global allocator.
 
-use snake_core::record::{ColumnSelection, CsvWriter, GuidanceColumns};
+use snake_core::record::{ColumnSelection, CsvFormatter, CsvText, CsvWriter, GuidanceColumns};
 use snake_core::{Scenario, Simulation};
 
 // The workspace's one counting allocator (see its module docs).
@@ -35,6 +35,22 @@ fn rows_are_written_without_allocating() {
         let (count, ()) = allocations_in(|| {
             for o in &samples[1..] {
                 csv.write(o).unwrap();
+            }
+        });
+        assert_eq!(count, 0, "{:?}", columns.names());
+        // The formatting workers' path: rows into one text, cleared
+        // batch after batch, grown only by the first batch.
+        let mut formatter = CsvFormatter::new(&columns);
+        let mut text = CsvText::default();
+        for o in &samples[..50] {
+            formatter.append(o, &mut text).unwrap();
+        }
+        let (count, ()) = allocations_in(|| {
+            for batch in samples.chunks(50) {
+                text.clear();
+                for o in batch {
+                    formatter.append(o, &mut text).unwrap();
+                }
             }
         });
         assert_eq!(count, 0, "{:?}", columns.names());
