@@ -76,6 +76,18 @@ impl Turn {
     }
 }
 
+/// Stops the output if dropped while its thread panics.
+struct StopOnPanic(Arc<Turn>);
+
+impl Drop for StopOnPanic {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0
+                .stop(io::Error::other("a CSV formatting thread panicked"));
+        }
+    }
+}
+
 /// See the [module docs](self).
 pub struct ThreadedCsvSink {
     /// Numbers per sample: t, the path segment and the state.
@@ -160,6 +172,9 @@ impl ThreadedCsvSink {
             let spawned = std::thread::Builder::new()
                 .name(format!("csv-format-{w}"))
                 .spawn(move || {
+                    // A panic here must not leave the other workers
+                    // waiting for this one's turn for ever.
+                    let _stop = StopOnPanic(Arc::clone(&worker.turn));
                     for (batch, mut samples) in (w..).step_by(workers).zip(batches) {
                         let formatted = worker.format(&samples);
                         samples.clear();
@@ -486,6 +501,33 @@ mod tests {
             let _ = std::fs::remove_file(&path);
             assert_eq!(String::from_utf8_lossy(&written).lines().count(), 1 + batch);
         }
+    }
+
+    /// A worker that panics (here: in the output's `write`) fails the run
+    /// with an error instead of leaving the others waiting for its turn.
+    #[test]
+    fn a_panicking_worker_is_an_error_not_a_hang() {
+        struct PanicsOnThirdWrite(usize);
+        impl Write for PanicsOnThirdWrite {
+            fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+                self.0 += 1;
+                assert!(self.0 < 3, "the third write");
+                Ok(buf.len())
+            }
+            fn flush(&mut self) -> io::Result<()> {
+                Ok(())
+            }
+        }
+        let s = scenario();
+        let mut sim = Simulation::from_scenario(&s).unwrap();
+        let mut observations = Vec::new();
+        sim.run(&s.output_times(), None, &mut observations).unwrap();
+        let columns = ColumnSelection::all(5, GuidanceColumns::None);
+        let out = Box::new(PanicsOnThirdWrite(0));
+        let mut sink = ThreadedCsvSink::with_workers(out, sim.model(), &columns, 2).unwrap();
+        let fed = observations.iter().try_for_each(|o| sink.sample(o));
+        let e = fed.and_then(|()| sink.finish()).unwrap_err();
+        assert!(e.to_string().contains("panicked"), "{e}");
     }
 
     /// With joint stops the threaded sink writes the `stop_torque_*`
