@@ -12,7 +12,7 @@
 //! written are exactly those of [`CsvWriter`] fed with
 //! [`SnakeModel::observe`].
 //!
-//! [`CsvWriter`]: snake_core::record::CsvWriter
+//! [`CsvWriter`]: snake_io::record::CsvWriter
 
 use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
