@@ -152,15 +152,14 @@ impl SampleSink for TableSink {
     }
 }
 
-/// Runs a scenario the way `snake-cli run` does. Returns the table, the
-/// report and the final state.
+/// Runs a validated scenario the way `snake-cli run` does. Returns the
+/// table, the report and the final state.
 fn simulate(
-    scenario: &snake_scenario::Scenario,
+    scenario: &snake_scenario::ValidScenario,
 ) -> Result<(Vec<f64>, snake_core::RunReport, GuidanceColumns), RunError<PyErr>> {
-    let scenario = scenario.to_valid("run")?;
     let times = scenario.output_times();
-    let mut sink = table_sink(times.len(), &scenario);
-    let done = run_scenario(&scenario, &RunOptions::default(), &mut sink)?;
+    let mut sink = table_sink(times.len(), scenario);
+    let done = run_scenario(scenario, &RunOptions::default(), &mut sink)?;
     let guidance = GuidanceColumns::of(done.simulation.model());
     Ok((sink.data, done.report, guidance))
 }
@@ -196,7 +195,6 @@ pub(crate) fn run_error(py: Python<'_>, e: RunError<PyErr>) -> PyErr {
             other => pyo3::exceptions::PyValueError::new_err(other.to_string()),
         },
         RunError::Cancelled { .. } => pyo3::exceptions::PyKeyboardInterrupt::new_err("cancelled"),
-        RunError::Scenario(e) => scenario_error(py, &e),
     }
 }
 
@@ -270,9 +268,11 @@ pub fn run(
         .map_err(|e| crate::errors::scenario_error(py, &e))?;
     let core = scenario.inner.clone();
     let (data, report, guidance) = match torque_fn.filter(|f| !f.is_none()) {
-        None => py
-            .detach(move || simulate(&core))
-            .map_err(|e| run_error(py, e))?,
+        None => {
+            let valid = core.to_valid("run").map_err(|e| scenario_error(py, &e))?;
+            py.detach(move || simulate(&valid))
+                .map_err(|e| run_error(py, e))?
+        }
         Some(f) => {
             let valid = core.to_valid("run").map_err(|e| scenario_error(py, &e))?;
             let mut sim = snake_core::Simulation::from_scenario(&valid)
