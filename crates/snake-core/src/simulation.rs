@@ -253,7 +253,7 @@ pub struct RunReport {
 /// use snake_core::{Controller, Friction};
 ///
 /// let robot = Robot::new(RobotParams::PAPER).unwrap();
-/// let model = SnakeModel::new(robot, Viscoussnake_core::Friction::PAPER, Serpenoid::PAPER, Controller::PAPER);
+/// let model = SnakeModel::new(robot, Friction::PAPER, Serpenoid::PAPER, Controller::PAPER);
 /// let state = vec![0.0; model.layout().dimension()];
 /// let mut sim = Simulation::new(model, 0.0, &state, SolverOptions::default()).unwrap();
 /// sim.advance_to(1.0).unwrap();

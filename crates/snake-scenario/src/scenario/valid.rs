@@ -10,7 +10,7 @@ use super::*;
 ///
 /// ```
 /// use snake_core::Simulation;
-/// use snake_scenario::Scenario;
+/// use snake_scenario::{FromScenario, Scenario};
 ///
 /// let valid = Scenario::paper().into_valid("paper").unwrap();
 /// assert_eq!(valid.robot.links, 5); // fields read through Deref
