@@ -54,7 +54,10 @@ fn the_core_depends_on_nalgebra_and_thiserror_only() {
         );
     }
     let package = m["package"].as_table().unwrap();
-    assert!(!package.contains_key("build"), "snake-core has a build script");
+    assert!(
+        !package.contains_key("build"),
+        "snake-core has a build script"
+    );
     assert!(!root().join("crates/snake-core/build.rs").exists());
 }
 

@@ -433,7 +433,11 @@ impl Simulation {
     /// work of the steppers before is kept in [`stats`](Self::stats). The
     /// same method is a no-op (its options are set as by
     /// [`set_solver_options`](Self::set_solver_options)).
-    pub fn set_method(&mut self, method: Method, options: SolverOptions) -> Result<(), SolverError> {
+    pub fn set_method(
+        &mut self,
+        method: Method,
+        options: SolverOptions,
+    ) -> Result<(), SolverError> {
         if method == self.stepper.inner().method() {
             return self.set_solver_options(options);
         }

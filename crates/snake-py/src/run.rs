@@ -13,7 +13,7 @@ use pyo3::types::{PyBytes, PyDict, PyTuple};
 use snake_core::guidance::GuidanceOutput;
 use snake_core::{EarlyEnd, Metrics, Observation, RunError, SampleSink, SolverStats};
 use snake_io::output::OutputFile;
-use snake_io::record::{column_names_with, ColumnSelection, CsvWriter, GuidanceColumns};
+use snake_io::record::{CsvWriter, GuidanceColumns};
 use snake_scenario::run::{run_scenario, RunOptions};
 
 use crate::errors::{
