@@ -19,6 +19,13 @@
 // Messages carry a sequence number; the worker's state says the last one
 // it handled, so a state from before a restart is never drawn.
 
+/** Whether a scenario change `op(args)` may change the guidance (and so
+ * what a cross-track sample means): its keys, the waypoints, a whole text. */
+function changesGuidance(op, args) {
+  if (op === 'set' || op === 'unset') return String(args[0]).startsWith('guidance.');
+  return op === 'setWaypoints' || op === 'update';
+}
+
 /** State readers answered from the worker's last state (the copy's own
  * while there is none since the last restart). */
 const STATE = {
@@ -72,6 +79,9 @@ export class RemoteSimulation {
     this.worker = worker;
     this.plotInterval = plotInterval;
     this.seq = 0;
+    /** Cross-track samples from states before this message are dropped
+     * (a guidance change posted as it). */
+    this.crossTrackFrom = 0;
     /** Seq of the last restart: states from before it are stale. */
     this.restartSeq = 0;
     /** The worker's last state of the run in force, or null. */
@@ -131,7 +141,7 @@ export class RemoteSimulation {
       this.state = m;
       this.version += 1;
       if (m.velocity.length) this.velocity.push(m.velocity);
-      if (m.crossTrack.length) this.crossTrack.push(m.crossTrack);
+      if (m.crossTrack.length && m.seq >= this.crossTrackFrom) this.crossTrack.push(m.crossTrack);
       if (this.onState) this.onState(m);
     } else if (m.op === 'csv') {
       const request = this.csvRequests.get(m.id);
@@ -170,6 +180,12 @@ export class RemoteSimulation {
     const restarted = apply();
     const seq = this.post({ op, args });
     if (restarted) this.restart(seq);
+    else if (changesGuidance(op, args)) {
+      // The cross-track samples of the old guidance (in flight from the
+      // worker, or not yet taken) are not the new one's: drop them.
+      this.crossTrackFrom = seq;
+      this.crossTrack = [];
+    }
     return restarted;
   }
 
