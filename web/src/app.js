@@ -970,6 +970,9 @@ function togglePlay() {
   // starts its clock again.
   if (!app.playing) app.sim.pause();
   syncPlayButton();
+  // The readout says "paused" now, not at the next frame (which a busy
+  // main thread may not reach for a while).
+  updateReadouts();
 }
 
 function reset() {
